@@ -1,0 +1,55 @@
+# Two commands on a fresh machine: `make demo` and `make test`. Each installs what it needs.
+# With a sourced ROS 2 Jazzy (ROS_DISTRO=jazzy and rclpy importable) the system ROS is used;
+# otherwise a .venv is made from requirements.txt (the ROS 2 Jazzy wheels from PyPI).
+SHELL := /bin/bash
+.SHELLFLAGS := -e -o pipefail -c
+PYTHON ?= python3
+VENV := .venv
+
+USE_SYSTEM_ROS := $(shell [ "$${ROS_DISTRO:-}" = jazzy ] && $(PYTHON) -c 'import rclpy' 2>/dev/null && echo yes)
+ifeq ($(USE_SYSTEM_ROS),yes)
+  ENV_STAMP :=
+  BIN :=
+else
+  ENV_STAMP := $(VENV)/.installed
+  BIN := $(CURDIR)/$(VENV)/bin/
+endif
+
+# Every process we start stays on this machine and in a domain of its own.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+RUN_DOMAIN := $(shell $(PYTHON) -c 'import random; print(random.randint(1, 100))')
+INSTALLED := source install/setup.bash &&
+SOURCES := $(shell find mobile_robot_kinematics config resource -type f -not -name '*.pyc') \
+           setup.py setup.cfg package.xml
+
+.PHONY: all build test demo lecture bench robustness clean env
+all: test
+
+env: $(ENV_STAMP)
+
+$(VENV)/.installed: requirements.txt
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(VENV)/bin/python -m pip install --quiet -r requirements.txt
+	touch $@
+
+install/.built: $(ENV_STAMP) $(SOURCES)
+	$(BIN)colcon build --paths . --event-handlers console_cohesion- summary+ 2>&1 | tail -n 5
+	touch $@
+
+build: install/.built
+
+test: build
+	$(INSTALLED) $(BIN)pytest test -p no:cacheprovider
+
+demo: build
+	$(INSTALLED) ROS_DOMAIN_ID=$(RUN_DOMAIN) \
+	  install/mobile_robot_kinematics/lib/mobile_robot_kinematics/demo --output demo_output
+
+lecture: build
+	$(INSTALLED) install/mobile_robot_kinematics/lib/mobile_robot_kinematics/simulate \
+	  --csv demo_output/lecture.csv --plot demo_output/lecture.png \
+	  --animate demo_output/lecture.gif
+
+clean:
+	rm -rf build install log demo_output

@@ -1,0 +1,34 @@
+"""Install the mobile_robot_kinematics ament_python package."""
+
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'mobile_robot_kinematics'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'bench']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        (os.path.join('share', package_name, 'config'), glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='mobile_robot_kinematics maintainers',
+    maintainer_email='mobile-robot-kinematics@example.org',
+    description='Kinematic simulation and control of a land-based mobile robot.',
+    license='Apache-2.0',
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': [
+            'simulate = mobile_robot_kinematics.simulate_cli:main',
+            'simulator = mobile_robot_kinematics.simulator_node:main',
+            'controller = mobile_robot_kinematics.controller_node:main',
+            'demo = mobile_robot_kinematics.demo:main',
+        ],
+    },
+)

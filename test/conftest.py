@@ -1,0 +1,123 @@
+"""Test isolation and helpers: loopback-only discovery, a DDS domain per run, private Contexts."""
+
+import fcntl
+import os
+import random
+import time
+
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+INSTALL = os.path.join(REPO, 'install', 'mobile_robot_kinematics')
+LIB = os.path.join(INSTALL, 'lib', 'mobile_robot_kinematics')
+_LOCKS = []
+
+
+def _reserve_domain():
+    """Hold a lock on one of the domains 1..100 so that concurrent runs never share one."""
+    domains = list(range(1, 101))
+    random.shuffle(domains)
+    for domain in domains:
+        stream = open(f'/tmp/mobile_robot_kinematics-ros-domain-{domain}.lock', 'w')
+        try:
+            fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            stream.close()
+            continue
+        _LOCKS.append(stream)
+        return domain
+    raise RuntimeError('all ROS domains 1..100 are taken by other test runs')
+
+
+# Set before any test imports rclpy, and inherited by every subprocess a test starts.
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ['ROS_DOMAIN_ID'] = str(_reserve_domain())
+os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
+
+
+@pytest.fixture(autouse=True)
+def _no_default_context():
+    """Fail a test that initialised rclpy's default (global) context instead of its own."""
+    yield
+    import sys
+    if 'rclpy' in sys.modules:
+        import rclpy.utilities
+        default = rclpy.utilities.get_default_context()
+        if default.ok():
+            default.try_shutdown()
+            pytest.fail('a test used the default rclpy context; give nodes a private Context')
+
+
+@pytest.fixture
+def context():
+    """Return a private, initialised rclpy Context, shut down after the test."""
+    import rclpy
+    from rclpy.context import Context
+    ctx = Context()
+    rclpy.init(context=ctx, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    yield ctx
+    ctx.try_shutdown()
+
+
+@pytest.fixture
+def executor(context):
+    """Return a SingleThreadedExecutor on the private context; its nodes are destroyed after."""
+    from rclpy.executors import SingleThreadedExecutor
+    ex = SingleThreadedExecutor(context=context)
+    yield ex
+    for node in list(ex.get_nodes()):
+        ex.remove_node(node)
+        node.destroy_node()
+    ex.shutdown()
+
+
+def spin_until(executor, predicate, timeout=10.0, step=0.01):
+    """Spin ``executor`` until ``predicate()`` is true; return whether it became true in time."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        executor.spin_once(timeout_sec=step)
+    return bool(predicate())
+
+
+def spin_for(executor, seconds, step=0.01):
+    """Spin ``executor`` for ``seconds`` of wall time."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=min(step, max(0.0, deadline - time.monotonic())))
+
+
+def overrides(**params):
+    """Return rclpy Parameter overrides from keyword arguments."""
+    from rclpy.parameter import Parameter
+    return [Parameter(name, value=value) for name, value in params.items()]
+
+
+@pytest.fixture
+def make_node(context, executor):
+    """Return a factory that makes a node of a class with parameters, spun by ``executor``."""
+    def make(node_class, namespace=None, **params):
+        kwargs = {'context': context, 'parameter_overrides': overrides(**params)}
+        if namespace:
+            kwargs['namespace'] = namespace
+        node = node_class(**kwargs)
+        executor.add_node(node)
+        return node
+    return make
+
+
+@pytest.fixture
+def probe(context, executor):
+    """Return a plain test node on the executor, for publishing and subscribing."""
+    import rclpy
+    node = rclpy.create_node(f'probe_{random.randint(0, 1 << 30)}', context=context)
+    executor.add_node(node)
+    return node
+
+
+def installed(name):
+    """Return the path of an installed executable (what ``ros2 run`` would run)."""
+    path = os.path.join(LIB, name)
+    assert os.access(path, os.X_OK), f'{path} is not installed: run make build'
+    return path
