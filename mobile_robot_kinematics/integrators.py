@@ -1,0 +1,110 @@
+"""
+One integration step of eta_dot = J(psi) zeta with zeta held constant over the step.
+
+Three methods, by name in ``METHODS``:
+
+- ``euler``: the lecture's eta + dt J(psi) zeta (first order);
+- ``rk4``: classical Runge-Kutta (fourth order);
+- ``exact``: the SE(2) exponential of the constant body twist, exact for any dt.
+
+The scalar functions (``euler_step``, ``rk4_step``, ``exact_step``) use plain ``math`` on
+floats: the simulator node calls one per tick. ``increments`` computes the same steps for
+arrays of headings and twists at once, for the vectorized offline simulation.
+"""
+
+import math
+
+import numpy as np
+
+METHODS = ('euler', 'rk4', 'exact')
+
+# Below this |r dt| the exact step uses the series of sin(th)/th and (1 - cos th)/th.
+_SERIES_LIMIT = 1e-4
+
+
+def euler_step(eta, zeta, dt):
+    """Return eta + dt J(psi) zeta: the lecture's Euler step, as a tuple (x, y, psi)."""
+    x, y, psi = eta
+    u, v, r = zeta
+    c, s = math.cos(psi), math.sin(psi)
+    return (x + dt * (c * u - s * v), y + dt * (s * u + c * v), psi + dt * r)
+
+
+def rk4_step(eta, zeta, dt):
+    """Return one classical Runge-Kutta step of eta_dot = J(psi) zeta, zeta held."""
+    x, y, psi = eta
+    u, v, r = zeta
+    # psi_dot = r is constant, so the two middle stages share psi + r dt / 2.
+    c0, s0 = math.cos(psi), math.sin(psi)
+    c1, s1 = math.cos(psi + 0.5 * dt * r), math.sin(psi + 0.5 * dt * r)
+    c2, s2 = math.cos(psi + dt * r), math.sin(psi + dt * r)
+    c = (c0 + 4.0 * c1 + c2) / 6.0
+    s = (s0 + 4.0 * s1 + s2) / 6.0
+    return (x + dt * (c * u - s * v), y + dt * (s * u + c * v), psi + dt * r)
+
+
+def _sinc_cosc(theta):
+    """Return (sin th / th, (1 - cos th) / th), smooth through th = 0."""
+    if abs(theta) < _SERIES_LIMIT:
+        t2 = theta * theta
+        return 1.0 - t2 / 6.0, theta * (0.5 - t2 / 24.0)
+    half = math.sin(0.5 * theta)
+    return math.sin(theta) / theta, 2.0 * half * half / theta
+
+
+def exact_step(eta, zeta, dt):
+    """Return the exact pose after moving with the constant body twist zeta for dt."""
+    x, y, psi = eta
+    u, v, r = zeta
+    sinc, cosc = _sinc_cosc(r * dt)
+    c, s = math.cos(psi), math.sin(psi)
+    # The body-frame displacement dt * [[sinc, -cosc], [cosc, sinc]] [u, v], rotated by psi.
+    bx = dt * (sinc * u - cosc * v)
+    by = dt * (cosc * u + sinc * v)
+    return (x + c * bx - s * by, y + s * bx + c * by, psi + dt * r)
+
+
+STEPS = {'euler': euler_step, 'rk4': rk4_step, 'exact': exact_step}
+
+
+def step_function(method):
+    """Return the scalar step function for a method name, or raise ValueError naming it."""
+    try:
+        return STEPS[method]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"unknown integration method {method!r} (choose from {', '.join(METHODS)})"
+        ) from None
+
+
+def sinc_cosc(theta):
+    """Return arrays sin(th) / th and (1 - cos th) / th, smooth through th = 0."""
+    theta = np.asarray(theta, dtype=float)
+    small = np.abs(theta) < _SERIES_LIMIT
+    safe = np.where(small, 1.0, theta)
+    t2 = theta * theta
+    sinc = np.where(small, 1.0 - t2 / 6.0, np.sin(safe) / safe)
+    cosc = np.where(small, theta * (0.5 - t2 / 24.0), 2.0 * np.sin(0.5 * safe) ** 2 / safe)
+    return sinc, cosc
+
+
+def increments(method, psi, zeta, dt):
+    """Return the world-frame change of one step for headings psi (N,) and twists zeta (N, 3)."""
+    step_function(method)
+    psi = np.asarray(psi, dtype=float)
+    zeta = np.asarray(zeta, dtype=float)
+    dt = np.asarray(dt, dtype=float)
+    u, v, r = zeta[:, 0], zeta[:, 1], zeta[:, 2]
+    if method == 'euler':
+        c, s = np.cos(psi), np.sin(psi)
+        return np.stack([dt * (c * u - s * v), dt * (s * u + c * v), dt * r], axis=-1)
+    if method == 'rk4':
+        c = (np.cos(psi) + 4.0 * np.cos(psi + 0.5 * dt * r) + np.cos(psi + dt * r)) / 6.0
+        s = (np.sin(psi) + 4.0 * np.sin(psi + 0.5 * dt * r) + np.sin(psi + dt * r)) / 6.0
+        bx, by = dt * u, dt * v
+    else:
+        sinc, cosc = sinc_cosc(r * dt)
+        c, s = np.cos(psi), np.sin(psi)
+        bx = dt * (sinc * u - cosc * v)
+        by = dt * (cosc * u + sinc * v)
+    return np.stack([c * bx - s * by, s * bx + c * by, dt * r * np.ones_like(c)], axis=-1)
