@@ -1,0 +1,98 @@
+"""Figures of a run: the lecture's x(t), y(t), psi(t) plots, the path, and an animation (Agg)."""
+
+import math
+import os
+
+import matplotlib
+
+matplotlib.use('Agg')
+from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
+from matplotlib.patches import Polygon  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+import numpy as np  # noqa: E402
+
+
+def _ensure_dir(path):
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+
+
+def _heading_marks(ax, eta, count=12, color='C1'):
+    """Draw arrows along the path showing the heading psi."""
+    idx = np.unique(np.linspace(0, len(eta) - 1, count).astype(int))
+    span = max(np.ptp(eta[:, 0]), np.ptp(eta[:, 1]), 0.1)
+    ax.quiver(eta[idx, 0], eta[idx, 1], np.cos(eta[idx, 2]), np.sin(eta[idx, 2]),
+              color=color, angles='xy', scale_units='xy', scale=12.0 / span, width=0.004)
+
+
+def plot_run(result, path, title='Kinematic simulation'):
+    """Write a PNG with x(t), y(t), psi(t) (as in the lecture) and the path with headings."""
+    _ensure_dir(path)
+    t, eta = result.t, result.eta
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7))
+    for ax, k, label in zip(axes.flat[:3], range(3), ('x [m]', 'y [m]', 'psi [rad]')):
+        ax.plot(t, eta[:, k], 'C0')
+        ax.set_xlabel('t [s]')
+        ax.set_ylabel(label)
+        ax.grid(True)
+    ax = axes.flat[3]
+    ax.plot(eta[:, 0], eta[:, 1], 'C0', label='path')
+    _heading_marks(ax, eta)
+    ax.plot(eta[0, 0], eta[0, 1], 'go', label='start')
+    ax.plot(eta[-1, 0], eta[-1, 1], 'rs', label='end')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.grid(True)
+    ax.legend(loc='best')
+    fig.suptitle(f'{title} ({result.method}, dt = {t[1] - t[0]:g} s)')
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def robot_outline(eta, length, width):
+    """Return the corners (4, 2) of a rectangle of the robot body at pose eta."""
+    x, y, psi = eta
+    half = np.array([[length, width], [length, -width], [-length, -width], [-length, width]])
+    half = 0.5 * half
+    c, s = math.cos(psi), math.sin(psi)
+    return half @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+
+
+def animate_run(result, path, max_frames=120, fps=10, progress=None):
+    """Write a GIF of the robot (an oriented rectangle, nose marked) moving with its trail."""
+    _ensure_dir(path)
+    t, eta = result.t, result.eta
+    frames = np.unique(np.linspace(0, len(t) - 1, min(max_frames, len(t))).astype(int))
+    span = max(np.ptp(eta[:, 0]), np.ptp(eta[:, 1]), 0.2)
+    length, width = 0.12 * span, 0.08 * span
+    fig, ax = plt.subplots(figsize=(6, 6))
+    margin = length
+    ax.set_xlim(eta[:, 0].min() - margin, eta[:, 0].max() + margin)
+    ax.set_ylim(eta[:, 1].min() - margin, eta[:, 1].max() + margin)
+    ax.set_aspect('equal')
+    ax.grid(True)
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.plot(eta[:, 0], eta[:, 1], color='0.85', lw=1)
+    trail, = ax.plot([], [], 'C0', lw=2)
+    body = Polygon(robot_outline(eta[0], length, width), closed=True, fc='C1', ec='k', alpha=0.8)
+    ax.add_patch(body)
+    nose, = ax.plot([], [], 'k-', lw=2)
+    label = ax.set_title('')
+
+    def draw(k):
+        i = frames[k]
+        trail.set_data(eta[:i + 1, 0], eta[:i + 1, 1])
+        body.set_xy(robot_outline(eta[i], length, width))
+        x, y, psi = eta[i]
+        nose.set_data([x, x + 0.6 * length * math.cos(psi)], [y, y + 0.6 * length * math.sin(psi)])
+        label.set_text(f't = {t[i]:.2f} s')
+        return trail, body, nose, label
+
+    animation = FuncAnimation(fig, draw, frames=len(frames), blit=False)
+    callback = None if progress is None else (lambda done, total: progress(done + 1, total))
+    animation.save(path, writer=PillowWriter(fps=fps), progress_callback=callback)
+    plt.close(fig)
+    return len(frames)

@@ -1,0 +1,154 @@
+"""
+The ``simulate`` tool: the lecture's MATLAB script from the command line, with CSV, plot, GIF.
+
+The defaults are the lecture's final run: zeta = (0.1, 0.05, 0), eta0 = (0, 0, pi/4), dt = 0.1 s,
+t_final = 10 s, Euler. Bad input gets one line naming the flag or the file line, and exit code 2.
+"""
+
+import argparse
+import csv
+import math
+import os
+import sys
+
+from mobile_robot_kinematics.integrators import METHODS
+from mobile_robot_kinematics.simulation import simulate, time_grid
+from mobile_robot_kinematics.trajectories import read_csv_columns
+import numpy as np
+
+
+class UsageError(Exception):
+    """Bad command-line input: the message is printed on one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser that raises UsageError instead of printing usage and exiting."""
+
+    def error(self, message):
+        raise UsageError(message)
+
+
+def finite_float(text):
+    """Parse a finite float for argparse, naming the bad text."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f'must be finite (got {text!r})')
+    return value
+
+
+def build_parser():
+    """Return the argument parser of ``simulate``."""
+    parser = _Parser(
+        prog='simulate',
+        description='Integrate eta_dot = J(psi) zeta over t = 0:dt:t_final (the lecture).')
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument('--zeta', nargs=3, type=finite_float, metavar=('U', 'V', 'R'),
+                        default=[0.1, 0.05, 0.0],
+                        help='constant body velocity u [m/s], v [m/s], r [rad/s] '
+                             '(default: 0.1 0.05 0)')
+    source.add_argument('--zeta-csv', metavar='FILE',
+                        help='body velocity from a CSV with header t,u,v,r; each row holds '
+                             'from its t until the next row')
+    parser.add_argument('--eta0', nargs=3, type=finite_float, metavar=('X', 'Y', 'PSI'),
+                        default=[0.0, 0.0, math.pi / 4],
+                        help='initial pose x [m], y [m], psi [rad] (default: 0 0 pi/4)')
+    parser.add_argument('--dt', type=finite_float, default=0.1,
+                        help='integration step in seconds (default: 0.1)')
+    parser.add_argument('--t-final', type=finite_float, default=10.0,
+                        help='final time in seconds (default: 10)')
+    parser.add_argument('--method', choices=METHODS, default='euler',
+                        help='integrator (default: euler, as in the lecture)')
+    parser.add_argument('--csv', metavar='FILE', help='write t,x,y,psi,u,v,r samples')
+    parser.add_argument('--plot', metavar='FILE.png', help='write x(t), y(t), psi(t) and path')
+    parser.add_argument('--animate', metavar='FILE.gif', help='write an animation of the robot')
+    parser.add_argument('--quiet', action='store_true', help='print nothing on success')
+    return parser
+
+
+def zeta_from_csv(path, t):
+    """Return zeta (N, 3) on the grid t from a t,u,v,r CSV (zero-order hold)."""
+    data, lines = read_csv_columns(path, ('t', 'u', 'v', 'r'))
+    if data.shape[0] < 1:
+        raise ValueError(f'{path}: no rows of t,u,v,r')
+    bad = np.flatnonzero(np.diff(data[:, 0]) <= 0.0)
+    if bad.size:
+        raise ValueError(f'{path}:{lines[bad[0] + 1]}: t is not strictly increasing '
+                         f'({data[bad[0] + 1, 0]:g} after {data[bad[0], 0]:g})')
+    index = np.clip(np.searchsorted(data[:, 0], t + 1e-9, side='right') - 1, 0, None)
+    return data[index, 1:]
+
+
+def write_csv(result, path):
+    """Write the samples of a run as t,x,y,psi,u,v,r."""
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    with open(path, 'w', newline='') as stream:
+        writer = csv.writer(stream)
+        writer.writerow(['t', 'x', 'y', 'psi', 'u', 'v', 'r'])
+        for row in np.column_stack([result.t, result.eta, result.zeta]):
+            writer.writerow([repr(float(value)) for value in row])
+
+
+def _progress(stream):
+    """Return a progress printer for a terminal, or None when output is not a terminal."""
+    if not stream.isatty():
+        return None
+
+    def show(done, total):
+        stream.write(f'\ranimating: frame {done}/{total}')
+        if done == total:
+            stream.write('\n')
+        stream.flush()
+    return show
+
+
+def run(argv=None):
+    """Run the tool; return the exit code (2 for bad input, with one line on stderr)."""
+    args = build_parser().parse_args(argv)
+    if args.dt <= 0.0:
+        raise UsageError(f'argument --dt: must be > 0 (got {args.dt:g})')
+    if args.t_final < args.dt:
+        raise UsageError(f'argument --t-final: must be >= dt = {args.dt:g} '
+                         f'(got {args.t_final:g})')
+    t = time_grid(args.dt, args.t_final)
+    zeta = zeta_from_csv(args.zeta_csv, t) if args.zeta_csv else args.zeta
+    result = simulate(zeta, args.eta0, args.dt, args.t_final, args.method)
+    if args.csv:
+        write_csv(result, args.csv)
+    if args.plot:
+        from mobile_robot_kinematics.plotting import plot_run
+        plot_run(result, args.plot)
+    if args.animate:
+        from mobile_robot_kinematics.plotting import animate_run
+        animate_run(result, args.animate, progress=_progress(sys.stderr))
+    if not args.quiet:
+        x, y, psi = result.eta[-1]
+        print(f'simulated {result.t.size - 1} steps of {args.method} (dt = {args.dt:g} s) to '
+              f't = {result.t[-1]:g} s: x = {x:.6f} m, y = {y:.6f} m, psi = {psi:.6f} rad')
+        for flag, path in (('csv', args.csv), ('plot', args.plot), ('animation', args.animate)):
+            if path:
+                print(f'wrote {flag}: {path}')
+    return 0
+
+
+def main(argv=None):
+    """Console entry point: exit 2 with one line on bad input, never a traceback."""
+    try:
+        code = run(argv)
+    except (UsageError, ValueError) as error:
+        print(f'simulate: error: {error}', file=sys.stderr)
+        code = 2
+    except KeyboardInterrupt:
+        code = 130
+    except OSError as error:
+        print(f'simulate: error: {error.filename or ""}: {error.strerror or error}',
+              file=sys.stderr)
+        code = 2
+    sys.exit(code)
+
+
+if __name__ == '__main__':
+    main()
