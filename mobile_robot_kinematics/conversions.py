@@ -1,0 +1,128 @@
+"""
+Conversions between ROS 2 messages and the core's tuples and arrays.
+
+This is the one module that knows both the messages and the arrays.
+
+Twist: linear.x = u, linear.y = v, angular.z = r. Odometry: pose = eta in the header frame,
+twist = zeta in the child (base) frame, as nav_msgs/Odometry defines it. Headings are planar:
+the quaternion (0, 0, sin(psi / 2), cos(psi / 2)).
+"""
+
+import math
+
+from geometry_msgs.msg import PoseStamped, Quaternion, TransformStamped, Twist, TwistStamped
+from nav_msgs.msg import Odometry, Path
+import numpy as np
+
+
+def yaw_to_quaternion(psi):
+    """Return the geometry_msgs/Quaternion of a rotation psi about z."""
+    return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * psi), w=math.cos(0.5 * psi))
+
+
+def quaternion_to_yaw(q):
+    """Return the yaw of a quaternion (any roll and pitch are ignored)."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def pose_to_eta(pose):
+    """Return eta = (x, y, psi) of a geometry_msgs/Pose."""
+    return (pose.position.x, pose.position.y, quaternion_to_yaw(pose.orientation))
+
+
+def twist_to_zeta(twist):
+    """Return zeta = (u, v, r) of a geometry_msgs/Twist (body frame)."""
+    return (twist.linear.x, twist.linear.y, twist.angular.z)
+
+
+def zeta_to_twist(zeta, twist=None):
+    """Fill (or make) a geometry_msgs/Twist from zeta = (u, v, r)."""
+    twist = Twist() if twist is None else twist
+    twist.linear.x, twist.linear.y, twist.angular.z = (float(c) for c in zeta)
+    return twist
+
+
+def make_command(zeta, stamped, stamp=None, frame_id=''):
+    """Return a Twist, or a TwistStamped with the given stamp and frame, carrying zeta."""
+    if not stamped:
+        return zeta_to_twist(zeta)
+    msg = TwistStamped()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    zeta_to_twist(zeta, msg.twist)
+    return msg
+
+
+def is_finite(values):
+    """Return True when every number is finite."""
+    return all(math.isfinite(value) for value in values)
+
+
+def make_odometry(eta, zeta, stamp, frame_id, child_frame_id,
+                  pose_covariance=None, twist_covariance=None):
+    """
+    Return nav_msgs/Odometry: pose eta in frame_id, twist zeta in child_frame_id.
+
+    The covariances are 36-element row-major arrays (see ``diagonal_covariance``).
+    """
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.child_frame_id = child_frame_id
+    msg.pose.pose.position.x = float(eta[0])
+    msg.pose.pose.position.y = float(eta[1])
+    msg.pose.pose.orientation = yaw_to_quaternion(eta[2])
+    zeta_to_twist(zeta, msg.twist.twist)
+    if pose_covariance is not None:
+        msg.pose.covariance = pose_covariance
+    if twist_covariance is not None:
+        msg.twist.covariance = twist_covariance
+    return msg
+
+
+def diagonal_covariance(diagonal):
+    """Return the 36-element row-major covariance with the given 6 variances on its diagonal."""
+    covariance = np.zeros(36)
+    covariance[::7] = diagonal
+    return covariance
+
+
+def odometry_to_state(msg):
+    """Return (eta, zeta) of a nav_msgs/Odometry."""
+    return pose_to_eta(msg.pose.pose), twist_to_zeta(msg.twist.twist)
+
+
+def make_transform(eta, stamp, frame_id, child_frame_id):
+    """Return the TransformStamped frame_id -> child_frame_id of the pose eta."""
+    msg = TransformStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.child_frame_id = child_frame_id
+    msg.transform.translation.x = float(eta[0])
+    msg.transform.translation.y = float(eta[1])
+    msg.transform.rotation = yaw_to_quaternion(eta[2])
+    return msg
+
+
+def path_to_arrays(msg):
+    """Return (stamps in seconds (N,), eta (N, 3)) of a nav_msgs/Path."""
+    stamps = np.array([p.header.stamp.sec + 1e-9 * p.header.stamp.nanosec for p in msg.poses])
+    eta = np.array([pose_to_eta(p.pose) for p in msg.poses], dtype=float).reshape(-1, 3)
+    return stamps, eta
+
+
+def make_path(eta, stamp, frame_id):
+    """Return a nav_msgs/Path through the poses eta (N, 3), all stamped ``stamp``."""
+    msg = Path()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    poses = []
+    for x, y, psi in np.asarray(eta, dtype=float).reshape(-1, 3):
+        pose = PoseStamped(header=msg.header)
+        pose.pose.position.x = float(x)
+        pose.pose.position.y = float(y)
+        pose.pose.orientation = yaw_to_quaternion(psi)
+        poses.append(pose)
+    msg.poses = poses
+    return msg

@@ -1,0 +1,60 @@
+"""The ``main()`` of every node: spin, exit cleanly on Ctrl-C / SIGTERM, one line on bad input."""
+
+import sys
+
+from mobile_robot_kinematics.parameters import ParameterError
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+
+def make_executor(name, context=None):
+    """Return the executor named by ``--executor`` (single_threaded or events)."""
+    if name == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
+
+
+def _executor_choice(argv):
+    """Take ``--executor NAME`` out of the non-ROS arguments; return (name, rest)."""
+    rest, name = [], 'single_threaded'
+    it = iter(argv)
+    for arg in it:
+        if arg == '--executor':
+            name = next(it, '')
+        elif arg.startswith('--executor='):
+            name = arg.split('=', 1)[1]
+        else:
+            rest.append(arg)
+    return name, rest
+
+
+def run(node_class, executable, args=None):
+    """Spin one node of ``node_class`` until shutdown; return the process exit code."""
+    argv = sys.argv if args is None else args
+    rclpy.init(args=argv)
+    node = None
+    code = 0
+    try:
+        user_args = rclpy.utilities.remove_ros_args(argv)[1:]
+        executor_name, extra = _executor_choice(user_args)
+        if executor_name not in ('single_threaded', 'events'):
+            raise ParameterError(f'--executor: must be single_threaded or events '
+                                 f'(got {executor_name!r})')
+        if extra:
+            raise ParameterError(f'unknown argument {extra[0]!r} (parameters go after '
+                                 f'--ros-args -p NAME:=VALUE)')
+        node = node_class()
+        executor = make_executor(executor_name)
+        executor.add_node(node)
+        executor.spin()
+    except ParameterError as error:
+        print(f'{executable}: {error}', file=sys.stderr)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,145 @@
+"""
+Declared, described and validated node parameters, shared by the nodes.
+
+A node lists its parameters as ``Spec`` rows. ``ParameterTable`` declares each with a descriptor
+(description, range, constraints), checks the start-up values (raising ``ParameterError`` with the
+name and the reason), and refuses bad run-time values through an on-set callback that passes over
+names it does not own (use_sim_time, QoS overrides ...).
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Callable, Optional
+
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
+
+
+class ParameterError(ValueError):
+    """A parameter value that the node refuses: the message names the parameter and why."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One parameter: its default, its description (with its unit) and its check."""
+
+    name: str
+    default: object
+    description: str
+    check: Optional[Callable[[object], Optional[str]]] = None
+    low: Optional[float] = None
+    high: Optional[float] = None
+    constraints: str = ''
+
+    def descriptor(self):
+        """Return the ParameterDescriptor shown by ``ros2 param describe``."""
+        descriptor = ParameterDescriptor(
+            name=self.name, description=self.description,
+            additional_constraints=self.constraints)
+        if self.low is not None and isinstance(self.default, float):
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=self.low, to_value=self.high, step=0.0)]
+        return descriptor
+
+    def reason(self, value):
+        """Return why ``value`` is refused, or None when it is accepted."""
+        return self.check(value) if self.check is not None else None
+
+
+def number(low=None, high=None, low_open=False):
+    """Return a check for a finite float in [low, high] (or (low, high] with low_open)."""
+    def check(value):
+        if not math.isfinite(value):
+            return f'must be a finite number (got {value})'
+        if low is not None and (value < low or (low_open and value == low)):
+            return f'must be {">" if low_open else ">="} {low:g} (got {value:g})'
+        if high is not None and value > high:
+            return f'must be <= {high:g} (got {value:g})'
+        return None
+    return check
+
+
+def numbers(length, non_negative=False):
+    """Return a check for a list of ``length`` finite floats (each >= 0 if non_negative)."""
+    def check(value):
+        if len(value) != length:
+            return f'must have {length} values (got {len(value)})'
+        if not all(math.isfinite(v) for v in value):
+            return f'must be finite numbers (got {list(value)})'
+        if non_negative and any(v < 0.0 for v in value):
+            return f'must be >= 0 (got {list(value)})'
+        return None
+    return check
+
+
+def choice(options):
+    """Return a check that the value is one of ``options``."""
+    def check(value):
+        if value not in options:
+            return f"must be one of {', '.join(options)} (got {value!r})"
+        return None
+    return check
+
+
+def frame_id(value):
+    """Check a TF frame id: not empty, no leading slash (tf2 refuses those)."""
+    if not value or value.startswith('/') or ' ' in value:
+        return f'must be a frame name without spaces or a leading slash (got {value!r})'
+    return None
+
+
+def text(value):
+    """Accept any string (the file's own loader checks a file name)."""
+    return None
+
+
+class ParameterTable:
+    """The parameters of one node: declared, checked at start-up, guarded at run time."""
+
+    def __init__(self, node, specs, on_change=None):
+        """Declare ``specs`` on ``node``; raise ParameterError for a bad start-up value."""
+        self._node = node
+        self._specs = {spec.name: spec for spec in specs}
+        for spec in specs:
+            try:
+                node.declare_parameter(spec.name, spec.default, spec.descriptor())
+            except ParameterException as error:
+                raise ParameterError(f"parameter '{spec.name}': {_reason_of(error)}") from None
+            value = node.get_parameter(spec.name).value
+            reason = spec.reason(value)
+            if reason:
+                raise ParameterError(f"parameter '{spec.name}': {reason}")
+        node.add_on_set_parameters_callback(self._on_set_parameters)
+        if on_change is not None:
+            node.add_post_set_parameters_callback(
+                lambda parameters: on_change({p.name for p in parameters} & set(self._specs)))
+
+    def values(self):
+        """Return the current values of the owned parameters as a dict."""
+        return {name: _plain(self._node.get_parameter(name).value) for name in self._specs}
+
+    def _on_set_parameters(self, parameters):
+        for parameter in parameters:
+            spec = self._specs.get(parameter.name)
+            if spec is None:
+                continue
+            reason = spec.reason(parameter.value)
+            if reason:
+                self._node.get_logger().warning(
+                    f"refused parameter '{parameter.name}': {reason}")
+                return SetParametersResult(successful=False,
+                                           reason=f'{parameter.name}: {reason}')
+        return SetParametersResult(successful=True)
+
+
+def _plain(value):
+    """Return lists as tuples so a frozen config stays hashable and immutable."""
+    if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
+        return tuple(value.tolist() if hasattr(value, 'tolist') else value)
+    return value
+
+
+def _reason_of(error):
+    """Return the readable part of an rclpy parameter exception."""
+    message = str(error.args[0]) if error.args else str(error)
+    return message.split('Reason: ', 1)[-1]
