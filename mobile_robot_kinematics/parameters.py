@@ -142,4 +142,4 @@ def _plain(value):
 def _reason_of(error):
     """Return the readable part of an rclpy parameter exception."""
     message = str(error.args[0]) if error.args else str(error)
-    return message.split('Reason: ', 1)[-1]
+    return message.split('Reason: ', 1)[-1].removesuffix(f': {error.args[-1]}')

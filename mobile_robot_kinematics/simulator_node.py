@@ -20,6 +20,8 @@ from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.parameters import (
     choice, frame_id, number, numbers, ParameterTable, Spec)
 from nav_msgs.msg import Odometry
+from rclpy.clock import JumpThreshold
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.time import Time
@@ -101,6 +103,7 @@ class SimulatorNode(Node):
         self.config = SimulatorConfig(**self._param_table.values())
         self.refused_commands = 0
         self.refused_poses = 0
+        self.timeouts = 0
         self.ticks = 0
         self._eta = tuple(self.config.initial_pose)
         self._zeta = ZERO
@@ -118,6 +121,12 @@ class SimulatorNode(Node):
         self._tf = None
         self._make_tf_broadcaster()
         self._timer = self.create_timer(self.config.dt, self._on_timer)
+        # A backwards jump of sim time (a simulator restart) would leave the timer waiting for
+        # the old time: re-arm it and restart the time base.
+        self._jump_handle = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
+                          on_clock_change=False),
+            post_callback=self._on_clock_jump)
 
     # Interfaces -------------------------------------------------------------------------------
 
@@ -199,9 +208,7 @@ class SimulatorNode(Node):
             return
         gap = (t_ns - self._t_state) * 1e-9
         if gap < 0.0:
-            self.get_logger().warning(
-                f'clock jumped back by {-gap:.3f} s: time base reset, pose kept')
-            self._t_state = t_ns
+            self._reset_time_base(t_ns, -gap)
             return
         if gap > self.config.max_catchup:
             self.get_logger().warning(
@@ -217,11 +224,25 @@ class SimulatorNode(Node):
                 self._t_state = max(self._t_state, deadline)
                 self._timed_out = True
                 if self._zeta != ZERO:
+                    self.timeouts += 1
                     self.get_logger().warning(
                         f'no cmd_vel for {timeout:g} s (cmd_timeout): stopping')
                 self._zeta = ZERO
         self._integrate((t_ns - self._t_state) * 1e-9)
         self._t_state = t_ns
+
+    def _reset_time_base(self, t_ns, back):
+        self.get_logger().warning(f'clock jumped back by {back:.3f} s: time base reset, '
+                                  'pose kept')
+        self._t_state = t_ns or None
+        if self._cmd_time is not None:
+            self._cmd_time = min(self._cmd_time, t_ns)
+
+    def _on_clock_jump(self, jump):
+        t_ns = self._now_ns()
+        if self._t_state is not None and t_ns < self._t_state:
+            self._reset_time_base(t_ns, (self._t_state - t_ns) * 1e-9)
+        self._timer.reset()
 
     def _now_ns(self):
         return self.get_clock().now().nanoseconds
