@@ -25,7 +25,7 @@ def run(traj, eta0, gains=(1.0, 1.0, 1.0), holonomic=True, dt=0.01, t_final=20.0
 
 
 def test_feedforward_alone_is_the_lectures_inverse_kinematics():
-    """zeta = J^-1(psi) eta_dot_d when the robot is on the reference."""
+    """On the reference the command is zeta = J^-1(psi) eta_dot_d."""
     eta = (0.3, 0.2, 1.0)
     zeta = tracking_command(eta, eta, (0.5, -0.2, 0.1), (1.0, 1.0, 1.0))
     c, s = math.cos(1.0), math.sin(1.0)

@@ -10,7 +10,6 @@ from mobile_robot_kinematics.conversions import quaternion_to_yaw
 from mobile_robot_kinematics.parameters import ParameterError
 from mobile_robot_kinematics.simulator_node import SimulatorNode
 from nav_msgs.msg import Odometry
-import numpy as np
 import pytest
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
@@ -62,7 +61,7 @@ class SimClock:
         self.pub = node.create_publisher(Clock, '/clock', 10)
         self.executor, self.nodes = executor, nodes
 
-    def set(self, seconds, timeout=5.0):
+    def advance(self, seconds, timeout=5.0):
         """Publish ``seconds`` until every node's clock reads it."""
         ns = int(round(seconds * 1e9))
         deadline = time.monotonic() + timeout
@@ -108,10 +107,10 @@ def test_lecture_run_through_the_timer_on_sim_time(make_node, probe, executor):
                     cmd_timeout=0.0)
     io = Probe(probe)
     clock = SimClock(probe, executor, [sim])
-    clock.set(100.0)
+    clock.advance(100.0)
     send_until(executor, io, sim, twist(0.1, 0.05), (0.1, 0.05, 0.0))
     for k in range(1, 101):
-        clock.set(100.0 + 0.1 * k)
+        clock.advance(100.0 + 0.1 * k)
     assert spin_until(executor, lambda: Time.from_msg(io.odom[-1].header.stamp).nanoseconds
                       == 110 * 10 ** 9)
     x, y, _ = sim.eta
@@ -159,17 +158,17 @@ def test_timeout_stops_the_robot(make_node, probe, executor):
     sim = make_node(SimulatorNode, use_sim_time=True, cmd_timeout=0.3, dt=0.05)
     io = Probe(probe)
     clock = SimClock(probe, executor, [sim])
-    clock.set(50.0)
+    clock.advance(50.0)
     send_until(executor, io, sim, twist(1.0), (1.0, 0.0, 0.0))
     for k in range(1, 21):
-        clock.set(50.0 + 0.05 * k)
+        clock.advance(50.0 + 0.05 * k)
     assert sim.zeta == (0.0, 0.0, 0.0)
     assert sim.eta[0] == pytest.approx(0.3, abs=1e-9)
     assert sim.timeouts == 1
     spin_until(executor, lambda: io.odom[-1].twist.twist.linear.x == 0.0)
     # A new command starts it again.
     send_until(executor, io, sim, twist(0.5), (0.5, 0.0, 0.0))
-    clock.set(51.1)
+    clock.advance(51.1)
     assert sim.eta[0] == pytest.approx(0.35, abs=1e-9)
 
 
@@ -178,10 +177,10 @@ def test_zero_timeout_holds_the_command(make_node, probe, executor):
     sim = make_node(SimulatorNode, use_sim_time=True, cmd_timeout=0.0)
     io = Probe(probe)
     clock = SimClock(probe, executor, [sim])
-    clock.set(1.0)
+    clock.advance(1.0)
     send_until(executor, io, sim, twist(0.0, 0.0, 0.5), (0.0, 0.0, 0.5))
     for k in range(1, 11):
-        clock.set(1.0 + 0.5 * k)
+        clock.advance(1.0 + 0.5 * k)
     assert sim.eta[2] == pytest.approx(2.5)
     assert sim.timeouts == 0
 
@@ -201,20 +200,20 @@ def test_stamped_command_applies_from_its_stamp(make_node, probe, executor):
                     dt=5.0, max_catchup=10.0)
     io = Probe(probe, stamped=True)
     clock = SimClock(probe, executor, [sim])
-    clock.set(10.0)
+    clock.advance(10.0)
     assert spin_until(executor, lambda: sim.ticks >= 1)
-    clock.set(10.5)  # no tick: the next one is due at 15 s
+    clock.advance(10.5)  # no tick: the next one is due at 15 s
     msg = TwistStamped()
     msg.header.stamp = Time(nanoseconds=10_400_000_000).to_msg()
     msg.twist = twist(1.0)
     send_until(executor, io, sim, msg, (1.0, 0.0, 0.0))
-    clock.set(15.0)
+    clock.advance(15.0)
     assert spin_until(executor, lambda: io.odom and io.odom[-1].header.stamp.sec == 15)
     assert sim.eta[0] == pytest.approx(4.6, abs=1e-9)
 
 
 def test_nan_command_refused_pose_unchanged(make_node, probe, executor):
-    """NaN and inf commands are refused, counted, treated as a stop; the pose stays finite."""
+    """Commands with NaN or inf are refused, counted, treated as a stop; the pose stays finite."""
     sim = make_node(SimulatorNode, use_sim_time=True)
     io = Probe(probe)
     send_until(executor, io, sim, twist(0.3), (0.3, 0.0, 0.0))
@@ -242,7 +241,7 @@ def test_holonomic_false_ignores_v_and_limits_keep_direction(make_node, probe, e
 
 
 def test_initialpose_sets_and_refuses(make_node, probe, executor):
-    """initialpose in the odom frame sets the pose; another frame or a NaN is refused."""
+    """A pose on initialpose in the odom frame is taken; another frame or a NaN is refused."""
     sim = make_node(SimulatorNode, use_sim_time=True)
     io = Probe(probe)
     msg = PoseWithCovarianceStamped()
@@ -285,19 +284,19 @@ def test_clock_jumps(make_node, probe, executor):
     sim = make_node(SimulatorNode, use_sim_time=True, cmd_timeout=0.0, max_catchup=1.0)
     io = Probe(probe)
     clock = SimClock(probe, executor, [sim])
-    clock.set(20.0)
+    clock.advance(20.0)
     send_until(executor, io, sim, twist(1.0), (1.0, 0.0, 0.0))
-    clock.set(20.5)
+    clock.advance(20.5)
     x = sim.eta[0]
     assert x == pytest.approx(0.5, abs=1e-9)
-    clock.set(5.0)     # sim restarted
+    clock.advance(5.0)     # sim restarted
     spin_for(executor, 0.05)
     assert sim.eta[0] == x
-    clock.set(5.2)
+    clock.advance(5.2)
     assert sim.eta[0] == pytest.approx(x + 0.2, abs=1e-9)
-    clock.set(15.0)    # a 9.8 s leap: skipped
+    clock.advance(15.0)    # a 9.8 s leap: skipped
     assert sim.eta[0] == pytest.approx(x + 0.2, abs=1e-9)
-    clock.set(15.1)
+    clock.advance(15.1)
     assert sim.eta[0] == pytest.approx(x + 0.3, abs=1e-9)
 
 
@@ -307,9 +306,9 @@ def test_late_ticks_are_caught_up_in_steps_of_at_most_dt(make_node, probe, execu
                     integration_method='euler')
     io = Probe(probe)
     clock = SimClock(probe, executor, [sim])
-    clock.set(3.0)
+    clock.advance(3.0)
     send_until(executor, io, sim, twist(1.0, 0.0, 1.0), (1.0, 0.0, 1.0))
-    clock.set(3.35)
+    clock.advance(3.35)
     eta = (0.0, 0.0, 0.0)
     for _ in range(4):
         c, s = math.cos(eta[2]), math.sin(eta[2])

@@ -20,7 +20,8 @@ def test_rates_are_derivatives(shape, heading):
     eta_p, _ = traj.sample(t + h)
     eta_m, _ = traj.sample(t - h)
     diff = (eta_p - eta_m) / (2 * h)
-    diff[:, 2] = (np.unwrap(np.stack([eta_m[:, 2], eta_p[:, 2]]), axis=0)[1] - eta_m[:, 2]) / (2 * h)
+    unwrapped = np.unwrap(np.stack([eta_m[:, 2], eta_p[:, 2]]), axis=0)[1]
+    diff[:, 2] = (unwrapped - eta_m[:, 2]) / (2 * h)
     _, eta_dot = traj.sample(t)
     np.testing.assert_allclose(eta_dot, diff, atol=2e-4)
 
