@@ -10,7 +10,8 @@ the quaternion (0, 0, sin(psi / 2), cos(psi / 2)).
 
 import math
 
-from geometry_msgs.msg import PoseStamped, Quaternion, TransformStamped, Twist, TwistStamped
+from geometry_msgs.msg import (
+    PoseStamped, Quaternion, TransformStamped, Twist, TwistStamped, Vector3, Vector3Stamped)
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 
@@ -125,4 +126,13 @@ def make_path(eta, stamp, frame_id):
         pose.pose.orientation = yaw_to_quaternion(psi)
         poses.append(pose)
     msg.poses = poses
+    return msg
+
+
+def make_vector3_stamped(values, stamp, frame_id):
+    """Return a Vector3Stamped carrying three numbers, e.g. a body-frame (x, y, yaw) error."""
+    msg = Vector3Stamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.vector = Vector3(x=float(values[0]), y=float(values[1]), z=float(values[2]))
     return msg

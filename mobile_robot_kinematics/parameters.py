@@ -88,11 +88,6 @@ def frame_id(value):
     return None
 
 
-def text(value):
-    """Accept any string (the file's own loader checks a file name)."""
-    return None
-
-
 class ParameterTable:
     """The parameters of one node: declared, checked at start-up, guarded at run time."""
 
@@ -104,7 +99,8 @@ class ParameterTable:
             try:
                 node.declare_parameter(spec.name, spec.default, spec.descriptor())
             except ParameterException as error:
-                raise ParameterError(f"parameter '{spec.name}': {_reason_of(error)}") from None
+                raise ParameterError(
+                    f"parameter '{spec.name}': {_reason_of(error, spec.name)}") from None
             value = node.get_parameter(spec.name).value
             reason = spec.reason(value)
             if reason:
@@ -139,7 +135,7 @@ def _plain(value):
     return value
 
 
-def _reason_of(error):
-    """Return the readable part of an rclpy parameter exception."""
+def _reason_of(error, name):
+    """Return the readable part of an rclpy parameter exception about ``name``."""
     message = str(error.args[0]) if error.args else str(error)
-    return message.split('Reason: ', 1)[-1].removesuffix(f': {error.args[-1]}')
+    return message.split('Reason: ', 1)[-1].removesuffix(f': {name}')

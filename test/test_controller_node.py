@@ -1,0 +1,280 @@
+"""ControllerNode spun in-process against a test node that plays the odometry."""
+
+import math
+
+from conftest import spin_for, spin_until
+from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
+from mobile_robot_kinematics.controller_node import ControllerNode
+from mobile_robot_kinematics.conversions import make_odometry, make_path
+from mobile_robot_kinematics.kinematics import world_to_body
+from mobile_robot_kinematics.parameters import ParameterError
+from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from nav_msgs.msg import Odometry, Path
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from rclpy.time import Time
+from std_srvs.srv import Trigger
+
+
+class Plant:
+    """The test node's side: publishes odometry, records what the controller sends."""
+
+    def __init__(self, node, stamped=False):
+        """Create the odometry publisher and the recorders."""
+        self.node = node
+        self.odom = node.create_publisher(Odometry, 'odom', 10)
+        self.path = node.create_publisher(Path, '/controller/path', 10)
+        self.cmd, self.reference, self.errors, self.paths = [], [], [], []
+        node.create_subscription(TwistStamped if stamped else Twist, 'cmd_vel',
+                                 self.cmd.append, 50)
+        node.create_subscription(Odometry, '/controller/reference', self.reference.append, 50)
+        node.create_subscription(Vector3Stamped, '/controller/tracking_error',
+                                 self.errors.append, 50)
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        node.create_subscription(Path, '/controller/desired_path', self.paths.append, latched)
+
+    def publish_odom(self, eta, zeta=(0.0, 0.0, 0.0), stamp_ns=None):
+        """Publish one odometry sample stamped now (or at ``stamp_ns``)."""
+        if stamp_ns is None:
+            stamp_ns = self.node.get_clock().now().nanoseconds
+        self.odom.publish(make_odometry(eta, zeta, Time(nanoseconds=stamp_ns).to_msg(),
+                                        'odom', 'base_link'))
+
+
+def call(probe, executor, service):
+    """Call a Trigger service and return its response."""
+    client = probe.create_client(Trigger, service)
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(Trigger.Request())
+    assert spin_until(executor, future.done)
+    return future.result()
+
+
+def feed_until(executor, plant, predicate, eta=(0.0, 0.0, 0.0), timeout=5.0):
+    """Publish odometry at 50 Hz until ``predicate()`` holds."""
+    def step():
+        plant.publish_odom(eta)
+        spin_for(executor, 0.02)
+        return predicate()
+    deadline = plant.node.get_clock().now().nanoseconds + int(timeout * 1e9)
+    while plant.node.get_clock().now().nanoseconds < deadline:
+        if step():
+            return
+    raise AssertionError('condition never held')
+
+
+def test_feedforward_on_the_reference(make_node, probe, executor):
+    """A plant exactly on the reference gets zeta = J^-1(psi) eta_dot_d (the lecture's IK)."""
+    make_node(ControllerNode, trajectory='circle', size=2.0, period=10.0, dt=0.02)
+    plant = Plant(probe)
+    traj = AnalyticTrajectory('circle', 2.0, 10.0)
+    speed, rate = 2.0 * 2 * math.pi / 10.0, 2 * math.pi / 10.0
+    assert spin_until(executor, lambda: plant.odom.get_subscription_count() > 0)
+    first = probe.get_clock().now().nanoseconds
+    for k in range(60):
+        now = first if k == 0 else probe.get_clock().now().nanoseconds
+        eta, _ = traj.sample((now - first) * 1e-9)
+        plant.publish_odom(tuple(eta), (speed, 0.0, rate), stamp_ns=now)
+        spin_for(executor, 0.02)
+    # On a circle the body twist is constant: u = speed, v = 0, r = speed / radius.
+    assert len(plant.cmd) > 20
+    for cmd in plant.cmd[-10:]:
+        assert cmd.linear.x == pytest.approx(speed, rel=1e-6)
+        assert cmd.linear.y == pytest.approx(0.0, abs=1e-6)
+        assert cmd.angular.z == pytest.approx(rate, rel=1e-6)
+
+
+def test_reference_error_and_desired_path(make_node, probe, executor):
+    """~/reference carries eta_d and the body twist; ~/desired_path is latched for RViz."""
+    make_node(ControllerNode, trajectory='figure8', size=1.0, period=20.0, dt=0.05)
+    plant = Plant(probe)
+    feed_until(executor, plant, lambda: plant.reference and plant.errors and plant.paths,
+               eta=(0.0, 0.0, math.pi / 4))
+    path = plant.paths[-1]
+    assert path.header.frame_id == 'odom' and len(path.poses) == 400
+    xs = [p.pose.position.x for p in path.poses]
+    assert max(xs) == pytest.approx(1.0, abs=1e-3) and min(xs) == pytest.approx(-1.0, abs=1e-3)
+    ref = plant.reference[-1]
+    assert ref.header.frame_id == 'odom' and ref.child_frame_id == 'base_link'
+    traj = AnalyticTrajectory('figure8', 1.0, 20.0)
+    speed = math.hypot(ref.twist.twist.linear.x, ref.twist.twist.linear.y)
+    assert ref.twist.twist.linear.y == pytest.approx(0.0, abs=1e-12)  # tangent heading
+    assert 0.9 * 2 * math.pi / 20 < speed < 1.01 * math.sqrt(2) * 2 * math.pi / 20
+    assert traj.duration == 20.0
+    err = plant.errors[-1]
+    assert err.header.frame_id == 'base_link'
+    # The plant stands still at the start while the reference moves on: the error grows ahead.
+    assert err.vector.x > 0.0
+
+
+def test_odom_timeout_sends_zero_and_resumes(make_node, probe, executor):
+    """No odometry for odom_timeout: zero commands, one warning per outage, then resume."""
+    ctl = make_node(ControllerNode, trajectory='line', size=10.0, period=10.0, dt=0.02,
+                    odom_timeout=0.2)
+    plant = Plant(probe)
+    feed_until(executor, plant, lambda: plant.cmd and plant.cmd[-1].linear.x > 0.5)
+    spin_for(executor, 0.5)
+    assert ctl.in_outage
+    assert plant.cmd[-1].linear.x == 0.0 and plant.cmd[-1].angular.z == 0.0
+    feed_until(executor, plant, lambda: not ctl.in_outage and plant.cmd[-1].linear.x > 0.5)
+
+
+def test_non_finite_odometry_ignored(make_node, probe, executor):
+    """Odometry with NaN is ignored and counted; no NaN command is ever sent."""
+    ctl = make_node(ControllerNode, dt=0.02)
+    plant = Plant(probe)
+    feed_until(executor, plant, lambda: len(plant.cmd) > 2)
+    for bad in ((math.nan, 0.0, 0.0), (0.0, math.inf, 0.0)):
+        count = ctl.refused_odometry
+        plant.publish_odom(bad)
+        assert spin_until(executor, lambda: ctl.refused_odometry == count + 1)
+    plant.publish_odom((0.0, 0.0, 0.0), zeta=(math.nan, 0.0, 0.0))
+    assert spin_until(executor, lambda: ctl.refused_odometry == 3)
+    spin_for(executor, 0.1)
+    assert all(math.isfinite(c.linear.x) and math.isfinite(c.angular.z) for c in plant.cmd)
+
+
+def test_stop_and_start_services(make_node, probe, executor):
+    """autostart false waits for ~/start; ~/stop sends one zero command and holds."""
+    ctl = make_node(ControllerNode, dt=0.02, autostart=False)
+    plant = Plant(probe)
+    for _ in range(20):
+        plant.publish_odom((0.0, 0.0, 0.0))
+        spin_for(executor, 0.02)
+    assert not plant.cmd and not ctl.active
+    assert call(probe, executor, '/controller/start').success
+    feed_until(executor, plant, lambda: len(plant.cmd) > 3)
+    assert call(probe, executor, '/controller/stop').success
+    spin_for(executor, 0.1)
+    count = len(plant.cmd)
+    assert plant.cmd[-1].linear.x == 0.0 and plant.cmd[-1].angular.z == 0.0
+    for _ in range(10):
+        plant.publish_odom((0.0, 0.0, 0.0))
+        spin_for(executor, 0.02)
+    assert len(plant.cmd) == count
+
+
+def test_end_of_trajectory_publishes_zero_and_summary(make_node, probe, executor):
+    """At the end: one zero Twist, a summary, then nothing more."""
+    ctl = make_node(ControllerNode, trajectory='line', size=0.1, period=0.3, dt=0.02)
+    plant = Plant(probe)
+    feed_until(executor, plant, lambda: ctl.finished)
+    assert plant.cmd and spin_until(executor, lambda: plant.cmd[-1].linear.x == 0.0)
+    summary = ctl.summaries[-1]
+    assert summary['samples'] > 5 and summary['max'] > 0.05  # the plant never moved
+    count = len(plant.cmd)
+    for _ in range(10):
+        plant.publish_odom((0.0, 0.0, 0.0))
+        spin_for(executor, 0.02)
+    assert len(plant.cmd) == count
+
+
+def test_stamped_commands(make_node, probe, executor):
+    """cmd_vel_stamped: TwistStamped in the base frame, stamped by the node clock."""
+    make_node(ControllerNode, dt=0.02, cmd_vel_stamped=True)
+    plant = Plant(probe, stamped=True)
+    feed_until(executor, plant, lambda: len(plant.cmd) > 2)
+    assert plant.cmd[-1].header.frame_id == 'base_link'
+    assert plant.cmd[-1].header.stamp.sec > 0
+
+
+def test_path_topic_replaces_the_trajectory(make_node, probe, executor):
+    """A Path with zero stamps is timed by arc length at path_speed; bad paths are refused."""
+    ctl = make_node(ControllerNode, dt=0.02, path_speed=0.5)
+    plant = Plant(probe)
+    feed_until(executor, plant, lambda: len(plant.cmd) > 0)
+    eta = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, math.pi / 2]])
+    stamp = probe.get_clock().now().to_msg()
+    short = make_path(eta[:1], stamp, 'odom')
+    plant.path.publish(short)
+    assert spin_until(executor, lambda: ctl.refused_paths == 1)
+    plant.path.publish(make_path(eta, stamp, 'map'))
+    assert spin_until(executor, lambda: ctl.refused_paths == 2)
+    good = make_path(eta, stamp, 'odom')
+    for pose in good.poses:
+        pose.header.stamp = Time().to_msg()
+    plant.path.publish(good)
+    assert spin_until(executor, lambda: ctl.trajectory.duration == pytest.approx(4.0))
+
+
+def test_path_stamps_give_the_timing(make_node, probe, executor):
+    """Increasing pose stamps time the path (relative to the first)."""
+    ctl = make_node(ControllerNode, dt=0.02)
+    plant = Plant(probe)
+    msg = Path()
+    msg.header.frame_id = 'odom'
+    for k, x in enumerate((0.0, 0.5, 2.0)):
+        pose = PoseStamped()
+        pose.header.frame_id = 'odom'
+        pose.header.stamp = Time(seconds=100 + 3 * k).to_msg()
+        pose.pose.position.x = x
+        pose.pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    assert spin_until(executor, lambda: plant.path.get_subscription_count() > 0)
+    plant.path.publish(msg)
+    assert spin_until(executor, lambda: ctl.trajectory.duration == pytest.approx(6.0))
+    _, rate = ctl.trajectory.sample(4.0)
+    assert rate[0] == pytest.approx(0.5)
+
+
+def test_trajectory_file(make_node, probe, executor, tmp_path):
+    """A t,x,y,psi file becomes the trajectory."""
+    path = tmp_path / 'traj.csv'
+    path.write_text('t,x,y,psi\n0,0,0,0\n2,1,0,0\n4,1,1,1.5707963\n')
+    ctl = make_node(ControllerNode, trajectory_file=str(path))
+    assert ctl.trajectory.duration == 4.0
+    eta, eta_dot = ctl.trajectory.sample(1.0)
+    np.testing.assert_allclose(eta, (0.5, 0.0, 0.0))
+    np.testing.assert_allclose(world_to_body(0.0, eta_dot), (0.5, 0.0, 0.0))
+
+
+@pytest.mark.parametrize('text, problem', [
+    ('t,x,psi\n0,0,0\n1,1,0\n', ':1: missing column y'),
+    ('t,x,y,psi\n0,0,0,0\n1,one,0,0\n', ':3: x is not a number'),
+    ('t,x,y,psi\n0,0,0,0\n0,1,0,0\n', ':3: t is not strictly increasing'),
+    ('t,x,y,psi\n0,0,0,0\n', 'need at least 2 rows'),
+])
+def test_malformed_trajectory_file_fails_start_up(context, tmp_path, text, problem):
+    """A malformed file stops start-up with one line naming the file, the line, the problem."""
+    path = tmp_path / 'bad.csv'
+    path.write_text(text)
+    with pytest.raises(ParameterError) as error:
+        ControllerNode(context=context,
+                       parameter_overrides=[Parameter('trajectory_file', value=str(path))])
+    message = str(error.value)
+    assert message.startswith(f"parameter 'trajectory_file': {path}") and problem in message
+    assert '\n' not in message
+
+
+@pytest.mark.parametrize('name, value, reason', [
+    ('gains', [1.0, -1.0, 1.0], 'must be >= 0'),
+    ('gains', [1.0, 1.0], 'must have 3 values'),
+    ('trajectory', 'spiral', 'must be one of line, circle, figure8, square'),
+    ('heading', 'north', 'must be one of tangent, fixed, spin'),
+    ('size', 0.0, 'out of range'),
+    ('lookahead', float('nan'), 'out of range'),
+    ('center', [0.0, float('inf')], 'must be finite'),
+    ('trajectory_file', '/nonexistent.csv', '/nonexistent.csv: cannot read'),
+])
+def test_bad_parameters_refused(make_node, context, name, value, reason):
+    """Refused at start-up (ParameterError) and at run time (value kept)."""
+    with pytest.raises(ParameterError, match=f"parameter '{name}'") as error:
+        ControllerNode(context=context, parameter_overrides=[Parameter(name, value=value)])
+    assert reason in str(error.value)
+    ctl = make_node(ControllerNode)
+    old = ctl.get_parameter(name).value
+    result = ctl.set_parameters([Parameter(name, value=value)])[0]
+    assert not result.successful and reason in result.reason
+    assert ctl.get_parameter(name).value == old
+
+
+def test_trajectory_parameters_change_at_run_time(make_node):
+    """A new shape or size applies at once and restarts the trajectory time."""
+    ctl = make_node(ControllerNode)
+    result = ctl.set_parameters([Parameter('trajectory', value='circle'),
+                                 Parameter('size', value=3.0)])
+    assert all(r.successful for r in result)
+    eta, _ = ctl.trajectory.sample(0.0)
+    np.testing.assert_allclose(eta, (0.0, -3.0, 0.0), atol=1e-12)
