@@ -44,7 +44,7 @@ test: build
 
 demo: build
 	$(INSTALLED) ROS_DOMAIN_ID=$(RUN_DOMAIN) \
-	  install/mobile_robot_kinematics/lib/mobile_robot_kinematics/demo --output demo_output
+	  install/mobile_robot_kinematics/lib/mobile_robot_kinematics/demo --output demo_output $(DEMO_ARGS)
 
 lecture: build
 	$(INSTALLED) install/mobile_robot_kinematics/lib/mobile_robot_kinematics/simulate \

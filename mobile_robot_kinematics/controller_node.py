@@ -186,6 +186,11 @@ class ControllerNode(Node):
         self._timer = self.create_timer(self.config.dt, self._on_timer)
         self._publish_desired_path()
 
+    @property
+    def start_time(self):
+        """Return the clock time (ns) at which the trajectory started, or None before."""
+        return self._t0
+
     # Set-up -----------------------------------------------------------------------------------
 
     def _warn_configuration(self):
@@ -275,13 +280,17 @@ class ControllerNode(Node):
                 f'{self.refused_odometry})', throttle_duration_sec=1.0)
             return
         stamp = Time.from_msg(msg.header.stamp).nanoseconds
+        if self._odom is not None and stamp < self._odom[2]:
+            return  # older than what we have
         self._odom = (eta, zeta, stamp)
         self._odom_rx = self.get_clock().now().nanoseconds
         if not self.active or self.finished:
             return
         if self._t0 is None:
-            self._t0 = stamp
+            return  # the timer starts the trajectory
         tau = (stamp - self._t0) * 1e-9
+        if tau < 0.0:
+            return  # measured before the start
         if self.config.loop and self.trajectory.duration > 0.0:
             lap = int(tau // self.trajectory.duration)
             if lap > self._lap:
@@ -315,7 +324,16 @@ class ControllerNode(Node):
             self.get_logger().info('odometry is back: tracking resumed')
         eta, zeta, stamp = self._odom
         if self._t0 is None:
-            return
+            # Start now, at a tick with odometry, rather than at the stamp of the first
+            # odometry: a backlog queued during start-up would put that stamp in the past.
+            # And only once someone listens: commands sent before discovery matched would
+            # be lost while the reference runs away.
+            if self._cmd_pub.get_subscription_count() == 0:
+                self.get_logger().info('waiting for a cmd_vel subscriber to start',
+                                       once=True)
+                return
+            self._t0 = now
+            self.get_logger().info('trajectory started')
         if not cfg.loop and (stamp - self._t0) * 1e-9 >= self.trajectory.duration:
             self._finish()
             return

@@ -60,8 +60,12 @@ def robot_outline(eta, length, width):
     return half @ np.array([[c, s], [-s, c]]) + np.array([x, y])
 
 
-def animate_run(result, path, max_frames=120, fps=10, progress=None):
-    """Write a GIF of the robot (an oriented rectangle, nose marked) moving with its trail."""
+def animate_run(result, path, max_frames=120, fps=10, progress=None, reference=None):
+    """
+    Write a GIF of the robot (an oriented rectangle, nose marked) moving with its trail.
+
+    ``reference`` (M, 2), when given, is drawn dashed as the desired path.
+    """
     _ensure_dir(path)
     t, eta = result.t, result.eta
     frames = np.unique(np.linspace(0, len(t) - 1, min(max_frames, len(t))).astype(int))
@@ -76,6 +80,9 @@ def animate_run(result, path, max_frames=120, fps=10, progress=None):
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
     ax.plot(eta[:, 0], eta[:, 1], color='0.85', lw=1)
+    if reference is not None:
+        ax.plot(reference[:, 0], reference[:, 1], 'k--', lw=1, label='desired')
+        ax.legend(loc='upper right')
     trail, = ax.plot([], [], 'C0', lw=2)
     body = Polygon(robot_outline(eta[0], length, width), closed=True, fc='C1', ec='k', alpha=0.8)
     ax.add_patch(body)

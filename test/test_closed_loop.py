@@ -38,10 +38,10 @@ def errors_over_time(ctl, odom, trajectory):
     tau, error = [], []
     for msg in odom:
         stamp = Time.from_msg(msg.header.stamp).nanoseconds
-        if ctl._t0 is None or stamp < ctl._t0:
+        if ctl.start_time is None or stamp < ctl.start_time:
             continue
         eta, _ = odometry_to_state(msg)
-        t = (stamp - ctl._t0) * 1e-9
+        t = (stamp - ctl.start_time) * 1e-9
         eta_d, _ = trajectory.sample(t)
         tau.append(t)
         error.append(math.hypot(eta[0] - eta_d[0], eta[1] - eta_d[1]))
@@ -85,7 +85,7 @@ def test_zero_gains_keep_the_start_error(make_node, probe, executor):
 
 
 def test_differential_drive_lookahead_law(make_node, probe, executor):
-    """holonomic false on both: the lookahead law tracks the figure8 under 1 cm RMS, v = 0."""
+    """A differential drive on both: the lookahead law tracks the figure8 < 1 cm RMS, v = 0."""
     sim, ctl, odom = close_loop(make_node, probe, executor, holonomic=False)
     assert ctl.finished
     assert ctl.summaries[-1]['rms'] < 0.01

@@ -67,15 +67,15 @@ def feed_until(executor, plant, predicate, eta=(0.0, 0.0, 0.0), timeout=5.0):
 
 def test_feedforward_on_the_reference(make_node, probe, executor):
     """A plant exactly on the reference gets zeta = J^-1(psi) eta_dot_d (the lecture's IK)."""
-    make_node(ControllerNode, trajectory='circle', size=2.0, period=10.0, dt=0.02)
+    ctl = make_node(ControllerNode, trajectory='circle', size=2.0, period=10.0, dt=0.02)
     plant = Plant(probe)
     traj = AnalyticTrajectory('circle', 2.0, 10.0)
     speed, rate = 2.0 * 2 * math.pi / 10.0, 2 * math.pi / 10.0
-    assert spin_until(executor, lambda: plant.odom.get_subscription_count() > 0)
-    first = probe.get_clock().now().nanoseconds
-    for k in range(60):
-        now = first if k == 0 else probe.get_clock().now().nanoseconds
-        eta, _ = traj.sample((now - first) * 1e-9)
+    eta0, _ = traj.sample(0.0)
+    feed_until(executor, plant, lambda: ctl.start_time is not None, eta=tuple(eta0))
+    for _ in range(60):
+        now = probe.get_clock().now().nanoseconds
+        eta, _ = traj.sample((now - ctl.start_time) * 1e-9)
         plant.publish_odom(tuple(eta), (speed, 0.0, rate), stamp_ns=now)
         spin_for(executor, 0.02)
     # On a circle the body twist is constant: u = speed, v = 0, r = speed / radius.
@@ -137,7 +137,7 @@ def test_non_finite_odometry_ignored(make_node, probe, executor):
 
 
 def test_stop_and_start_services(make_node, probe, executor):
-    """autostart false waits for ~/start; ~/stop sends one zero command and holds."""
+    """With autostart false it waits for ~/start; ~/stop sends one zero command and holds."""
     ctl = make_node(ControllerNode, dt=0.02, autostart=False)
     plant = Plant(probe)
     for _ in range(20):

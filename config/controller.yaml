@@ -1,0 +1,47 @@
+# Defaults of the controller node (the values it declares). Use with:
+#   ros2 run mobile_robot_kinematics controller --ros-args --params-file config/controller.yaml
+/**:
+  ros__parameters:
+    # Control period, in seconds (s): one cmd_vel per dt on the node clock.
+    dt: 0.1
+    # Built-in trajectory: line, circle, figure8, square.
+    trajectory: 'figure8'
+    # CSV file with header t,x,y,psi (t in s, strictly increasing); '' = the built-in one.
+    trajectory_file: ''
+    # Size of the built-in trajectory in metres (m): line length, circle radius, figure8 half-
+    # width, square side.
+    size: 1.0
+    # Duration of one lap of the built-in trajectory, in seconds (s).
+    period: 20.0
+    # Centre [x, y] of the built-in trajectory in the odom frame (m).
+    center: [0.0, 0.0]
+    # Heading along the trajectory: 'tangent', 'fixed' (heading_angle) or 'spin'.
+    heading: 'tangent'
+    # Heading in rad for 'fixed', and the start heading for 'spin'.
+    heading_angle: 0.0
+    # Yaw rate in rad/s for heading 'spin'.
+    spin_rate: 0.0
+    # Feedback gains K = diag(kx, ky, kpsi) in 1/s; [0, 0, 0] = pure inverse kinematics.
+    gains: [1.0, 1.0, 1.0]
+    # true: command (u, v, r); false: no lateral command, track a lookahead point.
+    holonomic: true
+    # Distance in metres (m) of the tracked point ahead of the axle when holonomic is false.
+    lookahead: 0.1
+    # Limit on |(u, v)| in m/s, scaling (u, v) so its direction is kept; 0 = no limit.
+    max_linear_speed: 0.0
+    # Limit on |r| in rad/s; 0 = no limit.
+    max_angular_speed: 0.0
+    # Publish geometry_msgs/TwistStamped on cmd_vel, not Twist.
+    cmd_vel_stamped: false
+    # Frame of the trajectory, of odometry and of ~/path poses.
+    odom_frame_id: 'odom'
+    # Robot body frame: of ~/tracking_error and TwistStamped.
+    base_frame_id: 'base_link'
+    # Speed in m/s that times a ~/path whose stamps are all zero.
+    path_speed: 0.2
+    # Repeat the trajectory; false: stop at its end and log a summary.
+    loop: false
+    # Start at the first odometry; false: wait for ~/start.
+    autostart: true
+    # Send zero commands when no odometry came for this long, in seconds (s).
+    odom_timeout: 0.5

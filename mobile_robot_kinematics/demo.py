@@ -1,0 +1,233 @@
+"""
+The demo: the lecture's simulation, then the closed loop as two real ROS 2 processes.
+
+1. The lecture's run (simulate): x(t), y(t), psi(t) plots and the robot's animation.
+2. The installed ``simulator`` and ``controller`` executables, started as two ``ros2 run``
+   terminals would start them, track a figure8 over DDS on localhost while a recorder in this
+   process subscribes to ``odom`` and ``controller/reference``. After one lap it prints the
+   tracking summary and writes a plot (and, with --gif, an animation), then stops both.
+"""
+
+import argparse
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from mobile_robot_kinematics.conversions import odometry_to_state
+from mobile_robot_kinematics.simulation import simulate
+from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+import numpy as np
+
+PACKAGE = 'mobile_robot_kinematics'
+
+
+def executable_path(name):
+    """Find an installed executable the way ``ros2 run`` does: through the ament index."""
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        marker = os.path.join(prefix, 'share', 'ament_index', 'resource_index', 'packages',
+                              PACKAGE)
+        if prefix and os.path.exists(marker):
+            path = os.path.join(prefix, 'lib', PACKAGE, name)
+            if os.access(path, os.X_OK):
+                return path
+    raise FileNotFoundError(f'{name} of {PACKAGE} is not in the ament index '
+                            '(AMENT_PREFIX_PATH): build and source install/setup.bash first')
+
+
+def lecture(output):
+    """Run the lecture's simulation and write its CSV, plot and animation."""
+    from mobile_robot_kinematics.plotting import animate_run, plot_run
+    from mobile_robot_kinematics.simulate_cli import write_csv
+    result = simulate((0.1, 0.05, 0.0), (0.0, 0.0, math.pi / 4), 0.1, 10.0)
+    paths = [os.path.join(output, name) for name in
+             ('lecture.csv', 'lecture.png', 'lecture.gif')]
+    write_csv(result, paths[0])
+    plot_run(result, paths[1], title="The lecture's run")
+    animate_run(result, paths[2])
+    x, y, psi = result.eta[-1]
+    print(f"lecture's run (Euler, dt = 0.1 s, 10 s): x = {x:.8f} m, y = {y:.8f} m, "
+          f'psi = {psi:.6f} rad')
+    for path in paths:
+        print(f'  wrote {path}')
+
+
+class Recorder:
+    """A node in this process recording odometry and the controller's reference."""
+
+    def __init__(self, context):
+        """Create the subscriptions on a private context."""
+        import rclpy
+        from nav_msgs.msg import Odometry
+        self.node = rclpy.create_node('demo_recorder', context=context)
+        self.odom, self.reference = [], []
+        self.node.create_subscription(Odometry, 'odom', self._on_odom, 50)
+        self.node.create_subscription(Odometry, 'controller/reference', self._on_reference, 50)
+
+    @staticmethod
+    def _sample(msg):
+        eta, zeta = odometry_to_state(msg)
+        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        return (stamp, *eta, *zeta)
+
+    def _on_odom(self, msg):
+        self.odom.append(self._sample(msg))
+
+    def _on_reference(self, msg):
+        self.reference.append(self._sample(msg))
+
+
+def start_nodes(dt, trajectory, period, holonomic, logs):
+    """Start the simulator and the controller as two processes; return them."""
+    start = [float(c) for c in AnalyticTrajectory(trajectory, 1.0, period).sample(0.0)[0]]
+    common = ['-p', f'dt:={dt!r}', '-p', f'holonomic:={str(holonomic).lower()}']
+    sim_args = common + ['-p', f'initial_pose:=[{start[0]!r}, {start[1]!r}, {start[2]!r}]',
+                         '-p', 'integration_method:=exact']
+    ctl_args = common + ['-p', f'trajectory:={trajectory}', '-p', f'period:={period!r}',
+                         '-p', 'size:=1.0']
+    processes = []
+    for name, args in (('simulator', sim_args), ('controller', ctl_args)):
+        log = open(os.path.join(logs, f'{name}.log'), 'w')
+        processes.append(subprocess.Popen([executable_path(name), '--ros-args', *args],
+                                          stdout=log, stderr=subprocess.STDOUT))
+    return processes
+
+
+def stop_nodes(processes, timeout=10.0):
+    """SIGINT each process, wait, and kill any that does not exit; return the exit codes."""
+    for process in processes:
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+    codes = []
+    for process in processes:
+        try:
+            codes.append(process.wait(timeout=timeout))
+        except subprocess.TimeoutExpired:
+            process.kill()
+            codes.append(process.wait())
+    return codes
+
+
+def tracking_errors(odom, reference):
+    """Return (t, position error) of each odometry sample against the interpolated reference."""
+    odom, reference = np.asarray(odom), np.asarray(reference)
+    inside = (odom[:, 0] >= reference[0, 0]) & (odom[:, 0] <= reference[-1, 0])
+    odom = odom[inside]
+    x_d = np.interp(odom[:, 0], reference[:, 0], reference[:, 1])
+    y_d = np.interp(odom[:, 0], reference[:, 0], reference[:, 2])
+    return odom[:, 0] - reference[0, 0], np.hypot(odom[:, 1] - x_d, odom[:, 2] - y_d), odom
+
+
+def plot_closed_loop(odom, reference, t, error, path):
+    """Write the desired and actual paths and the position error over time."""
+    from mobile_robot_kinematics.plotting import plt
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 5))
+    left.plot(reference[:, 1], reference[:, 2], 'k--', lw=1.5, label='desired')
+    left.plot(odom[:, 1], odom[:, 2], 'C0', lw=1.0, label='actual (odom)')
+    left.plot(odom[0, 1], odom[0, 2], 'go', label='start')
+    left.set_aspect('equal', adjustable='datalim')
+    left.set_xlabel('x [m]')
+    left.set_ylabel('y [m]')
+    left.grid(True)
+    left.legend(loc='best')
+    left.set_title('Desired vs actual path')
+    right.plot(t, 1000.0 * error, 'C3')
+    right.set_xlabel('t [s]')
+    right.set_ylabel('position error [mm]')
+    right.grid(True)
+    right.set_title('Tracking error')
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def closed_loop(output, gif, dt, trajectory, period, holonomic):
+    """Run the two processes for one lap; print the summary, write the figures."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    context = Context()
+    rclpy.init(context=context)
+    recorder = Recorder(context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(recorder.node)
+    processes = start_nodes(dt, trajectory, period, holonomic, output)
+    print(f'closed loop: simulator and controller started as two processes '
+          f'(pids {processes[0].pid}, {processes[1].pid}), {trajectory}, period {period:g} s, '
+          f'dt {dt:g} s, ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}')
+    try:
+        deadline = time.monotonic() + period + 60.0
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+            if any(p.poll() is not None for p in processes):
+                raise RuntimeError('a node exited early: see the logs in ' + output)
+            ref = recorder.reference
+            if ref and recorder.odom and recorder.odom[-1][0] - ref[0][0] >= period + 0.2:
+                break
+        else:
+            raise RuntimeError('no lap completed in time: is DDS discovery blocked?')
+    finally:
+        codes = stop_nodes(processes)
+        executor.shutdown()
+        recorder.node.destroy_node()
+        context.try_shutdown()
+    reference = np.asarray(recorder.reference)
+    reference = reference[reference[:, 0] - reference[0, 0] <= period]
+    t, error, odom = tracking_errors(recorder.odom, reference)
+    print(f'one lap tracked: {t[-1]:.2f} s, {len(t)} odometry samples; position error '
+          f'RMS {1000 * math.sqrt(np.mean(error ** 2)):.2f} mm, max {1000 * error.max():.2f} mm, '
+          f'final {1000 * error[-1]:.2f} mm')
+    with open(os.path.join(output, 'controller.log')) as log:
+        for line in log:
+            if 'position error' in line:
+                print('  controller says:', line.split('] ', 2)[-1].strip())
+    plot = os.path.join(output, 'closed_loop.png')
+    plot_closed_loop(odom, reference, t, error, plot)
+    print(f'  wrote {plot}')
+    if gif:
+        from mobile_robot_kinematics.plotting import animate_run
+        from mobile_robot_kinematics.simulation import SimulationResult
+        run = SimulationResult(t, odom[:, 1:4], odom[:, 4:7], odom[:, 4:7], 'closed loop')
+        path = os.path.join(output, 'closed_loop.gif')
+        animate_run(run, path, reference=reference[:, 1:3])
+        print(f'  wrote {path}')
+    print(f'nodes stopped with exit codes {codes}')
+    return 0 if all(code == 0 for code in codes) else 1
+
+
+def main(argv=None):
+    """Run the demo; exit 0 when everything worked and no process is left behind."""
+    parser = argparse.ArgumentParser(prog='demo', description=__doc__.split('\n\n')[0])
+    parser.add_argument('--output', default='demo_output', help='folder for the figures')
+    parser.add_argument('--gif', action='store_true', help='also animate the closed loop')
+    parser.add_argument('--trajectory', default='figure8',
+                        choices=('line', 'circle', 'figure8', 'square'))
+    parser.add_argument('--period', type=float, default=20.0, help='lap time in seconds')
+    parser.add_argument('--dt', type=float, default=0.02, help='node period in seconds')
+    parser.add_argument('--differential', action='store_true',
+                        help='a differential drive (holonomic: false, lookahead law)')
+    parser.add_argument('--skip-lecture', action='store_true', help='closed loop only')
+    args = parser.parse_args(argv)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    os.makedirs(args.output, exist_ok=True)
+    try:
+        if not args.skip_lecture:
+            lecture(args.output)
+        code = closed_loop(args.output, args.gif, args.dt, args.trajectory, args.period,
+                           not args.differential)
+    except (RuntimeError, FileNotFoundError) as error:
+        print(f'demo: error: {error}', file=sys.stderr)
+        code = 1
+    except KeyboardInterrupt:
+        code = 130
+    except Exception as error:  # noqa: B902  (ExternalShutdownException on Ctrl-C)
+        if type(error).__name__ != 'ExternalShutdownException':
+            raise
+        code = 130
+    sys.exit(code)
+
+
+if __name__ == '__main__':
+    main()

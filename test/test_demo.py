@@ -1,0 +1,28 @@
+"""The demo, as `make demo` runs it: two node processes, one lap, a summary, no leftovers."""
+
+import os
+import subprocess
+
+from conftest import installed, REPO
+from PIL import Image
+
+
+def test_demo_closed_loop_one_short_lap(tmp_path):
+    """A 6 s circle lap: exit 0, a summary under 1 cm RMS, the plot, both nodes exit 0."""
+    out = tmp_path / 'demo'
+    command = (f'source install/setup.bash && exec {installed("demo")} --skip-lecture '
+               f'--trajectory circle --period 6 --output {out}')
+    done = subprocess.run(['bash', '-c', command], cwd=REPO, capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert 'nodes stopped with exit codes [0, 0]' in done.stdout
+    summary = next(line for line in done.stdout.splitlines() if line.startswith('one lap'))
+    rms_mm = float(summary.split('RMS ')[1].split(' mm')[0])
+    assert rms_mm < 10.0, summary
+    with Image.open(out / 'closed_loop.png') as image:
+        assert image.format == 'PNG'
+    pids = [line.split('pids ')[1].split(')')[0].split(', ')
+            for line in done.stdout.splitlines() if 'pids ' in line][0]
+    for pid in pids:
+        assert not os.path.exists(f'/proc/{pid}') or open(f'/proc/{pid}/stat').read().split()[2] \
+            == 'Z', f'process {pid} left behind'
