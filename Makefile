@@ -53,3 +53,6 @@ lecture: build
 
 clean:
 	rm -rf build install log demo_output
+
+bench: build
+	$(INSTALLED) ROS_DOMAIN_ID=$(RUN_DOMAIN) $(BIN)python3 bench/run_all.py $(BENCH_ARGS)

@@ -53,6 +53,11 @@ def run(node_class, executable, args=None):
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # A signal can shut the context down while the executor is taking a message; rclpy
+        # then raises from inside take_message. After a shutdown that is a clean exit.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

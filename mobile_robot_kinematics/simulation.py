@@ -59,21 +59,35 @@ def simulate(zeta, eta0=(0.0, 0.0, 0.0), dt=0.1, t_final=10.0, method='euler'):
     if callable(zeta):
         return _simulate_feedback(zeta, eta0, t, dt, method, step)
     zeta = np.asarray(zeta, dtype=float)
-    if zeta.shape == (3,):
-        zeta = np.broadcast_to(zeta, (n, 3))
-    if zeta.shape != (n, 3):
+    constant = zeta.shape == (3,)
+    if not constant and zeta.shape != (n, 3):
         raise ValueError(f'zeta must be (u, v, r) or an array of shape ({n}, 3) '
                          f'(got shape {zeta.shape})')
     if not np.all(np.isfinite(zeta)):
         raise ValueError('zeta must be finite')
+    u, v, r = (zeta if constant else zeta.T)
     eta = np.empty((n, 3))
+    running = np.empty(n)
     # psi depends on r alone, so it is a running sum; then x and y are running sums too.
-    eta[:, 2] = np.cumsum(np.concatenate(([eta0[2]], dt * zeta[:-1, 2])))
-    deta = increments(method, eta[:-1, 2], zeta[:-1], dt)
+    running[0] = eta0[2]
+    running[1:] = dt * (r if constant else r[:-1])
+    np.cumsum(running, out=eta[:, 2])
+    c, s = np.cos(eta[:, 2]), np.sin(eta[:, 2])
+    eta_dot = np.empty((n, 3))
+    eta_dot[:, 0] = c * u - s * v
+    eta_dot[:, 1] = s * u + c * v
+    eta_dot[:, 2] = r
+    if method == 'euler':
+        deta = dt * eta_dot[:-1, :2]
+    else:
+        rows = np.broadcast_to(zeta, (n, 3)) if constant else zeta
+        deta = increments(method, eta[:-1, 2], rows[:-1], dt)
     for k in range(2):
-        eta[:, k] = np.cumsum(np.concatenate(([eta0[k]], deta[:, k])))
-    zeta = np.array(zeta)
-    return SimulationResult(t, eta, zeta, body_to_world(eta[:, 2], zeta), method)
+        running[0] = eta0[k]
+        running[1:] = deta[:, k]
+        np.cumsum(running, out=eta[:, k])
+    zeta = np.tile(zeta, (n, 1)) if constant else np.array(zeta)
+    return SimulationResult(t, eta, zeta, eta_dot, method)
 
 
 def _simulate_feedback(policy, eta0, t, dt, method, step):

@@ -180,7 +180,10 @@ class SimulatorNode(Node):
 
     def step(self, dt):
         """Advance the model by dt seconds with the held command and publish odometry."""
-        self._integrate(float(dt))
+        dt = float(dt)
+        if not (math.isfinite(dt) and dt >= 0.0):
+            raise ValueError(f'step: dt must be a finite number >= 0 (got {dt})')
+        self._integrate(dt)
         if self._t_state is not None:
             self._t_state += int(round(dt * 1e9))
         self._publish()
@@ -197,7 +200,15 @@ class SimulatorNode(Node):
         eta, zeta, step = self._eta, self._zeta, self._step
         for _ in range(n):
             eta = step(eta, zeta, h)
-        self._eta = (eta[0], eta[1], wrap_angle_scalar(eta[2]))
+            eta = (eta[0], eta[1], wrap_angle_scalar(eta[2]))
+        if not conversions.is_finite(eta):
+            self.refused_commands += 1
+            self.get_logger().error(
+                f'the command {zeta} would move the pose out of floating-point range: '
+                'stopping, pose kept')
+            self._zeta = ZERO
+            return
+        self._eta = eta
 
     def _advance_to(self, t_ns):
         """Bring the state to the clock time t_ns (see the module docstring)."""

@@ -61,9 +61,13 @@ def context():
 
 @pytest.fixture
 def executor(context):
-    """Return a SingleThreadedExecutor on the private context; its nodes are destroyed after."""
-    from rclpy.executors import SingleThreadedExecutor
-    ex = SingleThreadedExecutor(context=context)
+    """
+    Return an executor on the private context; its nodes are destroyed after.
+
+    SingleThreadedExecutor, or rclpy's EventsExecutor with MRK_TEST_EXECUTOR=events.
+    """
+    from mobile_robot_kinematics.node_main import make_executor
+    ex = make_executor(os.environ.get('MRK_TEST_EXECUTOR', 'single_threaded'), context=context)
     yield ex
     for node in list(ex.get_nodes()):
         ex.remove_node(node)

@@ -399,3 +399,29 @@ def test_namespaced_simulators_do_not_cross_talk(make_node, probe, executor):
     assert io_a.odom[-1].pose.pose.position.x == pytest.approx(1.0, abs=1e-12)
     assert io_b.odom[-1].twist.twist.angular.z == 0.5
     assert all(m.pose.pose.position.x == 0.0 for m in io_b.odom)
+
+
+@pytest.mark.parametrize('max_catchup, skipped', [(1.0, True), (3.0, False)])
+def test_stalled_executor(make_node, probe, executor, max_catchup, skipped):
+    """The node's thread blocked 2 s: skipped beyond max_catchup, else caught up in steps."""
+    sim = make_node(SimulatorNode, dt=0.02, cmd_timeout=0.0, max_catchup=max_catchup,
+                    integration_method='exact')
+    io = Probe(probe)
+    send_until(executor, io, sim, twist(0.5, 0.0, 0.3), (0.5, 0.0, 0.3))
+    spin_for(executor, 0.2)
+    time.sleep(2.0)  # a stalled executor: nothing runs
+
+    def stall_pair():
+        stamps = [Time.from_msg(m.header.stamp).nanoseconds for m in io.odom]
+        return next(((io.odom[k - 1], io.odom[k], stamps[k] - stamps[k - 1])
+                     for k in range(1, len(stamps)) if stamps[k] - stamps[k - 1] > 1.5e9), None)
+    assert spin_until(executor, lambda: stall_pair() is not None)
+    before, after, gap = stall_pair()
+    moved = math.hypot(after.pose.pose.position.x - before.pose.pose.position.x,
+                       after.pose.pose.position.y - before.pose.pose.position.y)
+    if skipped:
+        assert moved == 0.0
+    else:
+        # 2 s of a 0.5 m/s, 0.3 rad/s arc: chord 2 (u / r) sin(r T / 2), all steps finite.
+        chord = 2 * (0.5 / 0.3) * math.sin(0.3 * gap * 1e-9 / 2)
+        assert moved == pytest.approx(chord, rel=1e-6)

@@ -1,0 +1,94 @@
+"""
+Benchmarks 1 and 2: the offline simulation against the lecture's per-step loop, and one step.
+
+Run on its own: ``python bench/bench_core.py`` (after ``source install/setup.bash``).
+"""
+
+import math
+import sys
+import timeit
+import tracemalloc
+
+from common import alternate, table
+from mobile_robot_kinematics.integrators import METHODS, step_function
+from mobile_robot_kinematics.simulation import simulate, time_grid
+import numpy as np
+
+ETA0 = (0.0, 0.0, math.pi / 4)
+DT = 0.01
+
+
+def lecture_loop(zeta, n):
+    """Return the lecture's algorithm literally: eta(:, i+1) = eta(:, i) + dt * J(psi) * zeta."""
+    eta = np.zeros((3, n))
+    eta[:, 0] = ETA0
+    for i in range(n - 1):
+        psi = eta[2, i]
+        jac = np.array([[math.cos(psi), -math.sin(psi), 0.0],
+                        [math.sin(psi), math.cos(psi), 0.0], [0.0, 0.0, 1.0]])
+        eta[:, i + 1] = eta[:, i] + DT * (jac @ zeta[i])
+    return eta.T
+
+
+def simulation_rows(sizes=(1000, 100000, 1000000)):
+    """Time simulate() (constant and array zeta) against the literal loop at each N."""
+    rows = []
+    for n in sizes:
+        t_final = DT * (n - 1)
+        t = time_grid(DT, t_final)
+        array = np.column_stack([0.1 + 0.05 * np.sin(t), 0.05 * np.cos(t), 0.2 * np.sin(0.3 * t)])
+        constant = (0.1, 0.05, 0.2)
+        repeats = 5 if n <= 100000 else 2
+        results = {}
+        for label, zeta, rows_zeta in (('constant', constant, np.broadcast_to(constant, (n, 3))),
+                                       ('array', array, array)):
+            def vectorized(zeta=zeta):
+                results['fast'] = simulate(zeta, ETA0, DT, t_final).eta
+
+            def looped(rows_zeta=rows_zeta):
+                results['slow'] = lecture_loop(rows_zeta, n)
+            fast, slow = alternate(vectorized, looped, repeats)
+            diff = float(np.abs(results['fast'] - results['slow']).max())
+            tracemalloc.start()
+            simulate(zeta, ETA0, DT, t_final)
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+            rows.append([f'{n:.0e}', label, f'{fast * 1e3:.2f}', f'{slow * 1e3:.0f}',
+                         f'**{slow / fast:.0f}x**', f'{n / fast:.2e}', f'{peak / n:.0f}',
+                         f'{diff:.1e}'])
+            print(f'  simulate N={n:.0e} {label}: {fast * 1e3:.2f} ms vs loop '
+                  f'{slow * 1e3:.0f} ms ({slow / fast:.0f}x), max diff {diff:.1e}',
+                  file=sys.stderr)
+    return table(['N', 'zeta', 'simulate [ms]', 'lecture loop [ms]', 'speed-up', 'steps/s',
+                  'peak bytes/step', 'max |diff| [m]'], rows)
+
+
+def step_rows(number=200000):
+    """Microseconds per scalar step for each method, beside the lecture's numpy step."""
+    zeta = (0.3, 0.1, 0.5)
+    jz = np.array(zeta)
+
+    def numpy_step(eta=np.array(ETA0)):
+        psi = eta[2]
+        jac = np.array([[math.cos(psi), -math.sin(psi), 0.0],
+                        [math.sin(psi), math.cos(psi), 0.0], [0.0, 0.0, 1.0]])
+        return eta + DT * (jac @ jz)
+    rows = []
+    for method in METHODS:
+        step = step_function(method)
+        times, base = [], []
+        for _ in range(5):
+            times.append(timeit.timeit(lambda: step(ETA0, zeta, DT), number=number) / number)
+            base.append(timeit.timeit(numpy_step, number=number // 10) / (number // 10))
+        fast, slow = sorted(times)[2], sorted(base)[2]
+        rows.append([method, f'**{fast * 1e6:.2f}**', f'{slow * 1e6:.2f}', f'{slow / fast:.1f}x'])
+        print(f'  step {method}: {fast * 1e6:.2f} us (numpy J step {slow * 1e6:.2f} us)',
+              file=sys.stderr)
+    return table(['method', 'us / step (scalar path)', 'lecture numpy step [us]', 'ratio'],
+                 rows)
+
+
+if __name__ == '__main__':
+    print(simulation_rows())
+    print()
+    print(step_rows())

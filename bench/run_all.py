@@ -1,0 +1,56 @@
+"""Run every benchmark, print one report and write it to bench/RESULTS.md (``make bench``)."""
+
+import argparse
+import os
+import sys
+import time
+
+import bench_closed_loop
+import bench_core
+import bench_latency
+import bench_nodes
+from common import machine
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def main():
+    """Run the benchmarks in order and write the report."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument('--duration', type=float, default=3.0,
+                        help='seconds per node run (the issue asks 20; 3 keeps make bench short)')
+    parser.add_argument('--output', default=os.path.join(HERE, 'RESULTS.md'))
+    args = parser.parse_args()
+    start = time.monotonic()
+    facts = machine()
+    sections = [
+        ("1. Offline simulation: simulate() vs the lecture's per-step loop (Euler, dt = 0.01)",
+         bench_core.simulation_rows),
+        ('2. One integration step, the scalar path the simulator node calls per tick',
+         bench_core.step_rows),
+        (f'3. Simulator node vs a bare Odometry-publishing node ({args.duration:g} s per run)',
+         lambda: bench_nodes.node_rows(args.duration)),
+        ('4. Command-to-odometry latency', bench_latency.latency_rows),
+        (f'5a. Controller node CPU at dt = 0.01 ({args.duration:g} s)',
+         lambda: bench_nodes.controller_rows(args.duration)),
+        ('5b. Closed-loop tracking of the figure8 (1 m, 20 s)', bench_closed_loop.tracking_rows),
+        (f'6. Scale: N simulators in one process at dt = 0.02 ({args.duration:g} s)',
+         lambda: bench_nodes.scale_rows(args.duration)),
+    ]
+    report = ['# Benchmark results', '',
+              f"Measured {facts['date']} on {facts['cpu']} ({facts['cores']} cores); Python "
+              f"{facts['python']}, numpy {facts['numpy']}, rclpy {facts['rclpy']}. "
+              'Reproduce with `make bench`. Every speed beside its baseline was measured '
+              'alternately in the same run; each time is a median over repeats.', '']
+    for title, run in sections:
+        print(f'{title} ...', file=sys.stderr)
+        report += [f'## {title}', '', run(), '']
+    report.append(f'Total benchmark time: {time.monotonic() - start:.0f} s.')
+    text = '\n'.join(report) + '\n'
+    with open(args.output, 'w') as stream:
+        stream.write(text)
+    print(text)
+
+
+if __name__ == '__main__':
+    main()
