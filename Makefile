@@ -40,7 +40,7 @@ install/.built: $(ENV_STAMP) $(SOURCES)
 build: install/.built
 
 test: build
-	$(INSTALLED) $(BIN)pytest test -p no:cacheprovider
+	$(INSTALLED) $(BIN)pytest test --ignore=test/robustness -p no:cacheprovider
 
 demo: build
 	$(INSTALLED) ROS_DOMAIN_ID=$(RUN_DOMAIN) \
@@ -56,3 +56,6 @@ clean:
 
 bench: build
 	$(INSTALLED) ROS_DOMAIN_ID=$(RUN_DOMAIN) $(BIN)python3 bench/run_all.py $(BENCH_ARGS)
+
+robustness: build
+	$(INSTALLED) $(BIN)pytest test/robustness -p no:cacheprovider -v

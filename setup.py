@@ -25,10 +25,10 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'simulate = mobile_robot_kinematics.simulate_cli:main',
-            'simulator = mobile_robot_kinematics.simulator_node:main',
-            'controller = mobile_robot_kinematics.controller_node:main',
-            'demo = mobile_robot_kinematics.demo:main',
+            'simulate = mobile_robot_kinematics.entry_points:simulate',
+            'simulator = mobile_robot_kinematics.entry_points:simulator',
+            'controller = mobile_robot_kinematics.entry_points:controller',
+            'demo = mobile_robot_kinematics.entry_points:demo',
         ],
     },
 )

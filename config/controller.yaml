@@ -45,3 +45,18 @@
     autostart: true
     # Send zero commands when no odometry came for this long, in seconds (s).
     odom_timeout: 0.5
+    # 'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), and
+    # differential or skid_steer use the lookahead law.
+    drive: 'body'
+    # Wheel radius in metres (m).
+    wheel_radius: 0.05
+    # Distance between left and right wheels in metres (m) (differential, skid_steer).
+    track_width: 0.3
+    # Half the distance between front and rear axles in metres (m) (mecanum, skid_steer).
+    half_length: 0.15
+    # Half the distance between left and right wheels in metres (m) (mecanum).
+    half_width: 0.15
+    # Distance of each omni wheel from the centre in metres (m).
+    base_radius: 0.15
+    # Omni wheel positions in degrees, counter-clockwise from the x axis (3 or more).
+    omni_angles: [0.0, 120.0, 240.0]

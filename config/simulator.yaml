@@ -10,7 +10,8 @@
     integration_method: 'euler'
     # Stop when no command came for this long, in seconds (s); 0 disables the timeout.
     cmd_timeout: 0.5
-    # true: u, v and r are all applied; false: v is ignored (differential drive, unicycle).
+    # With drive 'body': true applies u, v and r; false ignores v (a unicycle). A wheeled drive
+    # decides this itself.
     holonomic: true
     # Limit on |(u, v)| in m/s, scaling (u, v) so its direction is kept; 0 = no limit.
     max_linear_speed: 0.0
@@ -30,3 +31,23 @@
     twist_covariance_diagonal: [1.0e-06, 1.0e-06, 1000000000000.0, 1000000000000.0, 1000000000000.0, 1.0e-06]
     # Longest clock gap, in seconds (s), that is integrated; a longer one is skipped.
     max_catchup: 1.0
+    # 'body': commands are body twists; a wheeled drive also takes wheel_cmd (rad/s) and publishes
+    # joint_states.
+    drive: 'body'
+    # Wheel radius in metres (m).
+    wheel_radius: 0.05
+    # Distance between left and right wheels in metres (m) (differential, skid_steer).
+    track_width: 0.3
+    # Half the distance between front and rear axles in metres (m) (mecanum, skid_steer).
+    half_length: 0.15
+    # Half the distance between left and right wheels in metres (m) (mecanum).
+    half_width: 0.15
+    # Distance of each omni wheel from the centre in metres (m).
+    base_radius: 0.15
+    # Omni wheel positions in degrees, counter-clockwise from the x axis (3 or more).
+    omni_angles: [0.0, 120.0, 240.0]
+    # Limit on every wheel speed in rad/s, scaling all wheels together so the motion keeps its
+    # direction; 0 = no limit.
+    max_wheel_speed: 0.0
+    # Prefix of the wheel joint names in joint_states (e.g. 'robot1_').
+    wheel_joint_prefix: ''

@@ -17,15 +17,17 @@ from mobile_robot_kinematics.control import (
 from mobile_robot_kinematics.kinematics import world_to_body
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.parameters import (
-    choice, frame_id, number, numbers, ParameterTable, Spec)
+    choice, drive_specs, frame_id, number, numbers, ParameterTable, Spec)
 from mobile_robot_kinematics.trajectories import (
     AnalyticTrajectory, HEADINGS, load_trajectory_csv, SampledTrajectory, SHAPES,
     times_by_arc_length)
+from mobile_robot_kinematics.wheels import make_drive
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 ZERO = (0.0, 0.0, 0.0)
@@ -87,7 +89,8 @@ SPECS = (
     Spec('autostart', True, 'Start at the first odometry; false: wait for ~/start.'),
     Spec('odom_timeout', 0.5, 'Send zero commands when no odometry came for this long, in '
          'seconds (s).', number(0.0, 3600.0, low_open=True), 1e-3, 3600.0),
-)
+) + drive_specs("'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), "
+                'and differential or skid_steer use the lookahead law.')
 
 
 @dataclass(frozen=True)
@@ -115,6 +118,24 @@ class ControllerConfig:
     loop: bool
     autostart: bool
     odom_timeout: float
+    drive: str
+    wheel_radius: float
+    track_width: float
+    half_length: float
+    half_width: float
+    base_radius: float
+    omni_angles: tuple
+
+    def make_drive(self):
+        """Return the WheelConfiguration of a wheeled drive, or None for 'body'."""
+        if self.drive == 'body':
+            return None
+        return make_drive(self.drive, self.wheel_radius, self.track_width, self.half_length,
+                          self.half_width, self.base_radius, self.omni_angles)
+
+    def uses_lookahead(self, drive):
+        """Return True when the robot cannot move sideways: track the lookahead point."""
+        return not self.holonomic if drive is None else not drive.holonomic
 
     def make_trajectory(self):
         """Return the trajectory these parameters describe."""
@@ -163,6 +184,7 @@ class ControllerNode(Node):
         self.trajectory = self.config.make_trajectory()
         self.refused_odometry = 0
         self.refused_paths = 0
+        self.refused_commands = 0
         self.stats = TrackingStats()
         self.summaries = []
         self.active = self.config.autostart
@@ -175,6 +197,10 @@ class ControllerNode(Node):
         self._warn_configuration()
         self._cmd_pub = None
         self._make_cmd_publisher()
+        self.drive = self.config.make_drive()
+        self._lookahead = self.config.uses_lookahead(self.drive)
+        self._wheel_pub = self.create_publisher(Float64MultiArray, 'wheel_cmd', 10) \
+            if self.drive is not None else None
         self._reference_pub = self.create_publisher(Odometry, '~/reference', 10)
         self._error_pub = self.create_publisher(Vector3Stamped, '~/tracking_error', 10)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -195,10 +221,11 @@ class ControllerNode(Node):
 
     def _warn_configuration(self):
         cfg = self.config
-        if not cfg.holonomic and cfg.heading != 'tangent' and not cfg.trajectory_file:
+        lookahead = cfg.uses_lookahead(cfg.make_drive())
+        if lookahead and cfg.heading != 'tangent' and not cfg.trajectory_file:
             self.get_logger().warning(
-                f"holonomic is false: heading '{cfg.heading}' cannot be held by a "
-                'differential drive; only the lookahead point is tracked')
+                f"heading '{cfg.heading}' cannot be held by a robot that cannot move "
+                'sideways; only the lookahead point is tracked')
 
     def _make_cmd_publisher(self):
         if self._cmd_pub is not None:
@@ -216,6 +243,10 @@ class ControllerNode(Node):
             self._timer = self.create_timer(self.config.dt, self._on_timer)
         if self.config.cmd_vel_stamped != old.cmd_vel_stamped:
             self._make_cmd_publisher()
+        self.drive = self.config.make_drive()
+        self._lookahead = self.config.uses_lookahead(self.drive)
+        if self.drive is not None and self._wheel_pub is None:
+            self._wheel_pub = self.create_publisher(Float64MultiArray, 'wheel_cmd', 10)
         self._warn_configuration()
 
     def _set_trajectory(self, trajectory):
@@ -245,6 +276,8 @@ class ControllerNode(Node):
             stamp = self.get_clock().now().to_msg()
         self._cmd_pub.publish(conversions.make_command(zeta, cfg.cmd_vel_stamped, stamp,
                                                        cfg.base_frame_id))
+        if self.drive is not None and self._wheel_pub is not None:
+            self._wheel_pub.publish(conversions.make_wheel_command(self.drive.to_wheels(zeta)))
 
     def _tau(self, t_ns):
         """Return the trajectory time of a clock time, lap-wrapped when looping."""
@@ -279,7 +312,10 @@ class ControllerNode(Node):
                 f'ignored odometry with a non-finite value (ignored so far: '
                 f'{self.refused_odometry})', throttle_duration_sec=1.0)
             return
-        stamp = Time.from_msg(msg.header.stamp).nanoseconds
+        stamp = conversions.stamp_to_ns(msg.header.stamp)
+        if stamp is None:
+            self.refused_odometry += 1
+            return
         if self._odom is not None and stamp < self._odom[2]:
             return  # older than what we have
         self._odom = (eta, zeta, stamp)
@@ -328,9 +364,12 @@ class ControllerNode(Node):
             # odometry: a backlog queued during start-up would put that stamp in the past.
             # And only once someone listens: commands sent before discovery matched would
             # be lost while the reference runs away.
-            if self._cmd_pub.get_subscription_count() == 0:
-                self.get_logger().info('waiting for a cmd_vel subscriber to start',
-                                       once=True)
+            listeners = self._cmd_pub.get_subscription_count()
+            if self._wheel_pub is not None:
+                listeners += self._wheel_pub.get_subscription_count()
+            if listeners == 0:
+                self.get_logger().info('waiting for a cmd_vel (or wheel_cmd) subscriber to '
+                                       'start', once=True)
                 return
             self._t0 = now
             self.get_logger().info('trajectory started')
@@ -342,12 +381,20 @@ class ControllerNode(Node):
         eta_d, _ = self.trajectory.sample(self._tau(stamp))
         eta_ff, eta_dot_ff = self.trajectory.sample(self._tau(t_mid))
         psi = eta[2] + zeta[2] * (t_mid - stamp) * 1e-9
-        if cfg.holonomic:
+        if not math.isfinite(psi):
+            psi = eta[2]  # an absurd yaw rate in the odometry: do not extrapolate
+        if not self._lookahead:
             command = tracking_command(eta, eta_d, eta_dot_ff, cfg.gains, psi)
         else:
             command = lookahead_command(eta, eta_d, eta_ff, eta_dot_ff, cfg.gains,
                                         cfg.lookahead, psi)
         command = saturate(command, cfg.max_linear_speed, cfg.max_angular_speed)
+        if not conversions.is_finite(command):
+            self.refused_commands += 1
+            self.get_logger().error(
+                'the tracking error is beyond floating-point range: sending zero',
+                throttle_duration_sec=1.0)
+            command = ZERO
         self._publish_command(command)
         reference_now, reference_rate = self.trajectory.sample(self._tau(now))
         self._reference_pub.publish(conversions.make_odometry(
@@ -375,10 +422,11 @@ class ControllerNode(Node):
                 reason = str(error)
         if reason:
             self.refused_paths += 1
-            self.get_logger().warning(f'refused ~/path: {reason}; the old trajectory stays')
+            self.get_logger().warning(f'refused ~/path: {reason}; the old trajectory stays',
+                                      throttle_duration_sec=1.0)
             return
         self.get_logger().info(f'new path of {len(msg.poses)} poses, '
-                               f'{trajectory.duration:.2f} s')
+                               f'{trajectory.duration:.2f} s', throttle_duration_sec=1.0)
         self._set_trajectory(trajectory)
 
     def _on_start(self, request, response):

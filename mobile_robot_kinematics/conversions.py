@@ -14,6 +14,8 @@ from geometry_msgs.msg import (
     PoseStamped, Quaternion, TransformStamped, Twist, TwistStamped, Vector3, Vector3Stamped)
 from nav_msgs.msg import Odometry, Path
 import numpy as np
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 
 def yaw_to_quaternion(psi):
@@ -106,9 +108,17 @@ def make_transform(eta, stamp, frame_id, child_frame_id):
     return msg
 
 
+def stamp_to_ns(stamp):
+    """Return a builtin_interfaces/Time in nanoseconds, or None for a negative or bad one."""
+    if stamp.sec < 0 or not 0 <= stamp.nanosec < 1_000_000_000:
+        return None
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
 def path_to_arrays(msg):
-    """Return (stamps in seconds (N,), eta (N, 3)) of a nav_msgs/Path."""
-    stamps = np.array([p.header.stamp.sec + 1e-9 * p.header.stamp.nanosec for p in msg.poses])
+    """Return (stamps in seconds (N,), eta (N, 3)) of a nav_msgs/Path; a bad stamp is NaN."""
+    ns = [stamp_to_ns(p.header.stamp) for p in msg.poses]
+    stamps = np.array([math.nan if n is None else 1e-9 * n for n in ns], dtype=float)
     eta = np.array([pose_to_eta(p.pose) for p in msg.poses], dtype=float).reshape(-1, 3)
     return stamps, eta
 
@@ -136,3 +146,18 @@ def make_vector3_stamped(values, stamp, frame_id):
     msg.header.frame_id = frame_id
     msg.vector = Vector3(x=float(values[0]), y=float(values[1]), z=float(values[2]))
     return msg
+
+
+def make_joint_state(names, positions, velocities, stamp):
+    """Return a sensor_msgs/JointState of the wheel joints (angles in rad, speeds in rad/s)."""
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = list(names)
+    msg.position = [float(p) for p in positions]
+    msg.velocity = [float(v) for v in velocities]
+    return msg
+
+
+def make_wheel_command(omega):
+    """Return a std_msgs/Float64MultiArray of wheel speeds in rad/s."""
+    return Float64MultiArray(data=[float(w) for w in omega])

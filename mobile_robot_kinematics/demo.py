@@ -197,6 +197,14 @@ def closed_loop(output, gif, dt, trajectory, period, holonomic):
     return 0 if all(code == 0 for code in codes) else 1
 
 
+class Terminated(Exception):
+    """SIGTERM arrived: unwind, so the node processes are stopped on the way out."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
 def main(argv=None):
     """Run the demo; exit 0 when everything worked and no process is left behind."""
     parser = argparse.ArgumentParser(prog='demo', description=__doc__.split('\n\n')[0])
@@ -212,6 +220,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.makedirs(args.output, exist_ok=True)
+    signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         if not args.skip_lecture:
             lecture(args.output)
@@ -222,10 +231,8 @@ def main(argv=None):
         code = 1
     except KeyboardInterrupt:
         code = 130
-    except Exception as error:  # noqa: B902  (ExternalShutdownException on Ctrl-C)
-        if type(error).__name__ != 'ExternalShutdownException':
-            raise
-        code = 130
+    except Terminated:
+        code = 143
     sys.exit(code)
 
 

@@ -32,10 +32,10 @@ def _executor_choice(argv):
 def run(node_class, executable, args=None):
     """Spin one node of ``node_class`` until shutdown; return the process exit code."""
     argv = sys.argv if args is None else args
-    rclpy.init(args=argv)
     node = None
     code = 0
     try:
+        rclpy.init(args=argv)
         user_args = rclpy.utilities.remove_ros_args(argv)[1:]
         executor_name, extra = _executor_choice(user_args)
         if executor_name not in ('single_threaded', 'events'):
@@ -51,7 +51,9 @@ def run(node_class, executable, args=None):
     except ParameterError as error:
         print(f'{executable}: {error}', file=sys.stderr)
         code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except KeyboardInterrupt:
+        code = 130 if node is None else 0
+    except ExternalShutdownException:
         pass
     except RuntimeError:
         # A signal can shut the context down while the executor is taking a message; rclpy

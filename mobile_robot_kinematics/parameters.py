@@ -12,7 +12,7 @@ import math
 from typing import Callable, Optional
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import ParameterException, ParameterUninitializedException
 
 
 class ParameterError(ValueError):
@@ -98,10 +98,13 @@ class ParameterTable:
         for spec in specs:
             try:
                 node.declare_parameter(spec.name, spec.default, spec.descriptor())
+                value = node.get_parameter(spec.name).value
+            except ParameterUninitializedException:
+                raise ParameterError(f"parameter '{spec.name}': has no value (an empty list "
+                                     f'has no type; expected {_kind(spec.default)})') from None
             except ParameterException as error:
                 raise ParameterError(
                     f"parameter '{spec.name}': {_reason_of(error, spec.name)}") from None
-            value = node.get_parameter(spec.name).value
             reason = spec.reason(value)
             if reason:
                 raise ParameterError(f"parameter '{spec.name}': {reason}")
@@ -139,3 +142,43 @@ def _reason_of(error, name):
     """Return the readable part of an rclpy parameter exception about ``name``."""
     message = str(error.args[0]) if error.args else str(error)
     return message.split('Reason: ', 1)[-1].removesuffix(f': {name}')
+
+
+def _kind(default):
+    """Return a short name of the type of a default value."""
+    if isinstance(default, (list, tuple)):
+        return f'{len(default)} numbers'
+    return {bool: 'true or false', float: 'a number', str: 'a string'}.get(type(default),
+                                                                           type(default).__name__)
+
+
+DRIVE_NAMES = ('body', 'differential', 'skid_steer', 'mecanum', 'omni')
+
+
+def drive_specs(what):
+    """Return the wheel-drive parameters shared by the nodes; ``what`` says what drive does."""
+    return (
+        Spec('drive', 'body', what, choice(DRIVE_NAMES),
+             constraints='one of ' + ', '.join(DRIVE_NAMES)),
+        Spec('wheel_radius', 0.05, 'Wheel radius in metres (m).',
+             number(0.0, 10.0, low_open=True), 1e-4, 10.0),
+        Spec('track_width', 0.3, 'Distance between left and right wheels in metres (m) '
+             '(differential, skid_steer).', number(0.0, 100.0, low_open=True), 1e-4, 100.0),
+        Spec('half_length', 0.15, 'Half the distance between front and rear axles in metres (m) '
+             '(mecanum, skid_steer).', number(0.0, 100.0, low_open=True), 1e-4, 100.0),
+        Spec('half_width', 0.15, 'Half the distance between left and right wheels in metres (m) '
+             '(mecanum).', number(0.0, 100.0, low_open=True), 1e-4, 100.0),
+        Spec('base_radius', 0.15, 'Distance of each omni wheel from the centre in metres (m).',
+             number(0.0, 100.0, low_open=True), 1e-4, 100.0),
+        Spec('omni_angles', [0.0, 120.0, 240.0], 'Omni wheel positions in degrees, '
+             'counter-clockwise from the x axis (3 or more).', _angles,
+             constraints='3 or more finite numbers'),
+    )
+
+
+def _angles(value):
+    if len(value) < 3:
+        return f'must have at least 3 values (got {len(value)})'
+    if not all(math.isfinite(v) for v in value):
+        return f'must be finite numbers (got {list(value)})'
+    return None

@@ -25,11 +25,29 @@ def _heading_marks(ax, eta, count=12, color='C1'):
               color=color, angles='xy', scale_units='xy', scale=12.0 / span, width=0.004)
 
 
-def plot_run(result, path, title='Kinematic simulation'):
-    """Write a PNG with x(t), y(t), psi(t) (as in the lecture) and the path with headings."""
+def plot_run(result, path, title='Kinematic simulation', wheels=None):
+    """
+    Write a PNG with x(t), y(t), psi(t) (as in the lecture) and the path with headings.
+
+    ``wheels`` = (drive, omega (N, n)) adds the wheel speeds over time.
+    """
     _ensure_dir(path)
     t, eta = result.t, result.eta
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7))
+    rows = 3 if wheels is not None else 2
+    fig, grid = plt.subplots(rows, 2, figsize=(10, 3.5 * rows))
+    axes = grid[:2]
+    if wheels is not None:
+        gs = grid[2, 0].get_gridspec()
+        for ax in grid[2]:
+            ax.remove()
+        ax = fig.add_subplot(gs[2, :])
+        drive, omega = wheels
+        for i, name in enumerate(drive.wheel_names):
+            ax.plot(t, omega[:, i], label=name.replace('_joint', ''))
+        ax.set_xlabel('t [s]')
+        ax.set_ylabel('wheel speed [rad/s]')
+        ax.grid(True)
+        ax.legend(loc='best', fontsize='small')
     for ax, k, label in zip(axes.flat[:3], range(3), ('x [m]', 'y [m]', 'psi [rad]')):
         ax.plot(t, eta[:, k], 'C0')
         ax.set_xlabel('t [s]')
@@ -60,11 +78,13 @@ def robot_outline(eta, length, width):
     return half @ np.array([[c, s], [-s, c]]) + np.array([x, y])
 
 
-def animate_run(result, path, max_frames=120, fps=10, progress=None, reference=None):
+def animate_run(result, path, max_frames=120, fps=10, progress=None, reference=None,
+                wheels=None):
     """
     Write a GIF of the robot (an oriented rectangle, nose marked) moving with its trail.
 
-    ``reference`` (M, 2), when given, is drawn dashed as the desired path.
+    ``reference`` (M, 2), when given, is drawn dashed as the desired path; ``wheels`` =
+    (drive, omega) draws the drive's wheels on the body.
     """
     _ensure_dir(path)
     t, eta = result.t, result.eta
@@ -88,6 +108,23 @@ def animate_run(result, path, max_frames=120, fps=10, progress=None, reference=N
     ax.add_patch(body)
     nose, = ax.plot([], [], 'k-', lw=2)
     label = ax.set_title('')
+    tyres = []
+    if wheels is not None:
+        drive = wheels[0]
+        extent = max(np.abs(drive.positions).max(), 1e-9)
+        scale = 0.5 * min(length, width) / extent
+        tyre = (0.35 * length, 0.12 * width)
+        for _ in range(drive.wheel_count):
+            tyres.append(Polygon(np.zeros((4, 2)), closed=True, fc='k'))
+            ax.add_patch(tyres[-1])
+
+    def place_tyres(pose):
+        if not tyres:
+            return
+        x, y, psi = pose
+        c, s = math.cos(psi), math.sin(psi)
+        for patch, (bx, by) in zip(tyres, wheels[0].positions * scale):
+            patch.set_xy(robot_outline((x + c * bx - s * by, y + s * bx + c * by, psi), *tyre))
 
     def draw(k):
         i = frames[k]
@@ -96,6 +133,7 @@ def animate_run(result, path, max_frames=120, fps=10, progress=None, reference=N
         x, y, psi = eta[i]
         nose.set_data([x, x + 0.6 * length * math.cos(psi)], [y, y + 0.6 * length * math.sin(psi)])
         label.set_text(f't = {t[i]:.2f} s')
+        place_tyres(eta[i])
         return trail, body, nose, label
 
     animation = FuncAnimation(fig, draw, frames=len(frames), blit=False)

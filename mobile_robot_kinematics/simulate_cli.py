@@ -14,6 +14,7 @@ import sys
 from mobile_robot_kinematics.integrators import METHODS
 from mobile_robot_kinematics.simulation import simulate, time_grid
 from mobile_robot_kinematics.trajectories import read_csv_columns
+from mobile_robot_kinematics.wheels import DRIVES, make_drive
 import numpy as np
 
 
@@ -52,6 +53,19 @@ def build_parser():
     source.add_argument('--zeta-csv', metavar='FILE',
                         help='body velocity from a CSV with header t,u,v,r; each row holds '
                              'from its t until the next row')
+    source.add_argument('--omega', nargs='+', type=finite_float, metavar='W',
+                        help='constant wheel speeds in rad/s, one per wheel of --drive')
+    source.add_argument('--omega-csv', metavar='FILE',
+                        help='wheel speeds from a CSV with header t,w1,...,wn (rad/s)')
+    parser.add_argument('--drive', choices=DRIVES,
+                        help='a wheeled drive: zeta = W omega, wheel speeds plotted')
+    for flag, default, what in (('--wheel-radius', 0.05, 'wheel radius'),
+                                ('--track-width', 0.3, 'left-right wheel distance'),
+                                ('--half-length', 0.15, 'half the axle distance (mecanum)'),
+                                ('--half-width', 0.15, 'half the wheel track (mecanum)'),
+                                ('--base-radius', 0.15, 'omni wheel distance from centre')):
+        parser.add_argument(flag, type=finite_float, default=default,
+                            help=f'{what} in metres (default: {default})')
     parser.add_argument('--eta0', nargs=3, type=finite_float, metavar=('X', 'Y', 'PSI'),
                         default=[0.0, 0.0, math.pi / 4],
                         help='initial pose x [m], y [m], psi [rad] (default: 0 0 pi/4)')
@@ -81,15 +95,52 @@ def zeta_from_csv(path, t):
     return data[index, 1:]
 
 
-def write_csv(result, path):
-    """Write the samples of a run as t,x,y,psi,u,v,r."""
+def write_csv(result, path, wheels=None):
+    """Write the samples of a run as t,x,y,psi,u,v,r (and w1..wn with a wheeled drive)."""
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
+    columns = [result.t, result.eta, result.zeta]
+    header = ['t', 'x', 'y', 'psi', 'u', 'v', 'r']
+    if wheels is not None:
+        columns.append(wheels[1])
+        header += [f'w{i + 1}' for i in range(wheels[0].wheel_count)]
     with open(path, 'w', newline='') as stream:
         writer = csv.writer(stream)
-        writer.writerow(['t', 'x', 'y', 'psi', 'u', 'v', 'r'])
-        for row in np.column_stack([result.t, result.eta, result.zeta]):
+        writer.writerow(header)
+        for row in np.column_stack(columns):
             writer.writerow([repr(float(value)) for value in row])
+
+
+def wheels_from_args(args, t):
+    """Return (drive or None, omega (N, n) or None) from the wheel flags."""
+    if (args.omega or args.omega_csv) and not args.drive:
+        raise UsageError('argument --omega/--omega-csv: needs --drive')
+    if not args.drive:
+        return None, None
+    for flag in ('wheel_radius', 'track_width', 'half_length', 'half_width', 'base_radius'):
+        if getattr(args, flag) <= 0.0:
+            raise UsageError(f"argument --{flag.replace('_', '-')}: must be > 0 "
+                             f'(got {getattr(args, flag):g})')
+    drive = make_drive(args.drive, args.wheel_radius, args.track_width, args.half_length,
+                       args.half_width, args.base_radius)
+    n = drive.wheel_count
+    if args.omega:
+        if len(args.omega) != n:
+            raise UsageError(f'argument --omega: a {args.drive} drive has {n} wheels '
+                             f'({", ".join(drive.wheel_names)}), got {len(args.omega)} speeds')
+        return drive, np.broadcast_to(np.array(args.omega), (t.size, n))
+    if args.omega_csv:
+        names = ['t'] + [f'w{i + 1}' for i in range(n)]
+        data, lines = read_csv_columns(args.omega_csv, names)
+        if data.shape[0] < 1:
+            raise ValueError(f'{args.omega_csv}: no rows of {",".join(names)}')
+        bad = np.flatnonzero(np.diff(data[:, 0]) <= 0.0)
+        if bad.size:
+            raise ValueError(f'{args.omega_csv}:{lines[bad[0] + 1]}: t is not strictly '
+                             'increasing')
+        index = np.clip(np.searchsorted(data[:, 0], t + 1e-9, side='right') - 1, 0, None)
+        return drive, data[index, 1:]
+    return drive, None
 
 
 def _progress(stream):
@@ -114,16 +165,25 @@ def run(argv=None):
         raise UsageError(f'argument --t-final: must be >= dt = {args.dt:g} '
                          f'(got {args.t_final:g})')
     t = time_grid(args.dt, args.t_final)
-    zeta = zeta_from_csv(args.zeta_csv, t) if args.zeta_csv else args.zeta
+    drive, omega = wheels_from_args(args, t)
+    if omega is not None:
+        zeta = drive.to_body(omega)
+    else:
+        zeta = zeta_from_csv(args.zeta_csv, t) if args.zeta_csv else args.zeta
+        if drive is not None:
+            omega = drive.to_wheels(np.broadcast_to(zeta, (t.size, 3)))
+            zeta = drive.to_body(omega)  # what the drive makes of it (projected)
     result = simulate(zeta, args.eta0, args.dt, args.t_final, args.method)
+    wheels = None if drive is None else (drive, np.broadcast_to(omega, (t.size,
+                                                                        drive.wheel_count)))
     if args.csv:
-        write_csv(result, args.csv)
+        write_csv(result, args.csv, wheels)
     if args.plot:
         from mobile_robot_kinematics.plotting import plot_run
-        plot_run(result, args.plot)
+        plot_run(result, args.plot, wheels=wheels)
     if args.animate:
         from mobile_robot_kinematics.plotting import animate_run
-        animate_run(result, args.animate, progress=_progress(sys.stderr))
+        animate_run(result, args.animate, progress=_progress(sys.stderr), wheels=wheels)
     if not args.quiet:
         x, y, psi = result.eta[-1]
         print(f'simulated {result.t.size - 1} steps of {args.method} (dt = {args.dt:g} s) to '

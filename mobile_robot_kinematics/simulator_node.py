@@ -18,13 +18,16 @@ from mobile_robot_kinematics.integrators import METHODS, step_function
 from mobile_robot_kinematics.kinematics import wrap_angle_scalar
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.parameters import (
-    choice, frame_id, number, numbers, ParameterTable, Spec)
+    choice, drive_specs, frame_id, number, numbers, ParameterTable, Spec)
+from mobile_robot_kinematics.wheels import make_drive, saturate_wheels
 from nav_msgs.msg import Odometry
 from rclpy.clock import JumpThreshold
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.time import Time
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 try:
@@ -47,7 +50,8 @@ SPECS = (
          'Stop when no command came for this long, in seconds (s); 0 disables the timeout.',
          number(0.0, 3600.0), 0.0, 3600.0),
     Spec('holonomic', True,
-         'true: u, v and r are all applied; false: v is ignored (differential drive, unicycle).'),
+         "With drive 'body': true applies u, v and r; false ignores v (a unicycle). A wheeled "
+         'drive decides this itself.'),
     Spec('max_linear_speed', 0.0,
          'Limit on |(u, v)| in m/s, scaling (u, v) so its direction is kept; 0 = no limit.',
          number(0.0, 1e6), 0.0, 1e6),
@@ -70,6 +74,13 @@ SPECS = (
     Spec('max_catchup', 1.0,
          'Longest clock gap, in seconds (s), that is integrated; a longer one is skipped.',
          number(0.0, 3600.0, low_open=True), 1e-6, 3600.0),
+) + drive_specs("'body': commands are body twists; a wheeled drive also takes wheel_cmd "
+                '(rad/s) and publishes joint_states.') + (
+    Spec('max_wheel_speed', 0.0, 'Limit on every wheel speed in rad/s, scaling all wheels '
+         'together so the motion keeps its direction; 0 = no limit.', number(0.0, 1e6),
+         0.0, 1e6),
+    Spec('wheel_joint_prefix', '', 'Prefix of the wheel joint names in joint_states '
+         "(e.g. 'robot1_')."),
 )
 
 
@@ -91,6 +102,22 @@ class SimulatorConfig:
     pose_covariance_diagonal: tuple
     twist_covariance_diagonal: tuple
     max_catchup: float
+    drive: str
+    wheel_radius: float
+    track_width: float
+    half_length: float
+    half_width: float
+    base_radius: float
+    omni_angles: tuple
+    max_wheel_speed: float
+    wheel_joint_prefix: str
+
+    def make_drive(self):
+        """Return the WheelConfiguration of a wheeled drive, or None for 'body'."""
+        if self.drive == 'body':
+            return None
+        return make_drive(self.drive, self.wheel_radius, self.track_width, self.half_length,
+                          self.half_width, self.base_radius, self.omni_angles)
 
 
 class SimulatorNode(Node):
@@ -111,10 +138,13 @@ class SimulatorNode(Node):
         self._t_state = None
         self._timed_out = False
         self._warned_lateral = False
+        self._warned_infeasible = False
+        self._wheel_sub = self._joint_pub = None
         self._apply_config()
         self._odom_pub = self.create_publisher(Odometry, 'odom', QoSProfile(depth=10))
         self._cmd_sub = None
         self._make_cmd_subscription()
+        self._make_wheel_interfaces()
         self.create_subscription(PoseWithCovarianceStamped, 'initialpose', self._on_initial_pose,
                                  QoSProfile(depth=10))
         self.create_service(Trigger, '~/reset', self._on_reset)
@@ -132,6 +162,14 @@ class SimulatorNode(Node):
 
     def _apply_config(self):
         cfg = self.config
+        self.drive = cfg.make_drive()
+        count = self.drive.wheel_count if self.drive else 0
+        if getattr(self, '_wheel_count', None) != count:
+            self._wheel_count = count
+            self.wheel_angles = [0.0] * count
+            self._omega = [0.0] * count
+        if self.drive:
+            self._joint_names = [cfg.wheel_joint_prefix + n for n in self.drive.wheel_names]
         self._step = step_function(cfg.integration_method)
         self._pose_cov = conversions.diagonal_covariance(cfg.pose_covariance_diagonal)
         self._twist_cov = conversions.diagonal_covariance(cfg.twist_covariance_diagonal)
@@ -143,6 +181,18 @@ class SimulatorNode(Node):
         msg_type = TwistStamped if self.config.cmd_vel_stamped else Twist
         self._cmd_sub = self.create_subscription(msg_type, 'cmd_vel', self._on_cmd_vel,
                                                  QoSProfile(depth=10))
+
+    def _make_wheel_interfaces(self):
+        for entity, destroy in ((self._wheel_sub, self.destroy_subscription),
+                                (self._joint_pub, self.destroy_publisher)):
+            if entity is not None:
+                destroy(entity)
+        self._wheel_sub = self._joint_pub = None
+        if self.drive is not None:
+            self._wheel_sub = self.create_subscription(Float64MultiArray, 'wheel_cmd',
+                                                       self._on_wheel_cmd, QoSProfile(depth=10))
+            self._joint_pub = self.create_publisher(JointState, 'joint_states',
+                                                    QoSProfile(depth=10))
 
     def _make_tf_broadcaster(self):
         if not self.config.publish_tf:
@@ -165,6 +215,8 @@ class SimulatorNode(Node):
             self._make_cmd_subscription()
         if self.config.publish_tf != old.publish_tf:
             self._make_tf_broadcaster()
+        if self.config.drive != old.drive:
+            self._make_wheel_interfaces()
 
     # State ------------------------------------------------------------------------------------
 
@@ -177,6 +229,11 @@ class SimulatorNode(Node):
     def zeta(self):
         """Return the body velocity (u, v, r) being applied."""
         return self._zeta
+
+    @property
+    def omega(self):
+        """Return the wheel speeds (rad/s) being applied; empty for drive 'body'."""
+        return tuple(self._omega)
 
     def step(self, dt):
         """Advance the model by dt seconds with the held command and publish odometry."""
@@ -205,10 +262,15 @@ class SimulatorNode(Node):
             self.refused_commands += 1
             self.get_logger().error(
                 f'the command {zeta} would move the pose out of floating-point range: '
-                'stopping, pose kept')
-            self._zeta = ZERO
+                'stopping, pose kept', throttle_duration_sec=1.0)
+            self._stop()
             return
         self._eta = eta
+        self.wheel_angles = [a + w * duration for a, w in zip(self.wheel_angles, self._omega)]
+
+    def _stop(self):
+        self._zeta = ZERO
+        self._omega = [0.0] * self._wheel_count
 
     def _advance_to(self, t_ns):
         """Bring the state to the clock time t_ns (see the module docstring)."""
@@ -237,8 +299,8 @@ class SimulatorNode(Node):
                 if self._zeta != ZERO:
                     self.timeouts += 1
                     self.get_logger().warning(
-                        f'no cmd_vel for {timeout:g} s (cmd_timeout): stopping')
-                self._zeta = ZERO
+                        f'no command for {timeout:g} s (cmd_timeout): stopping')
+                self._stop()
         self._integrate((t_ns - self._t_state) * 1e-9)
         self._t_state = t_ns
 
@@ -267,6 +329,9 @@ class SimulatorNode(Node):
         if self._tf is not None:
             self._tf.sendTransform(conversions.make_transform(
                 self._eta, stamp, cfg.odom_frame_id, cfg.base_frame_id))
+        if self._joint_pub is not None:
+            self._joint_pub.publish(conversions.make_joint_state(
+                self._joint_names, self.wheel_angles, self._omega, stamp))
 
     # Callbacks --------------------------------------------------------------------------------
 
@@ -281,8 +346,13 @@ class SimulatorNode(Node):
     def _on_cmd_vel(self, msg):
         now = self._now_ns()
         if isinstance(msg, TwistStamped):
-            stamp = Time.from_msg(msg.header.stamp).nanoseconds
+            stamp = conversions.stamp_to_ns(msg.header.stamp)
             zeta = conversions.twist_to_zeta(msg.twist)
+            if stamp is None:
+                self.refused_commands += 1
+                self.get_logger().warning('refused cmd_vel with a negative stamp: stopping',
+                                          throttle_duration_sec=1.0)
+                stamp, zeta = 0, ZERO
         else:
             stamp = 0
             zeta = conversions.twist_to_zeta(msg)
@@ -297,14 +367,44 @@ class SimulatorNode(Node):
             t_cmd = min(max(stamp, self._t_state), now)
         self._advance_to(t_cmd)
         cfg = self.config
-        if not cfg.holonomic and zeta[1] != 0.0:
+        if self.drive is None and not cfg.holonomic and zeta[1] != 0.0:
             if not self._warned_lateral:
                 self.get_logger().warning(
                     'holonomic is false: ignoring the lateral velocity linear.y')
                 self._warned_lateral = True
             zeta = (zeta[0], 0.0, zeta[2])
-        self._zeta = saturate(zeta, cfg.max_linear_speed, cfg.max_angular_speed)
+        zeta = saturate(zeta, cfg.max_linear_speed, cfg.max_angular_speed)
+        if self.drive is None:
+            self._zeta = zeta
+        else:
+            if zeta != ZERO and not self.drive.is_feasible(zeta) and not self._warned_infeasible:
+                self.get_logger().warning(
+                    f'a {self.drive.name} drive cannot make {zeta}: projecting onto '
+                    f'{tuple(round(c, 6) for c in self.drive.nearest_feasible(zeta))}')
+                self._warned_infeasible = True
+            self._set_wheels(self.drive.to_wheels(zeta))
         self._cmd_time = t_cmd if t_cmd else None
+        self._timed_out = False
+
+    def _set_wheels(self, omega):
+        omega = saturate_wheels(omega, self.config.max_wheel_speed)
+        self._omega = [float(w) for w in omega]
+        self._zeta = tuple(float(c) for c in self.drive.to_body(omega))
+
+    def _on_wheel_cmd(self, msg):
+        omega = tuple(msg.data)
+        now = self._now_ns()
+        self._advance_to(now)
+        if len(omega) != self._wheel_count or not conversions.is_finite(omega):
+            self.refused_commands += 1
+            self.get_logger().warning(
+                f'refused wheel_cmd {list(omega)[:8]}: need {self._wheel_count} finite wheel '
+                f'speeds ({", ".join(self._joint_names)}): stopping',
+                throttle_duration_sec=1.0)
+            self._stop()
+            return
+        self._set_wheels(omega)
+        self._cmd_time = now or None
         self._timed_out = False
 
     def _on_initial_pose(self, msg):
@@ -314,21 +414,24 @@ class SimulatorNode(Node):
             self.refused_poses += 1
             self.get_logger().warning(
                 f"refused initialpose in frame '{frame}': poses must be in "
-                f"'{self.config.odom_frame_id}'")
+                f"'{self.config.odom_frame_id}'", throttle_duration_sec=1.0)
             return
         if not conversions.is_finite(eta):
             self.refused_poses += 1
-            self.get_logger().warning(f'refused initialpose with a non-finite value {eta}')
+            self.get_logger().warning(f'refused initialpose with a non-finite value {eta}',
+                                      throttle_duration_sec=1.0)
             return
         self._advance_to(self._now_ns())
         self._eta = (eta[0], eta[1], wrap_angle_scalar(eta[2]))
-        self.get_logger().info(f'pose set to x={eta[0]:.3f} y={eta[1]:.3f} psi={eta[2]:.3f}')
+        self.get_logger().info(f'pose set to x={eta[0]:.3g} y={eta[1]:.3g} psi={eta[2]:.3f}',
+                               throttle_duration_sec=1.0)
         self._publish()
 
     def _on_reset(self, request, response):
         now = self._now_ns()
         self._eta = tuple(self.config.initial_pose)
-        self._zeta = ZERO
+        self._stop()
+        self.wheel_angles = [0.0] * self._wheel_count
         self._cmd_time = None
         self._timed_out = False
         self._t_state = now or None

@@ -163,7 +163,11 @@ class SampledTrajectory(Trajectory):
         self.t = t - t[0]
         self.eta = eta.copy()
         self.eta[:, 2] = np.unwrap(eta[:, 2])
-        self.rates = np.diff(self.eta, axis=0) / np.diff(self.t)[:, None]
+        with np.errstate(over='ignore', invalid='ignore'):
+            self.rates = np.diff(self.eta, axis=0) / np.diff(self.t)[:, None]
+        if not np.all(np.isfinite(self.rates)):
+            raise ValueError('the samples are too far apart for their times '
+                             '(the rates overflow)')
         self.duration = float(self.t[-1])
 
     def _sample(self, t):

@@ -7,7 +7,7 @@ import sys
 
 from conftest import INSTALL
 
-CORE = ('kinematics', 'integrators', 'simulation', 'trajectories', 'control')
+CORE = ('kinematics', 'integrators', 'simulation', 'trajectories', 'control', 'wheels')
 
 
 def _modules_after(statements):

@@ -105,3 +105,41 @@ def test_installed_tool_bad_input_has_no_traceback(tmp_path):
                           text=True, timeout=60, env=os.environ.copy())
     assert done.returncode == 2
     assert done.stderr.strip() == "simulate: error: argument --dt: not a number: 'abc'"
+
+
+def test_mecanum_wheel_speeds(tmp_path, capsys):
+    """--drive mecanum --omega: sideways wheel pattern moves the robot left; w columns in CSV."""
+    out, png, gif = tmp_path / 'w.csv', tmp_path / 'w.png', tmp_path / 'w.gif'
+    assert run_tool('--drive', 'mecanum', '--omega', '-6', '6', '6', '-6', '--eta0', '0', '0',
+                    '0', '--t-final', '2', '--csv', str(out), '--plot', str(png),
+                    '--animate', str(gif), '--quiet') == 0
+    header, data = read_csv(out)
+    assert header[-4:] == ['w1', 'w2', 'w3', 'w4']
+    np.testing.assert_allclose(data[-1, 1:4], (0.0, 0.6, 0.0), atol=1e-12)
+    np.testing.assert_allclose(data[:, 4:7], np.broadcast_to((0.0, 0.3, 0.0), (21, 3)),
+                               atol=1e-12)
+    with Image.open(png) as image:
+        assert image.size[1] > 900  # the extra row of wheel speeds
+
+
+def test_differential_projects_a_sideways_zeta(tmp_path):
+    """--drive differential with --zeta: v is projected away; the wheel speeds are written."""
+    out = tmp_path / 'd.csv'
+    assert run_tool('--drive', 'differential', '--zeta', '0.5', '0.3', '0', '--eta0', '0', '0',
+                    '0', '--t-final', '1', '--csv', str(out), '--quiet') == 0
+    _, data = read_csv(out)
+    np.testing.assert_allclose(data[-1, 1:4], (0.5, 0.0, 0.0), atol=1e-12)
+    np.testing.assert_allclose(data[0, 7:], (10.0, 10.0), atol=1e-12)
+
+
+@pytest.mark.parametrize('args, message', [
+    (['--drive', 'mecanum', '--omega', '1', '2'], 'a mecanum drive has 4 wheels'),
+    (['--omega', '1', '2'], '--omega/--omega-csv: needs --drive'),
+    (['--drive', 'omni', '--wheel-radius', '0', '--omega', '1', '1', '1'],
+     'argument --wheel-radius: must be > 0'),
+])
+def test_bad_wheel_input(args, message, capsys):
+    """Wheel flags are checked: one line, exit 2."""
+    assert run_tool(*args) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count('\n') == 1, err

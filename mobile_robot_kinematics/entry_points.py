@@ -1,0 +1,36 @@
+"""
+Console entry points that import their node lazily, so Ctrl-C during start-up exits quietly.
+
+The executables' scripts import this light module; a SIGINT while rclpy and numpy are still
+loading then ends the process with exit code 130 and no traceback.
+"""
+
+import sys
+
+
+def _run(module):
+    try:
+        main = __import__(f'mobile_robot_kinematics.{module}', fromlist=['main']).main
+    except KeyboardInterrupt:
+        sys.exit(130)
+    main()
+
+
+def simulate():
+    """Run the simulate tool."""
+    _run('simulate_cli')
+
+
+def simulator():
+    """Run the simulator node."""
+    _run('simulator_node')
+
+
+def controller():
+    """Run the controller node."""
+    _run('controller_node')
+
+
+def demo():
+    """Run the demo."""
+    _run('demo')
