@@ -17,11 +17,10 @@ from mobile_robot_kinematics.control import (
 from mobile_robot_kinematics.kinematics import world_to_body
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.parameters import (
-    choice, drive_specs, frame_id, number, numbers, ParameterTable, Spec)
+    choice, drive_specs, DriveConfig, frame_id, number, numbers, ParameterTable, Spec)
 from mobile_robot_kinematics.trajectories import (
     AnalyticTrajectory, HEADINGS, load_trajectory_csv, SampledTrajectory, SHAPES,
     times_by_arc_length)
-from mobile_robot_kinematics.wheels import make_drive
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.node import Node
@@ -94,7 +93,7 @@ SPECS = (
 
 
 @dataclass(frozen=True)
-class ControllerConfig:
+class ControllerConfig(DriveConfig):
     """The controller's parameters, checked and frozen."""
 
     dt: float
@@ -118,20 +117,6 @@ class ControllerConfig:
     loop: bool
     autostart: bool
     odom_timeout: float
-    drive: str
-    wheel_radius: float
-    track_width: float
-    half_length: float
-    half_width: float
-    base_radius: float
-    omni_angles: tuple
-
-    def make_drive(self):
-        """Return the WheelConfiguration of a wheeled drive, or None for 'body'."""
-        if self.drive == 'body':
-            return None
-        return make_drive(self.drive, self.wheel_radius, self.track_width, self.half_length,
-                          self.half_width, self.base_radius, self.omni_angles)
 
     def uses_lookahead(self, drive):
         """Return True when the robot cannot move sideways: track the lookahead point."""

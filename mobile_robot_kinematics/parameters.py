@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import math
 from typing import Callable, Optional
 
+from mobile_robot_kinematics.wheels import make_drive
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
 
@@ -182,3 +183,23 @@ def _angles(value):
     if not all(math.isfinite(v) for v in value):
         return f'must be finite numbers (got {list(value)})'
     return None
+
+
+@dataclass(frozen=True)
+class DriveConfig:
+    """The frozen values of ``drive_specs``, shared by the nodes' configs."""
+
+    drive: str
+    wheel_radius: float
+    track_width: float
+    half_length: float
+    half_width: float
+    base_radius: float
+    omni_angles: tuple
+
+    def make_drive(self):
+        """Return the WheelConfiguration of a wheeled drive, or None for 'body'."""
+        if self.drive == 'body':
+            return None
+        return make_drive(self.drive, self.wheel_radius, self.track_width, self.half_length,
+                          self.half_width, self.base_radius, self.omni_angles)

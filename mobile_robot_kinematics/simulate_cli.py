@@ -13,7 +13,7 @@ import sys
 
 from mobile_robot_kinematics.integrators import METHODS
 from mobile_robot_kinematics.simulation import simulate, time_grid
-from mobile_robot_kinematics.trajectories import read_csv_columns
+from mobile_robot_kinematics.trajectories import read_time_series, zero_order_hold
 from mobile_robot_kinematics.wheels import DRIVES, make_drive
 import numpy as np
 
@@ -84,15 +84,7 @@ def build_parser():
 
 def zeta_from_csv(path, t):
     """Return zeta (N, 3) on the grid t from a t,u,v,r CSV (zero-order hold)."""
-    data, lines = read_csv_columns(path, ('t', 'u', 'v', 'r'))
-    if data.shape[0] < 1:
-        raise ValueError(f'{path}: no rows of t,u,v,r')
-    bad = np.flatnonzero(np.diff(data[:, 0]) <= 0.0)
-    if bad.size:
-        raise ValueError(f'{path}:{lines[bad[0] + 1]}: t is not strictly increasing '
-                         f'({data[bad[0] + 1, 0]:g} after {data[bad[0], 0]:g})')
-    index = np.clip(np.searchsorted(data[:, 0], t + 1e-9, side='right') - 1, 0, None)
-    return data[index, 1:]
+    return zero_order_hold(read_time_series(path, ('t', 'u', 'v', 'r')), t)
 
 
 def write_csv(result, path, wheels=None):
@@ -131,15 +123,7 @@ def wheels_from_args(args, t):
         return drive, np.broadcast_to(np.array(args.omega), (t.size, n))
     if args.omega_csv:
         names = ['t'] + [f'w{i + 1}' for i in range(n)]
-        data, lines = read_csv_columns(args.omega_csv, names)
-        if data.shape[0] < 1:
-            raise ValueError(f'{args.omega_csv}: no rows of {",".join(names)}')
-        bad = np.flatnonzero(np.diff(data[:, 0]) <= 0.0)
-        if bad.size:
-            raise ValueError(f'{args.omega_csv}:{lines[bad[0] + 1]}: t is not strictly '
-                             'increasing')
-        index = np.clip(np.searchsorted(data[:, 0], t + 1e-9, side='right') - 1, 0, None)
-        return drive, data[index, 1:]
+        return drive, zero_order_hold(read_time_series(args.omega_csv, names), t)
     return drive, None
 
 

@@ -18,8 +18,8 @@ from mobile_robot_kinematics.integrators import METHODS, step_function
 from mobile_robot_kinematics.kinematics import wrap_angle_scalar
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.parameters import (
-    choice, drive_specs, frame_id, number, numbers, ParameterTable, Spec)
-from mobile_robot_kinematics.wheels import make_drive, saturate_wheels
+    choice, drive_specs, DriveConfig, frame_id, number, numbers, ParameterTable, Spec)
+from mobile_robot_kinematics.wheels import saturate_wheels
 from nav_msgs.msg import Odometry
 from rclpy.clock import JumpThreshold
 from rclpy.duration import Duration
@@ -85,7 +85,7 @@ SPECS = (
 
 
 @dataclass(frozen=True)
-class SimulatorConfig:
+class SimulatorConfig(DriveConfig):
     """The simulator's parameters, checked and frozen."""
 
     dt: float
@@ -102,22 +102,8 @@ class SimulatorConfig:
     pose_covariance_diagonal: tuple
     twist_covariance_diagonal: tuple
     max_catchup: float
-    drive: str
-    wheel_radius: float
-    track_width: float
-    half_length: float
-    half_width: float
-    base_radius: float
-    omni_angles: tuple
     max_wheel_speed: float
     wheel_joint_prefix: str
-
-    def make_drive(self):
-        """Return the WheelConfiguration of a wheeled drive, or None for 'body'."""
-        if self.drive == 'body':
-            return None
-        return make_drive(self.drive, self.wheel_radius, self.track_width, self.half_length,
-                          self.half_width, self.base_radius, self.omni_angles)
 
 
 class SimulatorNode(Node):

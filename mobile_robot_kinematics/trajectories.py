@@ -233,13 +233,26 @@ def read_csv_columns(path, columns):
     return np.array(data, dtype=float).reshape(-1, len(columns)), lines
 
 
-def load_trajectory_csv(path):
-    """Load a ``t,x,y,psi`` CSV into a SampledTrajectory; ValueError names the file and line."""
-    data, lines = read_csv_columns(path, ('t', 'x', 'y', 'psi'))
-    if data.shape[0] < 2:
-        raise ValueError(f'{path}: need at least 2 rows of t,x,y,psi (got {data.shape[0]})')
+def read_time_series(path, columns, min_rows=1):
+    """Read a CSV whose first column is a strictly increasing t; ValueError names the line."""
+    data, lines = read_csv_columns(path, columns)
+    if data.shape[0] < min_rows:
+        raise ValueError(f'{path}: need at least {min_rows} row{"s" * (min_rows > 1)} of '
+                         f'{",".join(columns)} (got {data.shape[0]})')
     bad = np.flatnonzero(np.diff(data[:, 0]) <= 0.0)
     if bad.size:
         raise ValueError(f'{path}:{lines[bad[0] + 1]}: t is not strictly increasing '
                          f'(t = {data[bad[0] + 1, 0]:g} after {data[bad[0], 0]:g})')
+    return data
+
+
+def zero_order_hold(data, t):
+    """Return the rows of ``data`` (t first) held over the grid t: each from its t on."""
+    index = np.clip(np.searchsorted(data[:, 0], t + 1e-9, side='right') - 1, 0, None)
+    return data[index, 1:]
+
+
+def load_trajectory_csv(path):
+    """Load a ``t,x,y,psi`` CSV into a SampledTrajectory; ValueError names the file and line."""
+    data = read_time_series(path, ('t', 'x', 'y', 'psi'), min_rows=2)
     return SampledTrajectory(data[:, 0], data[:, 1:])

@@ -278,3 +278,13 @@ def test_trajectory_parameters_change_at_run_time(make_node):
     assert all(r.successful for r in result)
     eta, _ = ctl.trajectory.sample(0.0)
     np.testing.assert_allclose(eta, (0.0, -3.0, 0.0), atol=1e-12)
+
+
+def test_loop_logs_a_summary_per_lap(make_node, probe, executor):
+    """With loop true the trajectory repeats and each lap gets its own summary."""
+    ctl = make_node(ControllerNode, trajectory='circle', size=0.1, period=0.4, dt=0.02,
+                    loop=True)
+    plant = Plant(probe)
+    feed_until(executor, plant, lambda: len(ctl.summaries) >= 2, timeout=10.0)
+    assert not ctl.finished
+    assert all(s['samples'] > 5 for s in ctl.summaries)
