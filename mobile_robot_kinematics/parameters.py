@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import math
 from typing import Callable, Optional
 
-from mobile_robot_kinematics.wheels import make_drive
+from mobile_robot_kinematics.wheels import make_drive, omni
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
 
@@ -182,6 +182,10 @@ def _angles(value):
         return f'must have at least 3 values (got {len(value)})'
     if not all(math.isfinite(v) for v in value):
         return f'must be finite numbers (got {list(value)})'
+    try:
+        omni(1.0, 1.0, value)
+    except ValueError as error:
+        return f'{error} (got {list(value)})'
     return None
 
 

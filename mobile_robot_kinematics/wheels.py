@@ -136,9 +136,9 @@ def omni(wheel_radius, base_radius, angles=(0.0, 120.0, 240.0)):
         raise ValueError(f'omni needs at least 3 finite wheel angles (got {angles.size})')
     R, L = float(wheel_radius), float(base_radius)
     W_pinv = np.column_stack([-np.sin(angles), np.cos(angles), np.full(angles.size, L)]) / R
-    W = np.linalg.pinv(W_pinv)
     if np.linalg.matrix_rank(W_pinv) < 3:
-        raise ValueError('omni wheel angles must not all be parallel')
+        raise ValueError('omni wheels at these angles cannot make every twist (rank < 3)')
+    W = np.linalg.pinv(W_pinv)
     names = tuple(f'wheel_{i}_joint' for i in range(angles.size))
     positions = L * np.column_stack([np.cos(angles), np.sin(angles)])
     return WheelConfiguration('omni', names, W, W_pinv, positions, R)

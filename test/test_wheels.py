@@ -102,3 +102,9 @@ def test_bad_geometry(kwargs, message):
     args.update(kwargs)
     with pytest.raises(ValueError, match=message):
         make_drive(**args)
+
+
+def test_degenerate_omni_refused():
+    """Omni wheels that cannot make every twist (all parallel) are refused."""
+    with pytest.raises(ValueError, match='rank < 3'):
+        omni(R, 0.2, (0.0, 180.0, 0.0))

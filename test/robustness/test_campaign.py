@@ -185,8 +185,8 @@ def bad_values(spec):
             values += ['', '/odom']
         return values
     n = len(d)
-    return [[], [0.0] * (n + 1), [0.0] * (n - 1), [1] * n, [math.nan] * n, [math.inf] * n,
-            'abc', 1.0]
+    lengths = [[0.0] * k for k in (n - 1, n + 1) if spec.check([0.0] * k) is not None]
+    return [[], *lengths, [1] * n, [math.nan] * n, [math.inf] * n, 'abc', 1.0]
 
 
 def yaml_text(value):
