@@ -43,6 +43,10 @@
     loop: false
     # Start at the first odometry; false: wait for ~/start.
     autostart: true
+    # Time in seconds (s) that cmd_vel must have had a subscriber before the trajectory starts
+    # (zero commands meanwhile), so the first commands are not lost or late while DDS discovery
+    # settles.
+    start_delay: 0.25
     # Send zero commands when no odometry came for this long, in seconds (s).
     odom_timeout: 0.5
     # 'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), and

@@ -86,6 +86,9 @@ SPECS = (
          number(0.0, 100.0, low_open=True), 1e-6, 100.0),
     Spec('loop', False, 'Repeat the trajectory; false: stop at its end and log a summary.'),
     Spec('autostart', True, 'Start at the first odometry; false: wait for ~/start.'),
+    Spec('start_delay', 0.25, 'Time in seconds (s) that cmd_vel must have had a subscriber '
+         'before the trajectory starts (zero commands meanwhile), so the first commands are not '
+         'lost or late while DDS discovery settles.', number(0.0, 60.0), 0.0, 60.0),
     Spec('odom_timeout', 0.5, 'Send zero commands when no odometry came for this long, in '
          'seconds (s).', number(0.0, 3600.0, low_open=True), 1e-3, 3600.0),
 ) + drive_specs("'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), "
@@ -116,6 +119,7 @@ class ControllerConfig(DriveConfig):
     path_speed: float
     loop: bool
     autostart: bool
+    start_delay: float
     odom_timeout: float
 
     def uses_lookahead(self, drive):
@@ -176,6 +180,7 @@ class ControllerNode(Node):
         self.finished = False
         self.in_outage = False
         self._t0 = None
+        self._matched_since = None
         self._odom = None
         self._odom_rx = None
         self._lap = 0
@@ -353,8 +358,14 @@ class ControllerNode(Node):
             if self._wheel_pub is not None:
                 listeners += self._wheel_pub.get_subscription_count()
             if listeners == 0:
+                self._matched_since = None
                 self.get_logger().info('waiting for a cmd_vel (or wheel_cmd) subscriber to '
                                        'start', once=True)
+                return
+            if self._matched_since is None:
+                self._matched_since = now
+            if (now - self._matched_since) * 1e-9 < cfg.start_delay:
+                self._publish_command(ZERO)
                 return
             self._t0 = now
             self.get_logger().info('trajectory started')

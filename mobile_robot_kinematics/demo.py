@@ -79,20 +79,22 @@ class Recorder:
         self.reference.append(self._sample(msg))
 
 
-def start_nodes(dt, trajectory, period, holonomic, logs):
-    """Start the simulator and the controller as two processes; return them."""
+def start_nodes(dt, trajectory, period, holonomic, logs, simulator_ready, processes):
+    """Start the simulator, then (once ``simulator_ready()``) the controller, into processes."""
     start = [float(c) for c in AnalyticTrajectory(trajectory, 1.0, period).sample(0.0)[0]]
     common = ['-p', f'dt:={dt!r}', '-p', f'holonomic:={str(holonomic).lower()}']
     sim_args = common + ['-p', f'initial_pose:=[{start[0]!r}, {start[1]!r}, {start[2]!r}]',
                          '-p', 'integration_method:=exact']
     ctl_args = common + ['-p', f'trajectory:={trajectory}', '-p', f'period:={period!r}',
                          '-p', 'size:=1.0']
-    processes = []
     for name, args in (('simulator', sim_args), ('controller', ctl_args)):
+        if name == 'controller' and not simulator_ready():
+            raise RuntimeError('no odometry from the simulator in 30 s: is DDS discovery '
+                               'blocked?')
         log = open(os.path.join(logs, f'{name}.log'), 'w')
         processes.append(subprocess.Popen([executable_path(name), '--ros-args', *args],
                                           stdout=log, stderr=subprocess.STDOUT))
-    return processes
+        print(f'  started {name} (pid {processes[-1].pid})', flush=True)
 
 
 def stop_nodes(processes, timeout=10.0):
@@ -153,11 +155,21 @@ def closed_loop(output, gif, dt, trajectory, period, holonomic):
     recorder = Recorder(context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(recorder.node)
-    processes = start_nodes(dt, trajectory, period, holonomic, output)
-    print(f'closed loop: simulator and controller started as two processes '
-          f'(pids {processes[0].pid}, {processes[1].pid}), {trajectory}, period {period:g} s, '
-          f'dt {dt:g} s, ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}')
+
+    def simulator_ready(timeout=30.0):
+        # The recorder must see the whole lap: start the controller once odometry flows here.
+        deadline = time.monotonic() + timeout
+        while not recorder.odom and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        return bool(recorder.odom)
+
+    processes = []
     try:
+        start_nodes(dt, trajectory, period, holonomic, output, simulator_ready, processes)
+        print(f'closed loop: simulator and controller started as two processes '
+              f'(pids {processes[0].pid}, {processes[1].pid}), {trajectory}, period '
+              f'{period:g} s, dt {dt:g} s, ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}',
+              flush=True)
         deadline = time.monotonic() + period + 60.0
         while time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.1)

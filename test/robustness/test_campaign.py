@@ -9,6 +9,7 @@ import json
 import math
 import os
 import random
+import re
 import resource
 import signal
 import subprocess
@@ -45,7 +46,9 @@ def _write_results():
              f"Run {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} with `make robustness`.",
              '', '| check | tried | held |', '|---|---|---|']
     lines += [f'| {name} | {tried} | {held} |' for name, (tried, held) in RESULTS.items()]
-    with open(os.path.join(HERE, 'RESULTS.md'), 'w') as stream:
+    # A partial run (-k ...) must not overwrite the committed results of a whole campaign.
+    name = 'RESULTS.md' if len(RESULTS) >= 13 else 'RESULTS.partial.md'
+    with open(os.path.join(HERE, name), 'w') as stream:
         stream.write('\n'.join(lines) + '\n')
 
 
@@ -395,8 +398,7 @@ def test_signals_during_the_demo():
         process.send_signal(sig)
         out, err = process.communicate(timeout=30)
         assert 'Traceback' not in err, err
-        pids = [int(p) for line in out.splitlines() if 'pids ' in line
-                for p in line.split('pids ')[1].split(')')[0].split(', ')]
+        pids = [int(pid) for pid in re.findall(r'started \w+ \(pid (\d+)\)', out)]
         time.sleep(0.5)
         left = [pid for pid in pids if os.path.exists(f'/proc/{pid}') and
                 open(f'/proc/{pid}/stat').read().split()[2] != 'Z']
