@@ -94,7 +94,8 @@ def test_controller_publishes_wheel_cmd(make_node, probe, executor):
     odom = probe.create_publisher(Odometry, 'odom', 10)
     drive = mecanum(0.05, 0.2, 0.15)
     deadline = time.monotonic() + 5.0
-    while len(wheels) < 5 and time.monotonic() < deadline:
+    # Zero commands come first, while the start_delay runs; then the tracking ones.
+    while not any(np.abs(m.data).max() > 0.1 for m in wheels) and time.monotonic() < deadline:
         msg = Odometry()
         msg.header.stamp = probe.get_clock().now().to_msg()
         msg.pose.pose.orientation.w = 1.0
