@@ -1,6 +1,7 @@
 """The ``main()`` of every node: spin, exit cleanly on Ctrl-C / SIGTERM, one line on bad input."""
 
 import sys
+import time
 
 from mobile_robot_kinematics.parameters import ParameterError
 import rclpy
@@ -27,6 +28,16 @@ def _executor_choice(argv):
         else:
             rest.append(arg)
     return name, rest
+
+
+def _shut_down_soon(seconds=1.0):
+    """Return True when rclpy's context is, or within ``seconds`` becomes, shut down."""
+    deadline = time.monotonic() + seconds
+    while rclpy.ok():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
 
 
 def run(node_class, executable, args=None):
@@ -56,9 +67,10 @@ def run(node_class, executable, args=None):
     except ExternalShutdownException:
         pass
     except RuntimeError:
-        # A signal can shut the context down while the executor is taking a message; rclpy
-        # then raises from inside take_message. After a shutdown that is a clean exit.
-        if rclpy.ok():
+        # A signal landing while the executor takes a message makes rclpy raise from inside
+        # take_message, a moment before its handler shuts the context down. If the shutdown
+        # follows, that was Ctrl-C / SIGTERM: a clean exit.
+        if not _shut_down_soon():
             raise
     finally:
         if node is not None:
