@@ -64,7 +64,8 @@ class Recorder:
         self.node = rclpy.create_node('demo_recorder', context=context)
         self.odom, self.reference = [], []
         self.node.create_subscription(Odometry, 'odom', self._on_odom, 50)
-        self.node.create_subscription(Odometry, 'controller/reference', self._on_reference, 50)
+        self.reference_sub = self.node.create_subscription(
+            Odometry, 'controller/reference', self._on_reference, 50)
 
     @staticmethod
     def _sample(msg):
@@ -86,7 +87,7 @@ def start_nodes(dt, trajectory, period, holonomic, logs, simulator_ready, proces
     sim_args = common + ['-p', f'initial_pose:=[{start[0]!r}, {start[1]!r}, {start[2]!r}]',
                          '-p', 'integration_method:=exact']
     ctl_args = common + ['-p', f'trajectory:={trajectory}', '-p', f'period:={period!r}',
-                         '-p', 'size:=1.0']
+                         '-p', 'size:=1.0', '-p', 'autostart:=false']
     for name, args in (('simulator', sim_args), ('controller', ctl_args)):
         if name == 'controller' and not simulator_ready():
             raise RuntimeError('no odometry from the simulator in 30 s: is DDS discovery '
@@ -95,6 +96,23 @@ def start_nodes(dt, trajectory, period, holonomic, logs, simulator_ready, proces
         processes.append(subprocess.Popen([executable_path(name), '--ros-args', *args],
                                           stdout=log, stderr=subprocess.STDOUT))
         print(f'  started {name} (pid {processes[-1].pid})', flush=True)
+
+
+def start_lap(recorder, executor, timeout=30.0):
+    """Call the controller's ~/start once the recorder is subscribed to its reference."""
+    from std_srvs.srv import Trigger
+    client = recorder.node.create_client(Trigger, 'controller/start')
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not (
+            recorder.reference_sub.get_publisher_count() and client.service_is_ready()):
+        executor.spin_once(timeout_sec=0.05)
+    if not client.service_is_ready():
+        raise RuntimeError('the controller did not come up in 30 s: see controller.log')
+    future = client.call_async(Trigger.Request())
+    while time.monotonic() < deadline and not future.done():
+        executor.spin_once(timeout_sec=0.05)
+    if not future.done():
+        raise RuntimeError('the controller did not answer ~/start')
 
 
 def stop_nodes(processes, timeout=10.0):
@@ -166,6 +184,7 @@ def closed_loop(output, gif, dt, trajectory, period, holonomic):
     processes = []
     try:
         start_nodes(dt, trajectory, period, holonomic, output, simulator_ready, processes)
+        start_lap(recorder, executor)
         print(f'closed loop: simulator and controller started as two processes '
               f'(pids {processes[0].pid}, {processes[1].pid}), {trajectory}, period '
               f'{period:g} s, dt {dt:g} s, ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}',
