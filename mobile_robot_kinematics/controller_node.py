@@ -184,13 +184,9 @@ class ControllerNode(Node):
         self._odom = None
         self._odom_rx = None
         self._lap = 0
-        self._warn_configuration()
-        self._cmd_pub = None
+        self._cmd_pub = self._wheel_pub = None
         self._make_cmd_publisher()
-        self.drive = self.config.make_drive()
-        self._lookahead = self.config.uses_lookahead(self.drive)
-        self._wheel_pub = self.create_publisher(Float64MultiArray, 'wheel_cmd', 10) \
-            if self.drive is not None else None
+        self._apply_drive()
         self._reference_pub = self.create_publisher(Odometry, '~/reference', 10)
         self._error_pub = self.create_publisher(Vector3Stamped, '~/tracking_error', 10)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -209,10 +205,14 @@ class ControllerNode(Node):
 
     # Set-up -----------------------------------------------------------------------------------
 
-    def _warn_configuration(self):
+    def _apply_drive(self):
+        """Build the drive, choose the law, and warn about a heading the robot cannot hold."""
         cfg = self.config
-        lookahead = cfg.uses_lookahead(cfg.make_drive())
-        if lookahead and cfg.heading != 'tangent' and not cfg.trajectory_file:
+        self.drive = cfg.make_drive()
+        self._lookahead = cfg.uses_lookahead(self.drive)
+        if self.drive is not None and self._wheel_pub is None:
+            self._wheel_pub = self.create_publisher(Float64MultiArray, 'wheel_cmd', 10)
+        if self._lookahead and cfg.heading != 'tangent' and not cfg.trajectory_file:
             self.get_logger().warning(
                 f"heading '{cfg.heading}' cannot be held by a robot that cannot move "
                 'sideways; only the lookahead point is tracked')
@@ -233,11 +233,7 @@ class ControllerNode(Node):
             self._timer = self.create_timer(self.config.dt, self._on_timer)
         if self.config.cmd_vel_stamped != old.cmd_vel_stamped:
             self._make_cmd_publisher()
-        self.drive = self.config.make_drive()
-        self._lookahead = self.config.uses_lookahead(self.drive)
-        if self.drive is not None and self._wheel_pub is None:
-            self._wheel_pub = self.create_publisher(Float64MultiArray, 'wheel_cmd', 10)
-        self._warn_configuration()
+        self._apply_drive()
 
     def _set_trajectory(self, trajectory):
         """Replace the trajectory; its time restarts at the next odometry."""
