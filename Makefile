@@ -22,7 +22,7 @@ INSTALLED := source install/setup.bash &&
 SOURCES := $(shell find mobile_robot_kinematics config resource -type f -not -name '*.pyc') \
            setup.py setup.cfg package.xml
 
-.PHONY: all build test demo lecture bench robustness clean env
+.PHONY: all build test demo lecture bench robustness clean env docs
 all: test
 
 env: $(ENV_STAMP)
@@ -53,6 +53,9 @@ lecture: build
 
 clean:
 	rm -rf build install log demo_output
+
+docs: build
+	$(INSTALLED) $(BIN)python3 -m mobile_robot_kinematics.parameter_docs .
 
 bench: build
 	$(INSTALLED) ROS_DOMAIN_ID=$(RUN_DOMAIN) $(BIN)python3 bench/run_all.py $(BENCH_ARGS)

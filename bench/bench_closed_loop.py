@@ -60,9 +60,9 @@ def node_loop(dt, method, seconds):
     executor.add_node(sim)
     executor.add_node(ctl)
     end = time.monotonic() + seconds + 2.0
-    while time.monotonic() < end and not (ctl.stats.duration >= seconds):
+    while time.monotonic() < end and not (ctl.tracker.stats.duration >= seconds):
         executor.spin_once(timeout_sec=0.05)
-    rms = ctl.stats.rms
+    rms = ctl.tracker.stats.rms
     executor.shutdown()
     sim.destroy_node()
     ctl.destroy_node()

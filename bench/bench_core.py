@@ -30,24 +30,34 @@ def lecture_loop(zeta, n):
     return eta.T
 
 
-def simulation_rows(sizes=(1000, 100000, 1000000)):
-    """Time simulate() (constant and array zeta) against the literal loop at each N."""
+def simulation_rows(sizes=(1000, 200000, 1000000)):
+    """
+    Time simulate() (constant and array zeta) against the literal loop at each N.
+
+    After a warm-up of both, the two alternate; each simulate() figure is the mean of a batch
+    of calls lasting about as long as one loop, each loop figure one run; medians are kept.
+    """
     rows = []
     for n in sizes:
         t_final = DT * (n - 1)
         t = time_grid(DT, t_final)
         array = np.column_stack([0.1 + 0.05 * np.sin(t), 0.05 * np.cos(t), 0.2 * np.sin(0.3 * t)])
         constant = (0.1, 0.05, 0.2)
-        repeats = 5 if n <= 100000 else 2
+        repeats = 7 if n <= 200000 else 3
+        batch = 20 if n <= 200000 else 5
         results = {}
         for label, zeta, rows_zeta in (('constant', constant, np.broadcast_to(constant, (n, 3))),
                                        ('array', array, array)):
             def vectorized(zeta=zeta):
-                results['fast'] = simulate(zeta, ETA0, DT, t_final).eta
+                for _ in range(batch):
+                    results['fast'] = simulate(zeta, ETA0, DT, t_final).eta
 
             def looped(rows_zeta=rows_zeta):
                 results['slow'] = lecture_loop(rows_zeta, n)
+            vectorized()
+            looped()
             fast, slow = alternate(vectorized, looped, repeats)
+            fast /= batch
             diff = float(np.abs(results['fast'] - results['slow']).max())
             tracemalloc.start()
             simulate(zeta, ETA0, DT, t_final)

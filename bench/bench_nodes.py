@@ -56,27 +56,13 @@ def child(kind, dt, duration, executor_name, count):
             self.pub.publish(make_odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), now.to_msg(),
                                            'odom', 'base_link'))
 
-    class Timed(SimulatorNode):
-        """The simulator, recording each tick's state time."""
-
-        def __init__(self, index, **kwargs):
-            self.index = index
-            super().__init__(**kwargs)
-
-        def _on_timer(self):
-            super()._on_timer()
-            ticks[self.index].append(self._t_state or 0)
-
-    class TimedController(ControllerNode):
-        """The controller, recording each tick's clock time."""
-
-        def __init__(self, index, **kwargs):
-            self.index = index
-            super().__init__(**kwargs)
-
-        def _on_timer(self):
-            super()._on_timer()
-            ticks[self.index].append(self.get_clock().now().nanoseconds)
+    def record_ticks(node, series, stamp):
+        """Append stamp() to series after each run of the node's timers (rclpy's Timer API)."""
+        for timer in node.timers:
+            def wrapped(inner=timer.callback):
+                inner()
+                series.append(stamp())
+            timer.callback = wrapped
 
     nodes = []
     params = [Parameter('dt', value=dt), Parameter('cmd_timeout', value=0.0)]
@@ -84,11 +70,15 @@ def child(kind, dt, duration, executor_name, count):
         if kind == 'bare':
             nodes.append(Bare(i))
         elif kind == 'simulator':
-            nodes.append(Timed(i, namespace=f'/s{i}', parameter_overrides=params))
+            node = SimulatorNode(namespace=f'/s{i}', parameter_overrides=params)
+            record_ticks(node, ticks[i], lambda node=node: node.plant.time_ns or 0)
+            nodes.append(node)
         else:
-            nodes.append(TimedController(i, namespace=f'/c{i}', parameter_overrides=[
+            node = ControllerNode(namespace=f'/c{i}', parameter_overrides=[
                 Parameter('dt', value=dt), Parameter('loop', value=True),
-                Parameter('odom_timeout', value=5.0)]))
+                Parameter('odom_timeout', value=5.0)])
+            record_ticks(node, ticks[i], lambda node=node: node.get_clock().now().nanoseconds)
+            nodes.append(node)
             processes.append(subprocess.Popen(
                 [executable_path('simulator'), '--ros-args', '-r', f'__ns:=/c{i}',
                  '-p', f'dt:={dt!r}'], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))

@@ -1,4 +1,5 @@
-# Defaults of the controller node (the values it declares). Use with:
+# Defaults of the controller node (the values it declares), written from its
+# declarations by `make docs`. Use with:
 #   ros2 run mobile_robot_kinematics controller --ros-args --params-file config/controller.yaml
 /**:
   ros__parameters:
@@ -31,11 +32,11 @@
     max_linear_speed: 0.0
     # Limit on |r| in rad/s; 0 = no limit.
     max_angular_speed: 0.0
-    # Publish geometry_msgs/TwistStamped on cmd_vel, not Twist.
+    # Publish geometry_msgs/TwistStamped on cmd_vel, not Twist. Read-only: set it at start-up.
     cmd_vel_stamped: false
-    # Frame of the trajectory, of odometry and of ~/path poses.
+    # Frame of the trajectory, of odometry and of ~/path poses. Read-only: set it at start-up.
     odom_frame_id: 'odom'
-    # Robot body frame: of ~/tracking_error and TwistStamped.
+    # Robot body frame: of ~/tracking_error and TwistStamped. Read-only: set it at start-up.
     base_frame_id: 'base_link'
     # Speed in m/s that times a ~/path whose stamps are all zero.
     path_speed: 0.2
@@ -50,7 +51,7 @@
     # Send zero commands when no odometry came for this long, in seconds (s).
     odom_timeout: 0.5
     # 'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), and
-    # differential or skid_steer use the lookahead law.
+    # differential or skid_steer use the lookahead law. Read-only: set it at start-up.
     drive: 'body'
     # Wheel radius in metres (m).
     wheel_radius: 0.05
@@ -62,5 +63,6 @@
     half_width: 0.15
     # Distance of each omni wheel from the centre in metres (m).
     base_radius: 0.15
-    # Omni wheel positions in degrees, counter-clockwise from the x axis (3 or more).
+    # Omni wheel positions in degrees, counter-clockwise from the x axis (3 or more). Read-
+    # only: set it at start-up.
     omni_angles: [0.0, 120.0, 240.0]

@@ -1,4 +1,5 @@
-# Defaults of the simulator node (the values it declares). Use with:
+# Defaults of the simulator node (the values it declares), written from its
+# declarations by `make docs`. Use with:
 #   ros2 run mobile_robot_kinematics simulator --ros-args --params-file config/simulator.yaml
 /**:
   ros__parameters:
@@ -18,10 +19,12 @@
     # Limit on |r| in rad/s; 0 = no limit.
     max_angular_speed: 0.0
     # Subscribe geometry_msgs/TwistStamped on cmd_vel instead of Twist (a zero stamp = now).
+    # Read-only: set it at start-up.
     cmd_vel_stamped: false
-    # Frame of the pose: header.frame_id of odom and the TF parent.
+    # Frame of the pose: header.frame_id of odom and the TF parent. Read-only: set it at start-
+    # up.
     odom_frame_id: 'odom'
-    # Frame of the robot body: child_frame_id of odom.
+    # Frame of the robot body: child_frame_id of odom. Read-only: set it at start-up.
     base_frame_id: 'base_link'
     # Broadcast odom -> base_link on /tf when tf2_ros is installed.
     publish_tf: true
@@ -31,8 +34,8 @@
     twist_covariance_diagonal: [1.0e-06, 1.0e-06, 1000000000000.0, 1000000000000.0, 1000000000000.0, 1.0e-06]
     # Longest clock gap, in seconds (s), that is integrated; a longer one is skipped.
     max_catchup: 1.0
-    # 'body': commands are body twists; a wheeled drive also takes wheel_cmd (rad/s) and publishes
-    # joint_states.
+    # 'body': commands are body twists; a wheeled drive also takes wheel_cmd (rad/s) and
+    # publishes joint_states. Read-only: set it at start-up.
     drive: 'body'
     # Wheel radius in metres (m).
     wheel_radius: 0.05
@@ -44,10 +47,12 @@
     half_width: 0.15
     # Distance of each omni wheel from the centre in metres (m).
     base_radius: 0.15
-    # Omni wheel positions in degrees, counter-clockwise from the x axis (3 or more).
+    # Omni wheel positions in degrees, counter-clockwise from the x axis (3 or more). Read-
+    # only: set it at start-up.
     omni_angles: [0.0, 120.0, 240.0]
     # Limit on every wheel speed in rad/s, scaling all wheels together so the motion keeps its
     # direction; 0 = no limit.
     max_wheel_speed: 0.0
-    # Prefix of the wheel joint names in joint_states (e.g. 'robot1_').
+    # Prefix of the wheel joint names in joint_states (e.g. 'robot1_'). Read-only: set it at
+    # start-up.
     wheel_joint_prefix: ''

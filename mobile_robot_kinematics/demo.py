@@ -26,15 +26,15 @@ PACKAGE = 'mobile_robot_kinematics'
 
 def executable_path(name):
     """Find an installed executable the way ``ros2 run`` does: through the ament index."""
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        marker = os.path.join(prefix, 'share', 'ament_index', 'resource_index', 'packages',
-                              PACKAGE)
-        if prefix and os.path.exists(marker):
-            path = os.path.join(prefix, 'lib', PACKAGE, name)
-            if os.access(path, os.X_OK):
-                return path
-    raise FileNotFoundError(f'{name} of {PACKAGE} is not in the ament index '
-                            '(AMENT_PREFIX_PATH): build and source install/setup.bash first')
+    from ament_index_python.packages import get_package_prefix, PackageNotFoundError
+    try:
+        path = os.path.join(get_package_prefix(PACKAGE), 'lib', PACKAGE, name)
+    except PackageNotFoundError:
+        raise FileNotFoundError(f'{PACKAGE} is not in the ament index (AMENT_PREFIX_PATH): '
+                                'build and source install/setup.bash first') from None
+    if not os.access(path, os.X_OK):
+        raise FileNotFoundError(f'{path} is not installed: build the package first')
+    return path
 
 
 def lecture(output):

@@ -14,6 +14,7 @@ arrays of headings and twists at once, for the vectorized offline simulation.
 
 import math
 
+from mobile_robot_kinematics.kinematics import body_to_world_cs
 import numpy as np
 
 METHODS = ('euler', 'rk4', 'exact')
@@ -22,12 +23,23 @@ METHODS = ('euler', 'rk4', 'exact')
 _SERIES_LIMIT = 1e-4
 
 
+def euler_increment(eta_dot, dt, out=None):
+    """
+    Return dt eta_dot, eta_dot = J(psi_i) zeta_i: the lecture's Euler increment.
+
+    The one place the Euler rule eta[i+1] = eta[i] + dt J(psi_i) zeta_i is written: a tuple of
+    floats for the scalar step, arrays for ``increments`` and ``simulation.simulate``.
+    """
+    if isinstance(eta_dot, tuple):
+        return tuple(dt * rate for rate in eta_dot)
+    return np.multiply(eta_dot, dt, out=out)
+
+
 def euler_step(eta, zeta, dt):
     """Return eta + dt J(psi) zeta: the lecture's Euler step, as a tuple (x, y, psi)."""
     x, y, psi = eta
-    u, v, r = zeta
-    c, s = math.cos(psi), math.sin(psi)
-    return (x + dt * (c * u - s * v), y + dt * (s * u + c * v), psi + dt * r)
+    dx, dy, dpsi = euler_increment(body_to_world_cs(math.cos(psi), math.sin(psi), *zeta), dt)
+    return (x + dx, y + dy, psi + dpsi)
 
 
 def rk4_step(eta, zeta, dt):
@@ -40,7 +52,8 @@ def rk4_step(eta, zeta, dt):
     c2, s2 = math.cos(psi + dt * r), math.sin(psi + dt * r)
     c = (c0 + 4.0 * c1 + c2) / 6.0
     s = (s0 + 4.0 * s1 + s2) / 6.0
-    return (x + dt * (c * u - s * v), y + dt * (s * u + c * v), psi + dt * r)
+    x_dot, y_dot, _ = body_to_world_cs(c, s, u, v, r)
+    return (x + dt * x_dot, y + dt * y_dot, psi + dt * r)
 
 
 def _sinc_cosc(theta):
@@ -61,7 +74,8 @@ def exact_step(eta, zeta, dt):
     # The body-frame displacement dt * [[sinc, -cosc], [cosc, sinc]] [u, v], rotated by psi.
     bx = dt * (sinc * u - cosc * v)
     by = dt * (cosc * u + sinc * v)
-    return (x + c * bx - s * by, y + s * bx + c * by, psi + dt * r)
+    dx, dy, _ = body_to_world_cs(c, s, bx, by, 0.0)
+    return (x + dx, y + dy, psi + dt * r)
 
 
 STEPS = {'euler': euler_step, 'rk4': rk4_step, 'exact': exact_step}
@@ -96,8 +110,8 @@ def increments(method, psi, zeta, dt):
     dt = np.asarray(dt, dtype=float)
     u, v, r = zeta[:, 0], zeta[:, 1], zeta[:, 2]
     if method == 'euler':
-        c, s = np.cos(psi), np.sin(psi)
-        return np.stack([dt * (c * u - s * v), dt * (s * u + c * v), dt * r], axis=-1)
+        rates = body_to_world_cs(np.cos(psi), np.sin(psi), u, v, r)
+        return euler_increment(np.stack(rates, axis=-1), dt[..., None])
     if method == 'rk4':
         c = (np.cos(psi) + 4.0 * np.cos(psi + 0.5 * dt * r) + np.cos(psi + dt * r)) / 6.0
         s = (np.sin(psi) + 4.0 * np.sin(psi + 0.5 * dt * r) + np.sin(psi + dt * r)) / 6.0
@@ -107,4 +121,4 @@ def increments(method, psi, zeta, dt):
         c, s = np.cos(psi), np.sin(psi)
         bx = dt * (sinc * u - cosc * v)
         by = dt * (cosc * u + sinc * v)
-    return np.stack([c * bx - s * by, s * bx + c * by, dt * r * np.ones_like(c)], axis=-1)
+    return np.stack(body_to_world_cs(c, s, bx, by, dt * r * np.ones_like(c)), axis=-1)

@@ -20,6 +20,8 @@ import math
 
 import numpy as np
 
+ZETA_ZERO = (0.0, 0.0, 0.0)  # a robot at rest
+
 
 def jacobian(psi):
     """Return J(psi), the body-to-inertial velocity map eta_dot = J(psi) zeta."""
@@ -38,13 +40,31 @@ def jacobian_inv(psi):
     return np.swapaxes(jacobian(psi), -1, -2)
 
 
+def body_to_world_cs(c, s, u, v, r, out=None):
+    """
+    Return J(psi) zeta as (x_dot, y_dot, psi_dot) from c = cos psi and s = sin psi.
+
+    The one place J is applied: plain floats for the per-tick steps, arrays for the rest;
+    ``out`` (three arrays) takes the rows in place, sparing large temporaries.
+    """
+    if out is None:
+        return c * u - s * v, s * u + c * v, r
+    x_dot, y_dot, psi_dot = out
+    np.multiply(c, u, out=x_dot)
+    x_dot -= s * v
+    np.multiply(s, u, out=y_dot)
+    y_dot += c * v
+    psi_dot[...] = r
+    return out
+
+
 def body_to_world(psi, zeta):
     """Return eta_dot = J(psi) zeta: the inertial velocity of a body velocity."""
     psi = np.asarray(psi, dtype=float)
     zeta = np.asarray(zeta, dtype=float)
     c, s = np.cos(psi), np.sin(psi)
     u, v, r = zeta[..., 0], zeta[..., 1], zeta[..., 2]
-    return np.stack([c * u - s * v, s * u + c * v, r * np.ones_like(c)], axis=-1)
+    return np.stack(body_to_world_cs(c, s, u, v, r * np.ones_like(c)), axis=-1)
 
 
 def world_to_body(psi, eta_dot):

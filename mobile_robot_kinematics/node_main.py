@@ -1,5 +1,6 @@
 """The ``main()`` of every node: spin, exit cleanly on Ctrl-C / SIGTERM, one line on bad input."""
 
+import signal
 import sys
 import time
 
@@ -30,6 +31,46 @@ def _executor_choice(argv):
     return name, rest
 
 
+_stopping = []
+
+
+def _on_signal(signum, frame):
+    """
+    Unwind on the first SIGINT / SIGTERM and ignore the rest.
+
+    ``ros2 launch`` forwards a SIGINT on top of the terminal's own: a second KeyboardInterrupt
+    raised inside ``destroy_node`` would end the process with a traceback.
+    """
+    if _stopping:
+        return
+    _stopping.append(signum)
+    _ignore_signals()
+    raise KeyboardInterrupt
+
+
+def _ignore(signum, frame):
+    """Take a signal and do nothing (a Python handler, so a pending one finds a handler)."""
+
+
+def _ignore_signals(handler=_ignore):
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
+
+
+def spin(executor, context):
+    """
+    Spin until the context shuts down.
+
+    ``EventsExecutor.spin()`` in the Jazzy wheels never runs timers; ``spin_once`` with a
+    timeout, in a loop, does. The SingleThreadedExecutor spins as usual.
+    """
+    if isinstance(executor, SingleThreadedExecutor):
+        executor.spin()
+        return
+    while context.ok():
+        executor.spin_once(timeout_sec=0.1)
+
+
 def _shut_down_soon(seconds=1.0):
     """Return True when rclpy's context is, or within ``seconds`` becomes, shut down."""
     deadline = time.monotonic() + seconds
@@ -45,6 +86,9 @@ def run(node_class, executable, args=None):
     argv = sys.argv if args is None else args
     node = None
     code = 0
+    # Ours first: rclpy's handlers, installed by init, chain to it.
+    signal.signal(signal.SIGINT, _on_signal)
+    signal.signal(signal.SIGTERM, _on_signal)
     try:
         rclpy.init(args=argv)
         user_args = rclpy.utilities.remove_ros_args(argv)[1:]
@@ -58,13 +102,11 @@ def run(node_class, executable, args=None):
         node = node_class()
         executor = make_executor(executor_name)
         executor.add_node(node)
-        executor.spin()
+        spin(executor, node.context)
     except ParameterError as error:
         print(f'{executable}: {error}', file=sys.stderr)
         code = 2
-    except KeyboardInterrupt:
-        code = 130 if node is None else 0
-    except ExternalShutdownException:
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
         # A signal landing while the executor takes a message makes rclpy raise from inside
@@ -73,7 +115,11 @@ def run(node_class, executable, args=None):
         if not _shut_down_soon():
             raise
     finally:
+        _ignore_signals()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        # While the interpreter exits it resets Python's handlers to SIG_DFL, and a signal
+        # then (to any thread) would kill the process; ignored ones it leaves alone.
+        _ignore_signals(signal.SIG_IGN)
     return code

@@ -1,19 +1,23 @@
 """
-Declared, described and validated node parameters, shared by the nodes.
+Node parameters declared once: each ``Spec`` row gives everything else.
 
-A node lists its parameters as ``Spec`` rows. ``ParameterTable`` declares each with a descriptor
-(description, range, constraints), checks the start-up values (raising ``ParameterError`` with the
-name and the reason), and refuses bad run-time values through an on-set callback that passes over
-names it does not own (use_sim_time, QoS overrides ...).
+From a Spec come the ROS descriptor (description, range, read-only), the check with its reason,
+the field of the node's frozen config (``make_config``), and the rows of config/*.yaml and of the
+README tables (``parameter_docs``). ``ParameterTable`` declares a node's specs, refuses a bad
+start-up value with ``ParameterError`` (the name and our own reason) and a bad run-time value
+through an on-set callback that passes over names it does not own (use_sim_time, QoS ...).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, make_dataclass
 import math
 from typing import Callable, Optional
 
-from mobile_robot_kinematics.wheels import make_drive, omni
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import ParameterException, ParameterUninitializedException
+from mobile_robot_kinematics.wheels import DRIVE_NAMES, make_drive, omni
+from rcl_interfaces.msg import (
+    FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult)
+from rclpy.exceptions import (
+    InvalidParameterTypeException, InvalidParameterValueException,
+    ParameterUninitializedException)
 
 
 class ParameterError(ValueError):
@@ -22,71 +26,84 @@ class ParameterError(ValueError):
 
 @dataclass(frozen=True)
 class Spec:
-    """One parameter: its default, its description (with its unit) and its check."""
+    """One parameter: default, description with its unit, range or values, read-only."""
 
     name: str
     default: object
     description: str
-    check: Optional[Callable[[object], Optional[str]]] = None
     low: Optional[float] = None
     high: Optional[float] = None
-    constraints: str = ''
+    choices: tuple = ()
+    length: Optional[int] = None
+    min_length: Optional[int] = None
+    non_negative: bool = False
+    read_only: bool = False
+    check: Optional[Callable[[object], Optional[str]]] = None
+    rule: str = ''
 
-    def descriptor(self):
-        """Return the ParameterDescriptor shown by ``ros2 param describe``."""
-        descriptor = ParameterDescriptor(
-            name=self.name, description=self.description,
-            additional_constraints=self.constraints)
-        if self.low is not None and isinstance(self.default, float):
-            descriptor.floating_point_range = [FloatingPointRange(
-                from_value=self.low, to_value=self.high, step=0.0)]
+    @property
+    def constraints(self):
+        """Return the range or values in words (the README column, ``ros2 param describe``)."""
+        if self.choices:
+            text = 'one of ' + ', '.join(self.choices)
+        elif self.low is not None:
+            text = f'{self.low:g} .. {self.high:g}'
+        elif isinstance(self.default, list):
+            count = (f'{self.length}' if self.length is not None
+                     else f'{self.min_length} or more')
+            text = f'{count} finite numbers' + (' >= 0' if self.non_negative else '')
+        elif isinstance(self.default, bool):
+            text = 'true / false'
+        else:
+            text = ''
+        return '; '.join(part for part in (text, self.rule) if part)
+
+    def descriptor(self, with_range=True):
+        """Return the ParameterDescriptor; the range and read-only only ``with_range``."""
+        descriptor = ParameterDescriptor(name=self.name, description=self.description,
+                                         additional_constraints=self.constraints)
+        if with_range:
+            descriptor.read_only = self.read_only
+            if self.low is not None and isinstance(self.default, float):
+                descriptor.floating_point_range = [FloatingPointRange(
+                    from_value=float(self.low), to_value=float(self.high), step=0.0)]
+            elif self.low is not None and isinstance(self.default, int):
+                descriptor.integer_range = [IntegerRange(
+                    from_value=int(self.low), to_value=int(self.high), step=0)]
         return descriptor
 
     def reason(self, value):
         """Return why ``value`` is refused, or None when it is accepted."""
+        if isinstance(self.default, (float, int)) and not isinstance(self.default, bool):
+            if not math.isfinite(value):
+                return f'must be a finite number (got {value})'
+            if self.low is not None and not self.low <= value <= self.high:
+                return f'must be in {self.low:g} .. {self.high:g} (got {value:g})'
+        if isinstance(self.default, list):
+            if self.length is not None and len(value) != self.length:
+                return f'must have {self.length} values (got {len(value)})'
+            if self.min_length is not None and len(value) < self.min_length:
+                return f'must have at least {self.min_length} values (got {len(value)})'
+            if not all(math.isfinite(v) for v in value):
+                return f'must be finite numbers (got {list(value)})'
+            if self.non_negative and any(v < 0.0 for v in value):
+                return f'must be >= 0 (got {list(value)})'
+        if self.choices and value not in self.choices:
+            return f"must be one of {', '.join(self.choices)} (got {value!r})"
         return self.check(value) if self.check is not None else None
 
 
-def number(low=None, high=None, low_open=False):
-    """Return a check for a finite float in [low, high] (or (low, high] with low_open)."""
-    def check(value):
-        if not math.isfinite(value):
-            return f'must be a finite number (got {value})'
-        if low is not None and (value < low or (low_open and value == low)):
-            return f'must be {">" if low_open else ">="} {low:g} (got {value:g})'
-        if high is not None and value > high:
-            return f'must be <= {high:g} (got {value:g})'
-        return None
-    return check
-
-
-def numbers(length, non_negative=False):
-    """Return a check for a list of ``length`` finite floats (each >= 0 if non_negative)."""
-    def check(value):
-        if len(value) != length:
-            return f'must have {length} values (got {len(value)})'
-        if not all(math.isfinite(v) for v in value):
-            return f'must be finite numbers (got {list(value)})'
-        if non_negative and any(v < 0.0 for v in value):
-            return f'must be >= 0 (got {list(value)})'
-        return None
-    return check
-
-
-def choice(options):
-    """Return a check that the value is one of ``options``."""
-    def check(value):
-        if value not in options:
-            return f"must be one of {', '.join(options)} (got {value!r})"
-        return None
-    return check
-
-
 def frame_id(value):
-    """Check a TF frame id: not empty, no leading slash (tf2 refuses those)."""
+    """Check a TF frame id: not empty, no leading slash or space (tf2 refuses those)."""
     if not value or value.startswith('/') or ' ' in value:
         return f'must be a frame name without spaces or a leading slash (got {value!r})'
     return None
+
+
+def make_config(name, specs, base=object):
+    """Return a frozen dataclass with one field per spec, for the values of a ParameterTable."""
+    fields = [(spec.name, type(spec.default)) for spec in specs]
+    return make_dataclass(name, fields, bases=(base,), frozen=True)
 
 
 class ParameterTable:
@@ -96,23 +113,33 @@ class ParameterTable:
         """Declare ``specs`` on ``node``; raise ParameterError for a bad start-up value."""
         self._node = node
         self._specs = {spec.name: spec for spec in specs}
-        for spec in specs:
-            try:
-                node.declare_parameter(spec.name, spec.default, spec.descriptor())
-                value = node.get_parameter(spec.name).value
-            except ParameterUninitializedException:
-                raise ParameterError(f"parameter '{spec.name}': has no value (an empty list "
-                                     f'has no type; expected {_kind(spec.default)})') from None
-            except ParameterException as error:
-                raise ParameterError(
-                    f"parameter '{spec.name}': {_reason_of(error, spec.name)}") from None
-            reason = spec.reason(value)
-            if reason:
-                raise ParameterError(f"parameter '{spec.name}': {reason}")
+        self._refusal = None
+        self._declared = False
+        # Registered first, so that it also judges the start-up values while they are declared.
         node.add_on_set_parameters_callback(self._on_set_parameters)
+        for spec in specs:
+            self._declare(spec)
+        self._declared = True
         if on_change is not None:
             node.add_post_set_parameters_callback(
                 lambda parameters: on_change({p.name for p in parameters} & set(self._specs)))
+
+    def _declare(self, spec):
+        # Declared without its range first, so a bad value reaches our check (and our reason)
+        # rather than rclpy's; the full descriptor follows once the value is known to be good.
+        node, name = self._node, spec.name
+        try:
+            node.declare_parameter(name, spec.default, spec.descriptor(with_range=False))
+        except ParameterUninitializedException:
+            raise ParameterError(f"parameter '{name}': has no value (an empty list has no "
+                                 f'type; expected {_kind(spec.default)})') from None
+        except InvalidParameterTypeException:
+            raise ParameterError(f"parameter '{name}': must be {_kind(spec.default)}") from None
+        except InvalidParameterValueException:
+            raise ParameterError(f"parameter '{name}': {self._refusal}") from None
+        descriptor = spec.descriptor()
+        descriptor.type = node.describe_parameter(name).type
+        node.set_descriptor(name, descriptor)
 
     def values(self):
         """Return the current values of the owned parameters as a dict."""
@@ -125,8 +152,10 @@ class ParameterTable:
                 continue
             reason = spec.reason(parameter.value)
             if reason:
-                self._node.get_logger().warning(
-                    f"refused parameter '{parameter.name}': {reason}")
+                self._refusal = reason
+                if self._declared:
+                    self._node.get_logger().warning(
+                        f"refused parameter '{parameter.name}': {reason}")
                 return SetParametersResult(successful=False,
                                            reason=f'{parameter.name}: {reason}')
         return SetParametersResult(successful=True)
@@ -139,49 +168,56 @@ def _plain(value):
     return value
 
 
-def _reason_of(error, name):
-    """Return the readable part of an rclpy parameter exception about ``name``."""
-    message = str(error.args[0]) if error.args else str(error)
-    return message.split('Reason: ', 1)[-1].removesuffix(f': {name}')
-
-
 def _kind(default):
     """Return a short name of the type of a default value."""
-    if isinstance(default, (list, tuple)):
-        return f'{len(default)} numbers'
-    return {bool: 'true or false', float: 'a number', str: 'a string'}.get(type(default),
-                                                                           type(default).__name__)
+    if isinstance(default, list):
+        return 'a list of numbers such as [1.0, 2.0]'
+    if isinstance(default, bool):
+        return 'true or false'
+    if isinstance(default, float):
+        return 'a floating-point number such as 1.0 (write 1.0, not 1)'
+    if isinstance(default, int):
+        return 'an integer'
+    return 'a string'
 
 
-DRIVE_NAMES = ('body', 'differential', 'skid_steer', 'mecanum', 'omni')
+# Shared by both nodes -------------------------------------------------------------------------
+
+def speed_limit_specs():
+    """Return the speed-limit parameters (same meaning in the simulator and the controller)."""
+    return (
+        Spec('max_linear_speed', 0.0, 'Limit on |(u, v)| in m/s, scaling (u, v) so its '
+             'direction is kept; 0 = no limit.', 0.0, 1e6),
+        Spec('max_angular_speed', 0.0, 'Limit on |r| in rad/s; 0 = no limit.', 0.0, 1e6),
+    )
+
+
+def frame_specs(odom, base):
+    """Return odom_frame_id and base_frame_id, read-only, described by ``odom`` and ``base``."""
+    return (Spec('odom_frame_id', 'odom', odom, read_only=True, check=frame_id),
+            Spec('base_frame_id', 'base_link', base, read_only=True, check=frame_id))
 
 
 def drive_specs(what):
     """Return the wheel-drive parameters shared by the nodes; ``what`` says what drive does."""
     return (
-        Spec('drive', 'body', what, choice(DRIVE_NAMES),
-             constraints='one of ' + ', '.join(DRIVE_NAMES)),
-        Spec('wheel_radius', 0.05, 'Wheel radius in metres (m).',
-             number(0.0, 10.0, low_open=True), 1e-4, 10.0),
+        Spec('drive', 'body', what, choices=DRIVE_NAMES, read_only=True),
+        Spec('wheel_radius', 0.05, 'Wheel radius in metres (m).', 1e-4, 10.0),
         Spec('track_width', 0.3, 'Distance between left and right wheels in metres (m) '
-             '(differential, skid_steer).', number(0.0, 100.0, low_open=True), 1e-4, 100.0),
+             '(differential, skid_steer).', 1e-4, 100.0),
         Spec('half_length', 0.15, 'Half the distance between front and rear axles in metres (m) '
-             '(mecanum, skid_steer).', number(0.0, 100.0, low_open=True), 1e-4, 100.0),
+             '(mecanum, skid_steer).', 1e-4, 100.0),
         Spec('half_width', 0.15, 'Half the distance between left and right wheels in metres (m) '
-             '(mecanum).', number(0.0, 100.0, low_open=True), 1e-4, 100.0),
+             '(mecanum).', 1e-4, 100.0),
         Spec('base_radius', 0.15, 'Distance of each omni wheel from the centre in metres (m).',
-             number(0.0, 100.0, low_open=True), 1e-4, 100.0),
+             1e-4, 100.0),
         Spec('omni_angles', [0.0, 120.0, 240.0], 'Omni wheel positions in degrees, '
-             'counter-clockwise from the x axis (3 or more).', _angles,
-             constraints='3 or more finite numbers'),
+             'counter-clockwise from the x axis (3 or more).', min_length=3, read_only=True,
+             check=_omni_rank),
     )
 
 
-def _angles(value):
-    if len(value) < 3:
-        return f'must have at least 3 values (got {len(value)})'
-    if not all(math.isfinite(v) for v in value):
-        return f'must be finite numbers (got {list(value)})'
+def _omni_rank(value):
     try:
         omni(1.0, 1.0, value)
     except ValueError as error:
@@ -192,14 +228,6 @@ def _angles(value):
 @dataclass(frozen=True)
 class DriveConfig:
     """The frozen values of ``drive_specs``, shared by the nodes' configs."""
-
-    drive: str
-    wheel_radius: float
-    track_width: float
-    half_length: float
-    half_width: float
-    base_radius: float
-    omni_angles: tuple
 
     def make_drive(self):
         """Return the WheelConfiguration of a wheeled drive, or None for 'body'."""

@@ -10,8 +10,9 @@ running sums of their increments); a feedback zeta(t, eta) is integrated step by
 from dataclasses import dataclass
 import math
 
-from mobile_robot_kinematics.integrators import increments, sinc_cosc, step_function
-from mobile_robot_kinematics.kinematics import body_to_world, world_to_body
+from mobile_robot_kinematics.integrators import (
+    euler_increment, increments, sinc_cosc, step_function)
+from mobile_robot_kinematics.kinematics import body_to_world, body_to_world_cs, world_to_body
 import numpy as np
 
 
@@ -63,31 +64,35 @@ def simulate(zeta, eta0=(0.0, 0.0, 0.0), dt=0.1, t_final=10.0, method='euler'):
     if not constant and zeta.shape != (n, 3):
         raise ValueError(f'zeta must be (u, v, r) or an array of shape ({n}, 3) '
                          f'(got shape {zeta.shape})')
-    if not np.all(np.isfinite(zeta)):
+    if not (math.isfinite(zeta.max()) and math.isfinite(zeta.min())):  # NaN propagates
         raise ValueError('zeta must be finite')
+    if not constant:
+        zeta = np.array(zeta, order='F')  # a copy, with contiguous u, v and r columns
     u, v, r = (zeta if constant else zeta.T)
+    # eta is C-ordered, so x + i y of a row is one complex number; eta_dot and a constant zeta
+    # are built as contiguous rows and returned transposed: no strided writes.
     eta = np.empty((n, 3))
-    running = np.empty(n)
+    trig = np.empty((2, n))
+    psi = eta[:, 2]
     # psi depends on r alone, so it is a running sum; then x and y are running sums too.
-    running[0] = eta0[2]
-    running[1:] = dt * (r if constant else r[:-1])
-    np.cumsum(running, out=eta[:, 2])
-    c, s = np.cos(eta[:, 2]), np.sin(eta[:, 2])
-    eta_dot = np.empty((n, 3))
-    eta_dot[:, 0] = c * u - s * v
-    eta_dot[:, 1] = s * u + c * v
-    eta_dot[:, 2] = r
+    psi[0] = eta0[2]
+    np.multiply(r if constant else r[:-1], dt, out=psi[1:])
+    np.cumsum(psi, out=psi)
+    c, s = np.cos(psi, out=trig[0]), np.sin(psi, out=trig[1])
+    eta_dot = body_to_world_cs(c, s, u, v, r, out=np.empty((3, n)))
     if method == 'euler':
-        deta = dt * eta_dot[:-1, :2]
+        for k in range(2):
+            euler_increment(eta_dot[k, :-1], dt, out=eta[1:, k])
     else:
-        rows = np.broadcast_to(zeta, (n, 3)) if constant else zeta
-        deta = increments(method, eta[:-1, 2], rows[:-1], dt)
-    for k in range(2):
-        running[0] = eta0[k]
-        running[1:] = deta[:, k]
-        np.cumsum(running, out=eta[:, k])
-    zeta = np.tile(zeta, (n, 1)) if constant else np.array(zeta)
-    return SimulationResult(t, eta, zeta, eta_dot, method)
+        held = np.broadcast_to(zeta, (n, 3)) if constant else zeta
+        eta[1:, :2] = increments(method, psi[:-1], held[:-1], dt)[:, :2]
+    eta[0, :2] = eta0[:2]
+    # x + i y as one complex running sum: the same additions as two real ones, in one pass.
+    position = np.ndarray((n,), np.complex128, eta, strides=(eta.strides[0],))
+    np.cumsum(position, out=position)
+    if constant:
+        zeta = np.broadcast_to(zeta, (n, 3))  # one row for every sample, read-only
+    return SimulationResult(t, eta, zeta, eta_dot.T, method)
 
 
 def _simulate_feedback(policy, eta0, t, dt, method, step):

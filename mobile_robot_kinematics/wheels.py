@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 DRIVES = ('differential', 'skid_steer', 'mecanum', 'omni')
+DRIVE_NAMES = ('body',) + DRIVES  # 'body': the robot is commanded by its body twist
 
 
 @dataclass(frozen=True)

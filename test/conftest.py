@@ -1,15 +1,12 @@
-"""Test isolation and helpers: loopback-only discovery, a DDS domain per run, private Contexts."""
+"""Test isolation: loopback-only discovery, a DDS domain per run, private Contexts."""
 
 import fcntl
 import os
 import random
-import time
 
+from helpers import overrides
 import pytest
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-INSTALL = os.path.join(REPO, 'install', 'mobile_robot_kinematics')
-LIB = os.path.join(INSTALL, 'lib', 'mobile_robot_kinematics')
 _LOCKS = []
 
 
@@ -75,29 +72,6 @@ def executor(context):
     ex.shutdown()
 
 
-def spin_until(executor, predicate, timeout=10.0, step=0.01):
-    """Spin ``executor`` until ``predicate()`` is true; return whether it became true in time."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        executor.spin_once(timeout_sec=step)
-    return bool(predicate())
-
-
-def spin_for(executor, seconds, step=0.01):
-    """Spin ``executor`` for ``seconds`` of wall time."""
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=min(step, max(0.0, deadline - time.monotonic())))
-
-
-def overrides(**params):
-    """Return rclpy Parameter overrides from keyword arguments."""
-    from rclpy.parameter import Parameter
-    return [Parameter(name, value=value) for name, value in params.items()]
-
-
 @pytest.fixture
 def make_node(context, executor):
     """Return a factory that makes a node of a class with parameters, spun by ``executor``."""
@@ -118,10 +92,3 @@ def probe(context, executor):
     node = rclpy.create_node(f'probe_{random.randint(0, 1 << 30)}', context=context)
     executor.add_node(node)
     return node
-
-
-def installed(name):
-    """Return the path of an installed executable (what ``ros2 run`` would run)."""
-    path = os.path.join(LIB, name)
-    assert os.access(path, os.X_OK), f'{path} is not installed: run make build'
-    return path

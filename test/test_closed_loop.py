@@ -6,6 +6,7 @@ import time
 from mobile_robot_kinematics.controller_node import ControllerNode
 from mobile_robot_kinematics.conversions import make_path, odometry_to_state
 from mobile_robot_kinematics.simulator_node import SimulatorNode
+from mobile_robot_kinematics.tracker import State
 from mobile_robot_kinematics.trajectories import AnalyticTrajectory
 from nav_msgs.msg import Odometry, Path
 import numpy as np
@@ -28,7 +29,7 @@ def close_loop(make_node, probe, executor, seconds=None, start=FIG8_START, holon
     odom = []
     probe.create_subscription(Odometry, 'odom', odom.append, 100)
     deadline = time.monotonic() + (seconds if seconds else 60.0)
-    while time.monotonic() < deadline and not ctl.finished:
+    while time.monotonic() < deadline and ctl.tracker.state is not State.FINISHED:
         executor.spin_once(timeout_sec=0.05)
     return sim, ctl, odom
 
@@ -51,8 +52,8 @@ def errors_over_time(ctl, odom, trajectory):
 def test_figure8_on_trajectory_rms_under_1cm(make_node, probe, executor):
     """figure8, 1 m, 20 s, dt 0.02 on both, starting on it: RMS error over a lap < 1 cm."""
     _, ctl, _ = close_loop(make_node, probe, executor)
-    assert ctl.finished
-    summary = ctl.summaries[-1]
+    assert ctl.tracker.state is State.FINISHED
+    summary = ctl.tracker.summaries[-1]
     assert summary['duration'] == pytest.approx(20.0, abs=0.05)
     assert summary['samples'] > 900
     assert summary['rms'] < 0.01
@@ -87,8 +88,8 @@ def test_zero_gains_keep_the_start_error(make_node, probe, executor):
 def test_differential_drive_lookahead_law(make_node, probe, executor):
     """A differential drive on both: the lookahead law tracks the figure8 < 1 cm RMS, v = 0."""
     sim, ctl, odom = close_loop(make_node, probe, executor, holonomic=False)
-    assert ctl.finished
-    assert ctl.summaries[-1]['rms'] < 0.01
+    assert ctl.tracker.state is State.FINISHED
+    assert ctl.tracker.summaries[-1]['rms'] < 0.01
     assert all(msg.twist.twist.linear.y == 0.0 for msg in odom)
 
 
@@ -102,8 +103,8 @@ def test_csv_trajectory_tracked(make_node, probe, executor, tmp_path):
         ','.join(repr(float(v)) for v in (a, *row)) for a, row in zip(t, eta)))
     _, ctl, _ = close_loop(make_node, probe, executor, start=list(eta[0]),
                            trajectory_file=str(path))
-    assert ctl.finished
-    assert ctl.summaries[-1]['rms'] < 0.01
+    assert ctl.tracker.state is State.FINISHED
+    assert ctl.tracker.summaries[-1]['rms'] < 0.01
 
 
 def test_path_topic_tracked(make_node, probe, executor):
@@ -120,12 +121,12 @@ def test_path_topic_tracked(make_node, probe, executor):
         executor.spin_once(timeout_sec=0.05)
     pub.publish(make_path(dense, Time().to_msg(), 'odom'))
     deadline = time.monotonic() + 5.0
-    while ctl.trajectory.duration != pytest.approx(5.0) and time.monotonic() < deadline:
+    while ctl.tracker.trajectory.duration != pytest.approx(5.0) and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
-    assert ctl.trajectory.duration == pytest.approx(1.5 / 0.3)
+    assert ctl.tracker.trajectory.duration == pytest.approx(1.5 / 0.3)
     deadline = time.monotonic() + 15.0
-    while not ctl.finished and time.monotonic() < deadline:
+    while ctl.tracker.state is not State.FINISHED and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
-    assert ctl.finished
-    assert ctl.summaries[-1]['rms'] < 0.02
+    assert ctl.tracker.state is State.FINISHED
+    assert ctl.tracker.summaries[-1]['rms'] < 0.02
     assert math.hypot(sim.eta[0] - 0.0, sim.eta[1] - 0.5) < 0.02

@@ -1,44 +1,81 @@
-"""The parameter files in config/, the declared defaults and the README tables agree."""
+"""One declaration per parameter: the descriptors, configs, config/*.yaml and README agree."""
 
+import dataclasses
+import math
 import os
-import re
 
-from conftest import INSTALL, REPO
-from mobile_robot_kinematics import controller_node, simulator_node
-from mobile_robot_kinematics.controller_node import ControllerNode
-from mobile_robot_kinematics.simulator_node import SimulatorNode
+from helpers import INSTALL, REPO
+from mobile_robot_kinematics import parameter_docs
+from mobile_robot_kinematics.controller_node import ControllerConfig, ControllerNode
+from mobile_robot_kinematics.simulator_node import SimulatorConfig, SimulatorNode
 import pytest
 import yaml
 
-NODES = {'simulator': (simulator_node.SPECS, SimulatorNode),
-         'controller': (controller_node.SPECS, ControllerNode)}
+NODES = {'simulator': (SimulatorNode, SimulatorConfig),
+         'controller': (ControllerNode, ControllerConfig)}
+STRUCTURAL = {'drive', 'cmd_vel_stamped', 'odom_frame_id', 'base_frame_id'}
 
 
-def readme_table(node):
-    """Return {name: default text} of the README's parameter table for ``node``."""
-    with open(os.path.join(REPO, 'README.md')) as stream:
-        text = stream.read()
-    section = text.split(f'## The {node} node', 1)[1].split('\n## ', 1)[0]
-    return dict(re.findall(r'^\| `(\w+)` \| `([^`]*)` \|', section, flags=re.M))
-
-
-@pytest.mark.parametrize('node', NODES)
-def test_yaml_matches_declared_defaults(node):
-    """config/NODE.yaml holds exactly the declared parameters with their defaults."""
-    specs, _ = NODES[node]
-    with open(os.path.join(REPO, 'config', f'{node}.yaml')) as stream:
-        params = yaml.safe_load(stream)['/**']['ros__parameters']
-    assert params == {spec.name: spec.default for spec in specs}
+def read(*path):
+    """Return the text of a file in the repository."""
+    with open(os.path.join(REPO, *path)) as stream:
+        return stream.read()
 
 
 @pytest.mark.parametrize('node', NODES)
-def test_readme_table_matches_declared_defaults(node):
-    """The README lists every parameter of the node, with its default."""
-    specs, _ = NODES[node]
-    table = readme_table(node)
-    assert list(table) == [spec.name for spec in specs]
-    for spec in specs:
-        assert yaml.safe_load(table[spec.name]) == spec.default, spec.name
+def test_yaml_is_written_from_the_declarations(node):
+    """config/NODE.yaml is what `make docs` writes, and loads back as the declared defaults."""
+    assert read('config', f'{node}.yaml') == parameter_docs.yaml_text(node), 'run make docs'
+    params = yaml.safe_load(read('config', f'{node}.yaml'))['/**']['ros__parameters']
+    assert params == {spec.name: spec.default for spec in parameter_docs.NODES[node]}
+
+
+def test_readme_tables_are_written_from_the_declarations():
+    """The README's parameter tables are what `make docs` writes."""
+    text = read('README.md')
+    assert text == parameter_docs.readme_with_tables(text), 'run make docs'
+    for node in NODES:
+        assert parameter_docs.BEGIN.format(node) in text
+
+
+@pytest.mark.parametrize('node', NODES)
+def test_config_has_one_field_per_parameter(node):
+    """The frozen config is made from the same rows, in the same order."""
+    _, config = NODES[node]
+    names = [field.name for field in dataclasses.fields(config)]
+    assert names == [spec.name for spec in parameter_docs.NODES[node]]
+
+
+@pytest.mark.parametrize('node', NODES)
+def test_one_range_per_parameter(node, context):
+    """The descriptor's range is the spec's; our own check refuses just outside it."""
+    node_class, _ = NODES[node]
+    instance = node_class(context=context)
+    try:
+        for spec in parameter_docs.NODES[node]:
+            descriptor = instance.describe_parameter(spec.name)
+            assert descriptor.read_only == spec.read_only, spec.name
+            assert descriptor.description == spec.description
+            if spec.low is None:
+                assert not descriptor.floating_point_range, spec.name
+                continue
+            (bounds,) = descriptor.floating_point_range
+            assert (bounds.from_value, bounds.to_value) == (spec.low, spec.high), spec.name
+            assert spec.reason(spec.low) is None and spec.reason(spec.high) is None
+            below = math.nextafter(spec.low, -math.inf)
+            above = math.nextafter(spec.high, math.inf)
+            assert 'must be in' in spec.reason(below) and 'must be in' in spec.reason(above)
+    finally:
+        instance.destroy_node()
+
+
+def test_structural_parameters_are_read_only():
+    """drive, the message type, the frames and the joint prefix are fixed at start-up."""
+    for node in NODES:
+        read_only = {spec.name for spec in parameter_docs.NODES[node] if spec.read_only}
+        assert STRUCTURAL <= read_only, node
+    assert 'wheel_joint_prefix' in {s.name for s in parameter_docs.NODES['simulator']
+                                    if s.read_only}
 
 
 @pytest.mark.parametrize('node', NODES)
@@ -46,7 +83,7 @@ def test_installed_yaml_loads_through_rcl(node):
     """The installed parameter file, given with --params-file, is parsed by rcl and accepted."""
     import rclpy
     from rclpy.context import Context
-    specs, node_class = NODES[node]
+    node_class, _ = NODES[node]
     path = os.path.join(INSTALL, 'share', 'mobile_robot_kinematics', 'config', f'{node}.yaml')
     assert os.path.exists(path)
     context = Context()
@@ -54,7 +91,7 @@ def test_installed_yaml_loads_through_rcl(node):
                signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     try:
         instance = node_class(context=context)
-        for spec in specs:
+        for spec in parameter_docs.NODES[node]:
             assert instance.get_parameter(spec.name).value == spec.default
         instance.destroy_node()
     finally:
@@ -62,10 +99,11 @@ def test_installed_yaml_loads_through_rcl(node):
 
 
 def test_every_time_parameter_says_its_unit():
-    """Each time parameter's descriptor names seconds."""
-    for node, (specs, _) in NODES.items():
+    """Each time parameter's description names seconds; frame parameters are strings."""
+    for node, specs in parameter_docs.NODES.items():
         for spec in specs:
-            if spec.name in ('dt', 'cmd_timeout', 'max_catchup', 'period', 'odom_timeout'):
+            if spec.name in ('dt', 'cmd_timeout', 'max_catchup', 'period', 'odom_timeout',
+                             'start_delay'):
                 assert 'seconds (s)' in spec.description, (node, spec.name)
             if spec.name.endswith('frame_id'):
                 assert isinstance(spec.default, str)

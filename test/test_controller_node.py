@@ -2,12 +2,13 @@
 
 import math
 
-from conftest import spin_for, spin_until
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
+from helpers import spin_for, spin_until
 from mobile_robot_kinematics.controller_node import ControllerNode
 from mobile_robot_kinematics.conversions import make_odometry, make_path
 from mobile_robot_kinematics.kinematics import world_to_body
 from mobile_robot_kinematics.parameters import ParameterError
+from mobile_robot_kinematics.tracker import State
 from mobile_robot_kinematics.trajectories import AnalyticTrajectory
 from nav_msgs.msg import Odometry, Path
 import numpy as np
@@ -116,9 +117,10 @@ def test_odom_timeout_sends_zero_and_resumes(make_node, probe, executor):
     plant = Plant(probe)
     feed_until(executor, plant, lambda: plant.cmd and plant.cmd[-1].linear.x > 0.5)
     spin_for(executor, 0.5)
-    assert ctl.in_outage
+    assert ctl.tracker.state is State.OUTAGE
     assert plant.cmd[-1].linear.x == 0.0 and plant.cmd[-1].angular.z == 0.0
-    feed_until(executor, plant, lambda: not ctl.in_outage and plant.cmd[-1].linear.x > 0.5)
+    feed_until(executor, plant, lambda: ctl.tracker.state is not State.OUTAGE
+               and plant.cmd[-1].linear.x > 0.5)
 
 
 def test_non_finite_odometry_ignored(make_node, probe, executor):
@@ -143,7 +145,7 @@ def test_stop_and_start_services(make_node, probe, executor):
     for _ in range(20):
         plant.publish_odom((0.0, 0.0, 0.0))
         spin_for(executor, 0.02)
-    assert not plant.cmd and not ctl.active
+    assert not plant.cmd and ctl.tracker.state is State.STOPPED
     assert call(probe, executor, '/controller/start').success
     feed_until(executor, plant, lambda: len(plant.cmd) > 3)
     assert call(probe, executor, '/controller/stop').success
@@ -160,9 +162,9 @@ def test_end_of_trajectory_publishes_zero_and_summary(make_node, probe, executor
     """At the end: one zero Twist, a summary, then nothing more."""
     ctl = make_node(ControllerNode, trajectory='line', size=0.1, period=0.3, dt=0.02)
     plant = Plant(probe)
-    feed_until(executor, plant, lambda: ctl.finished)
+    feed_until(executor, plant, lambda: ctl.tracker.state is State.FINISHED)
     assert plant.cmd and spin_until(executor, lambda: plant.cmd[-1].linear.x == 0.0)
-    summary = ctl.summaries[-1]
+    summary = ctl.tracker.summaries[-1]
     assert summary['samples'] > 5 and summary['max'] > 0.05  # the plant never moved
     count = len(plant.cmd)
     for _ in range(10):
@@ -196,7 +198,7 @@ def test_path_topic_replaces_the_trajectory(make_node, probe, executor):
     for pose in good.poses:
         pose.header.stamp = Time().to_msg()
     plant.path.publish(good)
-    assert spin_until(executor, lambda: ctl.trajectory.duration == pytest.approx(4.0))
+    assert spin_until(executor, lambda: ctl.tracker.trajectory.duration == pytest.approx(4.0))
 
 
 def test_path_stamps_give_the_timing(make_node, probe, executor):
@@ -214,8 +216,8 @@ def test_path_stamps_give_the_timing(make_node, probe, executor):
         msg.poses.append(pose)
     assert spin_until(executor, lambda: plant.path.get_subscription_count() > 0)
     plant.path.publish(msg)
-    assert spin_until(executor, lambda: ctl.trajectory.duration == pytest.approx(6.0))
-    _, rate = ctl.trajectory.sample(4.0)
+    assert spin_until(executor, lambda: ctl.tracker.trajectory.duration == pytest.approx(6.0))
+    _, rate = ctl.tracker.trajectory.sample(4.0)
     assert rate[0] == pytest.approx(0.5)
 
 
@@ -224,8 +226,8 @@ def test_trajectory_file(make_node, probe, executor, tmp_path):
     path = tmp_path / 'traj.csv'
     path.write_text('t,x,y,psi\n0,0,0,0\n2,1,0,0\n4,1,1,1.5707963\n')
     ctl = make_node(ControllerNode, trajectory_file=str(path))
-    assert ctl.trajectory.duration == 4.0
-    eta, eta_dot = ctl.trajectory.sample(1.0)
+    assert ctl.tracker.trajectory.duration == 4.0
+    eta, eta_dot = ctl.tracker.trajectory.sample(1.0)
     np.testing.assert_allclose(eta, (0.5, 0.0, 0.0))
     np.testing.assert_allclose(world_to_body(0.0, eta_dot), (0.5, 0.0, 0.0))
 
@@ -253,20 +255,26 @@ def test_malformed_trajectory_file_fails_start_up(context, tmp_path, text, probl
     ('gains', [1.0, 1.0], 'must have 3 values'),
     ('trajectory', 'spiral', 'must be one of line, circle, figure8, square'),
     ('heading', 'north', 'must be one of tangent, fixed, spin'),
-    ('size', 0.0, 'out of range'),
-    ('lookahead', float('nan'), 'out of range'),
+    ('size', 0.0, 'must be in 1e-06 .. 10000 (got 0)'),
+    ('lookahead', float('nan'), 'must be a finite number (got nan)'),
     ('center', [0.0, float('inf')], 'must be finite'),
     ('trajectory_file', '/nonexistent.csv', '/nonexistent.csv: cannot read'),
 ])
 def test_bad_parameters_refused(make_node, context, name, value, reason):
-    """Refused at start-up (ParameterError) and at run time (value kept)."""
+    """
+    Refused at start-up (ParameterError, our reason) and at run time (value kept).
+
+    At run time a value out of the range is refused by the descriptor's range, in rclpy's words.
+    """
     with pytest.raises(ParameterError, match=f"parameter '{name}'") as error:
         ControllerNode(context=context, parameter_overrides=[Parameter(name, value=value)])
     assert reason in str(error.value)
     ctl = make_node(ControllerNode)
     old = ctl.get_parameter(name).value
     result = ctl.set_parameters([Parameter(name, value=value)])[0]
-    assert not result.successful and reason in result.reason
+    in_range = ctl.describe_parameter(name).floating_point_range
+    assert not result.successful
+    assert ('out of range' if in_range else reason) in result.reason
     assert ctl.get_parameter(name).value == old
 
 
@@ -276,7 +284,7 @@ def test_trajectory_parameters_change_at_run_time(make_node):
     result = ctl.set_parameters([Parameter('trajectory', value='circle'),
                                  Parameter('size', value=3.0)])
     assert all(r.successful for r in result)
-    eta, _ = ctl.trajectory.sample(0.0)
+    eta, _ = ctl.tracker.trajectory.sample(0.0)
     np.testing.assert_allclose(eta, (0.0, -3.0, 0.0), atol=1e-12)
 
 
@@ -285,6 +293,6 @@ def test_loop_logs_a_summary_per_lap(make_node, probe, executor):
     ctl = make_node(ControllerNode, trajectory='circle', size=0.1, period=0.4, dt=0.02,
                     loop=True)
     plant = Plant(probe)
-    feed_until(executor, plant, lambda: len(ctl.summaries) >= 2, timeout=10.0)
-    assert not ctl.finished
-    assert all(s['samples'] > 5 for s in ctl.summaries)
+    feed_until(executor, plant, lambda: len(ctl.tracker.summaries) >= 2, timeout=10.0)
+    assert ctl.tracker.state is not State.FINISHED
+    assert all(s['samples'] > 5 for s in ctl.tracker.summaries)

@@ -5,9 +5,10 @@ import os
 import subprocess
 import sys
 
-from conftest import INSTALL
+from helpers import INSTALL
 
-CORE = ('kinematics', 'integrators', 'simulation', 'trajectories', 'control', 'wheels')
+CORE = ('kinematics', 'integrators', 'simulation', 'trajectories', 'control', 'wheels', 'plant',
+        'tracker')
 
 
 def _modules_after(statements):

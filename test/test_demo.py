@@ -3,7 +3,7 @@
 import os
 import subprocess
 
-from conftest import installed, REPO
+from helpers import installed, REPO
 from PIL import Image
 
 

@@ -4,7 +4,7 @@ import os
 
 from ament_flake8 import main as ament_flake8
 from ament_flake8.main import main_with_errors
-from conftest import REPO
+from helpers import REPO
 import pytest
 
 SOURCES = [os.path.join(REPO, name) for name in

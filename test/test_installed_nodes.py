@@ -1,12 +1,17 @@
 """The installed node executables, run as `ros2 run` would run them, as separate processes."""
 
+import random
 import signal
 import subprocess
+import time
 
-from conftest import installed, REPO, spin_until
 from geometry_msgs.msg import Twist, Vector3
+from helpers import installed, REPO, spin_for, spin_until
 from nav_msgs.msg import Odometry
 import pytest
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.parameter import Parameter
+from rclpy.time import Time
 
 
 def start(executable, *ros_args):
@@ -57,8 +62,7 @@ def test_installed_node_bad_parameter_exits_2_with_one_line(executable):
     _, err = process.communicate(timeout=30)
     assert process.returncode == 2, err
     lines = [line for line in err.splitlines() if line.strip()]
-    assert lines == [f"{executable}: parameter 'dt': Parameter dt out of range "
-                     'Min: 0.0001, Max: 10.0, value: -1.0'], err
+    assert lines == [f"{executable}: parameter 'dt': must be in 0.0001 .. 10 (got -1)"], err
 
 
 def test_installed_simulator_unknown_argument_exits_2():
@@ -67,3 +71,79 @@ def test_installed_simulator_unknown_argument_exits_2():
     _, err = process.communicate(timeout=30)
     assert process.returncode == 2
     assert err.strip().startswith("simulator: unknown argument '--speed'")
+
+
+def call(probe, executor, srv_type, name, request):
+    """Call a service of another process and return its response."""
+    client = probe.create_client(srv_type, name)
+    assert client.wait_for_service(timeout_sec=20.0), f'{name} never appeared'
+    future = client.call_async(request)
+    assert spin_until(executor, future.done, timeout=10.0), f'{name} never answered'
+    return future.result()
+
+
+@pytest.mark.parametrize('executor_name', ['single_threaded', 'events'])
+def test_installed_simulator_on_each_executor(probe, executor, executor_name):
+    """--executor events too: odometry at its rate, parameters answered, SIGINT exit 0."""
+    ns = f'/exec_{executor_name}'
+    process = start('simulator', '--executor', executor_name, '--ros-args', '-r',
+                    f'__ns:={ns}', '-p', 'dt:=0.02')
+    try:
+        odom = []
+        probe.create_subscription(Odometry, f'{ns}/odom', odom.append, 100)
+        assert spin_until(executor, lambda: len(odom) >= 5, timeout=30.0), 'no odometry'
+        first = len(odom)
+        spin_for(executor, 1.0)
+        stamps = [Time.from_msg(m.header.stamp).nanoseconds for m in odom[first - 1:]]
+        assert 40 <= len(stamps) - 1 <= 60  # 50 Hz for one second
+        mean_period = (stamps[-1] - stamps[0]) * 1e-9 / (len(stamps) - 1)
+        assert mean_period == pytest.approx(0.02, rel=0.05)
+        got = call(probe, executor, GetParameters, f'{ns}/simulator/get_parameters',
+                   GetParameters.Request(names=['dt']))
+        assert got.values[0].double_value == 0.02
+        request = SetParameters.Request(parameters=[
+            Parameter('max_linear_speed', value=0.5).to_parameter_msg()])
+        assert call(probe, executor, SetParameters, f'{ns}/simulator/set_parameters',
+                    request).results[0].successful
+    finally:
+        code, err = stop(process)
+    assert code == 0, err
+    assert 'Traceback' not in err
+
+
+@pytest.mark.parametrize('executor_name', ['single_threaded', 'events'])
+def test_installed_controller_on_each_executor(probe, executor, executor_name):
+    """The controller answers its parameter service on either executor and exits 0."""
+    ns = f'/ctl_{executor_name}'
+    process = start('controller', '--executor', executor_name, '--ros-args', '-r',
+                    f'__ns:={ns}')
+    try:
+        got = call(probe, executor, GetParameters, f'{ns}/controller/get_parameters',
+                   GetParameters.Request(names=['trajectory']))
+        assert got.values[0].string_value == 'figure8'
+    finally:
+        code, err = stop(process)
+    assert code == 0, err
+    assert 'Traceback' not in err
+
+
+@pytest.mark.parametrize('executable', ['simulator', 'controller'])
+def test_two_signals_at_random_moments_exit_0(probe, executor, executable):
+    """Two SIGINTs (or SIGINT then SIGTERM) a few ms apart, as under ros2 launch: exit 0."""
+    rng = random.Random()
+    for trial in range(3):
+        ns = f'/twice_{executable}_{trial}'
+        process = start(executable, '--ros-args', '-r', f'__ns:={ns}', '-p', 'dt:=0.01')
+        topic = f'{ns}/odom' if executable == 'simulator' else f'{ns}/controller/desired_path'
+        assert spin_until(executor, lambda: probe.count_publishers(topic) > 0, timeout=30.0)
+        time.sleep(rng.uniform(0.0, 0.5))
+        process.send_signal(signal.SIGINT)
+        time.sleep(rng.uniform(0.0, 0.02))
+        second = signal.SIGTERM if trial == 2 else signal.SIGINT
+        try:
+            process.send_signal(second)
+        except ProcessLookupError:
+            pass  # already gone
+        _, err = process.communicate(timeout=20)
+        assert process.returncode == 0, err
+        assert 'Traceback' not in err and 'KeyboardInterrupt' not in err, err

@@ -3,7 +3,7 @@
 import os
 
 from ament_pep257.main import main
-from conftest import REPO
+from helpers import REPO
 import pytest
 
 SOURCES = [os.path.join(REPO, name) for name in

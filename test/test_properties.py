@@ -3,14 +3,11 @@
 import math
 
 from closed_form import constant_twist_pose
-from geometry_msgs.msg import Twist, Vector3
-from hypothesis import given, HealthCheck, settings, strategies as st
+from hypothesis import given, settings, strategies as st
 from mobile_robot_kinematics.integrators import METHODS, step_function
 from mobile_robot_kinematics.kinematics import body_to_world, world_to_body
-from mobile_robot_kinematics.simulator_node import SimulatorNode
+from mobile_robot_kinematics.plant import Plant, PlantConfig
 import numpy as np
-import pytest
-from rclpy.parameter import Parameter
 
 ANY_FLOAT = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
@@ -56,41 +53,24 @@ def test_integrators_within_their_order_bound(method, u, v, r, psi0, dt):
     assert error <= bound
 
 
-@pytest.fixture(scope='module')
-def simulator():
-    """One simulator on sim time (no clock: only step() moves it), shared by the examples."""
-    import rclpy
-    from rclpy.context import Context
-    context = Context()
-    rclpy.init(context=context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    node = SimulatorNode(context=context, parameter_overrides=[
-        Parameter('use_sim_time', value=True), Parameter('integration_method', value='exact')])
-    yield node
-    node.destroy_node()
-    context.try_shutdown()
-
-
-@settings(max_examples=200, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=200, deadline=None)
 @given(commands=st.lists(st.tuples(ANY_FLOAT, ANY_FLOAT, ANY_FLOAT,
-                                   st.floats(min_value=0.0, max_value=2.0)),
+                                   st.integers(min_value=-10 ** 9, max_value=3 * 10 ** 9)),
                          min_size=1, max_size=20),
-       method=st.sampled_from(METHODS))
-def test_simulator_step_keeps_pose_finite_and_wrapped(simulator, commands, method):
-    """Any command floats (NaN, inf, 1e308, subnormals, -0.0), any dt: the pose stays sane."""
-    simulator.set_parameters([Parameter('integration_method', value=method)])
-    for u, v, r, dt in commands:
-        # The node's own callback, given a real message (what the subscription would call).
-        simulator._on_cmd_vel(Twist(linear=Vector3(x=u, y=v), angular=Vector3(z=r)))
-        simulator.step(dt)
-        x, y, psi = simulator.eta
-        assert math.isfinite(x) and math.isfinite(y)
-        assert -math.pi < psi <= math.pi
-        assert all(math.isfinite(c) for c in simulator.zeta)
+       method=st.sampled_from(METHODS), robots=st.sampled_from([1, 3]))
+def test_plant_keeps_every_pose_finite_and_wrapped(commands, method, robots):
+    """
+    Any command floats, any clock steps: every pose stays finite and wrapped.
 
-
-def test_step_refuses_a_bad_dt(simulator):
-    """step() names a NaN or negative dt instead of corrupting the pose."""
-    for dt in (math.nan, -0.1, math.inf):
-        with pytest.raises(ValueError, match='dt must be a finite number >= 0'):
-            simulator.step(dt)
+    NaN, inf, 1e308, subnormals, -0.0; clock steps backwards and leaps; one robot (plain math)
+    or three (numpy).
+    """
+    plant = Plant(PlantConfig(integration_method=method, max_catchup=2.0),
+                  np.zeros((robots, 3)))
+    t = 10 ** 9
+    for k, (u, v, r, step) in enumerate(commands):
+        plant.command(k % robots, (u, v, r), t)
+        t += step
+        plant.advance(t)
+        assert np.all(np.isfinite(plant.eta)) and np.all(np.isfinite(plant.zeta))
+        assert np.all(-math.pi < plant.eta[:, 2]) and np.all(plant.eta[:, 2] <= math.pi)

@@ -5,7 +5,7 @@ import math
 import os
 import subprocess
 
-from conftest import installed, REPO
+from helpers import installed, REPO
 from mobile_robot_kinematics.simulate_cli import main
 import numpy as np
 from PIL import Image

@@ -4,7 +4,8 @@ import math
 
 from closed_form import constant_twist_pose
 from mobile_robot_kinematics.kinematics import jacobian
-from mobile_robot_kinematics.simulation import inverse_kinematics, simulate, time_grid
+from mobile_robot_kinematics.simulation import (
+    inverse_kinematics, simulate, simulate_loop, time_grid)
 import numpy as np
 import pytest
 
@@ -51,6 +52,23 @@ def test_result_arrays():
     assert result.t.shape == (n,) and result.eta.shape == result.zeta.shape == (n, 3)
     expected = np.einsum('nij,nj->ni', jacobian(result.eta[:, 2]), result.zeta)
     np.testing.assert_allclose(result.eta_dot, expected, atol=1e-15)
+
+
+@pytest.mark.parametrize('method, tolerance', [('euler', 0.0), ('exact', 0.0), ('rk4', 1e-14)])
+@pytest.mark.parametrize('sampled', [False, True])
+def test_vectorized_run_is_the_scalar_loop(method, tolerance, sampled):
+    """20,000 steps without a Python loop equal the per-step loop: bit for bit (euler, exact)."""
+    t = time_grid(0.01, 200.0)
+    zeta = (0.1, 0.05, 0.2)
+    if sampled:
+        zeta = np.column_stack([0.1 + 0.05 * np.sin(t), 0.05 * np.cos(t), 0.2 * np.sin(0.3 * t)])
+    result = simulate(zeta, (0.3, -0.2, math.pi / 4), 0.01, 200.0, method)
+    loop = simulate_loop(zeta, (0.3, -0.2, math.pi / 4), 0.01, 200.0, method)
+    assert np.abs(result.eta - loop).max() <= tolerance
+    np.testing.assert_array_equal(result.zeta, np.broadcast_to(zeta, (t.size, 3)))
+    np.testing.assert_allclose(result.eta_dot, [
+        (math.cos(p) * u - math.sin(p) * v, math.sin(p) * u + math.cos(p) * v, r)
+        for p, (u, v, r) in zip(result.eta[:, 2], result.zeta)], rtol=0, atol=1e-15)
 
 
 def test_time_grid_is_matlab_colon():

@@ -3,9 +3,8 @@
 import math
 import time
 
-from closed_form import constant_twist_pose
-from conftest import spin_for, spin_until
 from geometry_msgs.msg import PoseWithCovarianceStamped, Twist, TwistStamped, Vector3
+from helpers import SimClock, spin_for, spin_until
 from mobile_robot_kinematics.conversions import quaternion_to_yaw
 from mobile_robot_kinematics.parameters import ParameterError
 from mobile_robot_kinematics.simulator_node import SimulatorNode
@@ -14,7 +13,6 @@ import pytest
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from rclpy.time import Time
-from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 LECTURE_POSE = [0.0, 0.0, math.pi / 4]
@@ -53,54 +51,6 @@ def send_until(executor, probe, sim, msg, expected, timeout=5.0):
     raise AssertionError(f'simulator never applied {expected}: zeta = {sim.zeta}')
 
 
-class SimClock:
-    """Publishes /clock from a test node, driving every sim-time node on the executor."""
-
-    def __init__(self, node, executor, nodes):
-        """Create the /clock publisher; ``nodes`` are the ones whose clocks must follow."""
-        self.pub = node.create_publisher(Clock, '/clock', 10)
-        self.executor, self.nodes = executor, nodes
-
-    def advance(self, seconds, timeout=5.0):
-        """Publish ``seconds`` until every node's clock reads it."""
-        ns = int(round(seconds * 1e9))
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            self.pub.publish(Clock(clock=Time(nanoseconds=ns).to_msg()))
-            if spin_until(self.executor, lambda: all(
-                    n.get_clock().now().nanoseconds == ns for n in self.nodes), timeout=0.05):
-                # Let timers that became due run.
-                for _ in range(5):
-                    self.executor.spin_once(timeout_sec=0.0)
-                return
-        raise AssertionError(f'clock never reached {seconds} s')
-
-
-def test_lecture_run_through_step(make_node, probe, executor):
-    """The lecture's case lands on x = 0.3536, y = 1.0607; the Odometry fields are right."""
-    sim = make_node(SimulatorNode, use_sim_time=True, initial_pose=LECTURE_POSE)
-    io = Probe(probe)
-    send_until(executor, io, sim, twist(0.1, 0.05), (0.1, 0.05, 0.0))
-    io.wait_for_odom_publisher(executor)
-    for _ in range(100):
-        sim.step(0.1)
-    x, y, psi = sim.eta
-    assert x == pytest.approx(0.35355339, abs=1e-8)
-    assert y == pytest.approx(1.06066017, abs=1e-8)
-    assert spin_until(executor, lambda: io.odom and io.odom[-1].pose.pose.position.x == x)
-    msg = io.odom[-1]
-    assert msg.header.frame_id == 'odom' and msg.child_frame_id == 'base_link'
-    assert msg.pose.pose.position.y == y and msg.pose.pose.position.z == 0.0
-    q = msg.pose.pose.orientation
-    assert (q.x, q.y) == (0.0, 0.0)
-    assert (q.z, q.w) == pytest.approx((math.sin(math.pi / 8), math.cos(math.pi / 8)))
-    assert quaternion_to_yaw(q) == pytest.approx(math.pi / 4)
-    t = msg.twist.twist
-    assert (t.linear.x, t.linear.y, t.angular.z) == (0.1, 0.05, 0.0)
-    assert msg.pose.covariance[0] == 1e-6 and msg.pose.covariance[35] == 1e-6
-    assert msg.twist.covariance[7] == 1e-6 and msg.pose.covariance[1] == 0.0
-
-
 def test_lecture_run_through_the_timer_on_sim_time(make_node, probe, executor):
     """Ticks driven by /clock in 0.1 s steps land on the lecture's pose, stamped by the clock."""
     sim = make_node(SimulatorNode, use_sim_time=True, initial_pose=LECTURE_POSE,
@@ -114,10 +64,22 @@ def test_lecture_run_through_the_timer_on_sim_time(make_node, probe, executor):
     assert spin_until(executor, lambda: Time.from_msg(io.odom[-1].header.stamp).nanoseconds
                       == 110 * 10 ** 9)
     x, y, _ = sim.eta
-    assert x == pytest.approx(0.35355339, abs=1e-6)
-    assert y == pytest.approx(1.06066017, abs=1e-6)
+    assert x == pytest.approx(0.35355339, abs=1e-8)
+    assert y == pytest.approx(1.06066017, abs=1e-8)
     stamps = [Time.from_msg(m.header.stamp).nanoseconds for m in io.odom]
     assert stamps == sorted(stamps)
+    msg = io.odom[-1]
+    assert msg.header.frame_id == 'odom' and msg.child_frame_id == 'base_link'
+    assert (msg.pose.pose.position.x, msg.pose.pose.position.y) == (x, y)
+    assert msg.pose.pose.position.z == 0.0
+    q = msg.pose.pose.orientation
+    assert (q.x, q.y) == (0.0, 0.0)
+    assert (q.z, q.w) == pytest.approx((math.sin(math.pi / 8), math.cos(math.pi / 8)))
+    assert quaternion_to_yaw(q) == pytest.approx(math.pi / 4)
+    t = msg.twist.twist
+    assert (t.linear.x, t.linear.y, t.angular.z) == (0.1, 0.05, 0.0)
+    assert msg.pose.covariance[0] == 1e-6 and msg.pose.covariance[35] == 1e-6
+    assert msg.twist.covariance[7] == 1e-6 and msg.pose.covariance[1] == 0.0
 
 
 def test_real_time_displacement_matches_stamps(make_node, probe, executor):
@@ -133,24 +95,6 @@ def test_real_time_displacement_matches_stamps(make_node, probe, executor):
     moved = b.pose.pose.position.x - a.pose.pose.position.x
     assert elapsed > 0.5
     assert moved == pytest.approx(0.5 * elapsed, abs=1e-9)
-
-
-@pytest.mark.parametrize('method, tolerance', [('euler', 0.05), ('rk4', 1e-6),
-                                               ('exact', 1e-12)])
-def test_integration_methods_on_a_curve(make_node, probe, executor, method, tolerance):
-    """Each method against the closed form of a constant curved twist over 10 s."""
-    eta0, zeta = (0.5, -0.5, 0.3), (0.4, 0.1, 0.6)
-    sim = make_node(SimulatorNode, use_sim_time=True, initial_pose=list(eta0),
-                    integration_method=method)
-    send_until(executor, Probe(probe), sim, twist(*zeta), zeta)
-    for _ in range(100):
-        sim.step(0.1)
-    exact = constant_twist_pose(eta0, zeta, [10.0])[0]
-    error = math.hypot(sim.eta[0] - exact[0], sim.eta[1] - exact[1])
-    assert error < tolerance
-    if method == 'euler':
-        assert error > 1e-3  # Euler really is first order here
-    assert sim.eta[2] == pytest.approx(math.remainder(exact[2], 2 * math.pi), abs=1e-12)
 
 
 def test_timeout_stops_the_robot(make_node, probe, executor):
@@ -217,15 +161,11 @@ def test_nan_command_refused_pose_unchanged(make_node, probe, executor):
     sim = make_node(SimulatorNode, use_sim_time=True)
     io = Probe(probe)
     send_until(executor, io, sim, twist(0.3), (0.3, 0.0, 0.0))
-    sim.step(1.0)
-    before = sim.eta
     for bad in (twist(float('nan')), twist(0.1, float('inf')), twist(0, 0, -float('inf'))):
         count = sim.refused_commands
         io.cmd.publish(bad)
         assert spin_until(executor, lambda: sim.refused_commands == count + 1)
     assert sim.zeta == (0.0, 0.0, 0.0)
-    sim.step(1.0)
-    assert sim.eta == before
     assert all(math.isfinite(c) for c in sim.eta)
 
 
@@ -266,11 +206,10 @@ def test_initialpose_sets_and_refuses(make_node, probe, executor):
 
 def test_reset_service(make_node, probe, executor):
     """~/reset puts the robot back on initial_pose and clears the command."""
-    sim = make_node(SimulatorNode, use_sim_time=True, initial_pose=[1.0, 2.0, 0.5])
+    sim = make_node(SimulatorNode, dt=0.02, initial_pose=[1.0, 2.0, 0.5])
     io = Probe(probe)
     send_until(executor, io, sim, twist(0.3), (0.3, 0.0, 0.0))
-    sim.step(2.0)
-    assert sim.eta[0] != 1.0
+    assert spin_until(executor, lambda: sim.eta[0] > 1.01)
     client = probe.create_client(Trigger, '/simulator/reset')
     assert client.wait_for_service(timeout_sec=5.0)
     future = client.call_async(Trigger.Request())
@@ -334,7 +273,8 @@ def call_set_parameters(probe, executor, node_name, *parameters):
     ('initial_pose', [0.0, float('nan'), 1.0], 'must be finite'),
     ('integration_method', 'heun', 'must be one of euler, rk4, exact'),
     ('cmd_timeout', -0.5, 'out of range'),
-    ('odom_frame_id', '', 'must be a frame name'),
+    ('odom_frame_id', 'map', 'read-only'),
+    ('drive', 'mecanum', 'read-only'),
     ('pose_covariance_diagonal', [1.0] * 5, 'must have 6 values'),
     ('twist_covariance_diagonal', [-1.0] * 6, 'must be >= 0'),
     ('max_catchup', 0.0, 'out of range'),
@@ -354,8 +294,11 @@ def test_bad_parameter_refused_at_run_time(make_node, probe, executor, name, val
     ('dt', 'fast', "parameter 'dt'"),
     ('initial_pose', [1.0, 2.0], "parameter 'initial_pose': must have 3 values (got 2)"),
     ('integration_method', 'verlet', "parameter 'integration_method': must be one of"),
-    ('max_linear_speed', float('inf'), "parameter 'max_linear_speed': Parameter "
-                                       'max_linear_speed out of range'),
+    ('max_linear_speed', float('inf'), "parameter 'max_linear_speed': must be a finite "
+                                       'number (got inf)'),
+    ('dt', 20.0, "parameter 'dt': must be in 0.0001 .. 10 (got 20)"),
+    ('dt', 1, "parameter 'dt': must be a floating-point number"),
+    ('odom_frame_id', '', "parameter 'odom_frame_id': must be a frame name"),
     ('max_catchup', float('nan'), "parameter 'max_catchup'"),
 ])
 def test_bad_parameter_refused_at_start(context, name, value, reason):
@@ -367,15 +310,16 @@ def test_bad_parameter_refused_at_start(context, name, value, reason):
 
 
 def test_accepted_parameter_changes_take_effect(make_node, probe, executor):
-    """A new dt re-creates the timer; a new method and frame names apply at once."""
-    sim = make_node(SimulatorNode, dt=0.5)
+    """A new dt re-creates the timer; a new method and limits reach the plant at once."""
+    sim = make_node(SimulatorNode, dt=0.5, odom_frame_id='world')
     io = Probe(probe)
     results = call_set_parameters(probe, executor, 'simulator',
                                   Parameter('dt', value=0.02),
-                                  Parameter('odom_frame_id', value='world'),
+                                  Parameter('max_linear_speed', value=0.7),
                                   Parameter('integration_method', value='exact'))
     assert all(r.successful for r in results)
-    assert sim.config.dt == 0.02 and sim.config.integration_method == 'exact'
+    assert sim.config.dt == 0.02 and sim.plant.config.integration_method == 'exact'
+    assert sim.plant.config.max_linear_speed == 0.7 and sim.plant.config.dt == 0.02
     count = len(io.odom)
     spin_for(executor, 0.5)
     assert len(io.odom) - count > 10  # 0.02 s ticks, not 0.5 s ones
@@ -384,21 +328,19 @@ def test_accepted_parameter_changes_take_effect(make_node, probe, executor):
 
 def test_namespaced_simulators_do_not_cross_talk(make_node, probe, executor):
     """Two robots in one process: each obeys only its own cmd_vel and publishes its own odom."""
-    a = make_node(SimulatorNode, namespace='robot1', use_sim_time=True)
-    b = make_node(SimulatorNode, namespace='robot2', use_sim_time=True)
+    a = make_node(SimulatorNode, namespace='robot1', dt=0.02, cmd_timeout=0.0)
+    b = make_node(SimulatorNode, namespace='robot2', dt=0.02, cmd_timeout=0.0)
     io_a, io_b = Probe(probe, '/robot1'), Probe(probe, '/robot2')
     send_until(executor, io_a, a, twist(1.0), (1.0, 0.0, 0.0))
     send_until(executor, io_b, b, twist(0.0, 0.0, 0.5), (0.0, 0.0, 0.5))
-    io_a.wait_for_odom_publisher(executor)
-    io_b.wait_for_odom_publisher(executor)
     assert a.zeta == (1.0, 0.0, 0.0)
-    a.step(1.0)
-    b.step(1.0)
-    assert a.eta == pytest.approx((1.0, 0.0, 0.0)) and b.eta == pytest.approx((0.0, 0.0, 0.5))
+    assert spin_until(executor, lambda: a.eta[0] > 0.1 and abs(b.eta[2]) > 0.05)
+    assert a.eta[1:] == (0.0, 0.0) and b.eta[:2] == (0.0, 0.0)
     assert spin_until(executor, lambda: io_a.odom and io_b.odom)
-    assert io_a.odom[-1].pose.pose.position.x == pytest.approx(1.0, abs=1e-12)
+    assert io_a.odom[-1].pose.pose.position.x > 0.0
     assert io_b.odom[-1].twist.twist.angular.z == 0.5
     assert all(m.pose.pose.position.x == 0.0 for m in io_b.odom)
+    assert all(m.pose.pose.orientation.z == 0.0 for m in io_a.odom)
 
 
 @pytest.mark.parametrize('max_catchup, skipped', [(1.0, True), (3.0, False)])

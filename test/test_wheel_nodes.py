@@ -3,10 +3,11 @@
 import math
 import time
 
-from conftest import spin_until
 from geometry_msgs.msg import Twist, Vector3
+from helpers import publish_until, SimClock, spin_until
 from mobile_robot_kinematics.controller_node import ControllerNode
 from mobile_robot_kinematics.simulator_node import SimulatorNode
+from mobile_robot_kinematics.tracker import State
 from mobile_robot_kinematics.trajectories import AnalyticTrajectory
 from mobile_robot_kinematics.wheels import mecanum
 from nav_msgs.msg import Odometry
@@ -19,28 +20,20 @@ from std_msgs.msg import Float64MultiArray
 MECANUM = {'drive': 'mecanum', 'wheel_radius': 0.05, 'half_length': 0.2, 'half_width': 0.15}
 
 
-def publish_until(executor, pub, msg, predicate, timeout=5.0):
-    """Publish ``msg`` until ``predicate()`` holds (discovery takes a moment)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        pub.publish(msg)
-        if spin_until(executor, predicate, timeout=0.05):
-            return
-    raise AssertionError('never happened')
-
-
 def test_mecanum_wheel_cmd_and_joint_states(make_node, probe, executor):
     """Sideways wheel pattern -> pure v; joint angles are the integral of the wheel speeds."""
-    sim = make_node(SimulatorNode, use_sim_time=True, **MECANUM)
+    sim = make_node(SimulatorNode, use_sim_time=True, cmd_timeout=0.0, **MECANUM)
     pub = probe.create_publisher(Float64MultiArray, 'wheel_cmd', 10)
     joints = []
     sub = probe.create_subscription(JointState, 'joint_states', joints.append, 10)
+    clock = SimClock(probe, executor, [sim])
+    clock.advance(10.0)
     omega = [-6.0, 6.0, 6.0, -6.0]
     publish_until(executor, pub, Float64MultiArray(data=omega), lambda: sim.omega == tuple(omega))
     np.testing.assert_allclose(sim.zeta, (0.0, 0.3, 0.0), atol=1e-12)
     assert spin_until(executor, lambda: sub.get_publisher_count() > 0)
-    for _ in range(20):
-        sim.step(0.1)
+    for k in range(1, 21):
+        clock.advance(10.0 + 0.1 * k)
     np.testing.assert_allclose(sim.wheel_angles, np.array(omega) * 2.0, atol=1e-12)
     np.testing.assert_allclose(sim.eta, (0.0, 0.6, 0.0), atol=1e-12)
     assert spin_until(executor, lambda: joints and joints[-1].position[0] == pytest.approx(-12.0))
@@ -125,7 +118,7 @@ def closed_loop(make_node, context, executor, drive, heading, **geometry):
                              heading=heading, **params).items()])
     executor.add_node(ctl)
     deadline = time.monotonic() + 45.0
-    while not ctl.finished and time.monotonic() < deadline:
+    while ctl.tracker.state is not State.FINISHED and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
     return sim, ctl
 
@@ -138,7 +131,7 @@ def test_holonomic_wheels_track_figure8_with_fixed_heading(
         make_node, context, executor, drive, geometry):
     """Mecanum and omni follow the figure8 holding heading 0: under 1 cm RMS, by wheels only."""
     sim, ctl = closed_loop(make_node, context, executor, drive, 'fixed', **geometry)
-    assert ctl.finished and ctl.summaries[-1]['rms'] < 0.01
+    assert ctl.tracker.state is State.FINISHED and ctl.tracker.summaries[-1]['rms'] < 0.01
     assert abs(sim.eta[2]) < 0.01
 
 
@@ -146,4 +139,4 @@ def test_differential_wheels_track_figure8_by_lookahead(make_node, context, exec
     """A differential drive follows the figure8 with tangent heading through its wheels."""
     sim, ctl = closed_loop(make_node, context, executor, 'differential', 'tangent',
                            track_width=0.3)
-    assert ctl.finished and ctl.summaries[-1]['rms'] < 0.01
+    assert ctl.tracker.state is State.FINISHED and ctl.tracker.summaries[-1]['rms'] < 0.01

@@ -18,11 +18,12 @@ import tempfile
 import time
 
 from closed_form import constant_twist_pose
-from conftest import installed, overrides, REPO, spin_for, spin_until
 from geometry_msgs.msg import Twist, Vector3
+from helpers import installed, overrides, REPO, spin_for, spin_until
 from mobile_robot_kinematics import controller_node, simulator_node
 from mobile_robot_kinematics.controller_node import ControllerNode
 from mobile_robot_kinematics.parameters import ParameterError
+from mobile_robot_kinematics.plant import Plant, PlantConfig
 from mobile_robot_kinematics.simulator_node import SimulatorNode
 from nav_msgs.msg import Odometry
 import pytest
@@ -311,24 +312,17 @@ def test_random_clock_faults(make_node, probe, executor):
 
 
 def test_one_simulated_hour_exact():
-    """360,000 steps of 10 ms (one hour at 100 Hz) through step(): within 1e-6 m, psi wrapped."""
-    import rclpy
-    from rclpy.context import Context
-    context = Context()
-    rclpy.init(context=context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    sim = SimulatorNode(context=context, parameter_overrides=overrides(
-        use_sim_time=True, integration_method='exact', dt=0.01))
+    """360,000 ticks of 10 ms (one hour at 100 Hz) of the plant: within 1e-6 m, psi wrapped."""
+    plant = Plant(PlantConfig(integration_method='exact', dt=0.01, cmd_timeout=0.0))
     zeta = (0.5, 0.1, 0.2)
-    sim._on_cmd_vel(Twist(linear=Vector3(x=zeta[0], y=zeta[1]), angular=Vector3(z=zeta[2])))
+    plant.command(0, zeta, 0)
     start = time.monotonic()
-    for _ in range(360000):
-        sim.step(0.01)
-        assert -math.pi < sim.eta[2] <= math.pi
+    for k in range(1, 360001):
+        plant.advance(k * 10_000_000)
+        assert -math.pi < plant.eta[0, 2] <= math.pi
     wall = time.monotonic() - start
     exact = constant_twist_pose((0.0, 0.0, 0.0), zeta, [3600.0])[0]
-    error = math.hypot(sim.eta[0] - exact[0], sim.eta[1] - exact[1])
-    sim.destroy_node()
-    context.try_shutdown()
+    error = math.hypot(plant.eta[0, 0] - exact[0], plant.eta[0, 1] - exact[1])
     RESULTS['one simulated hour at 100 Hz (exact)'] = (
         '360,000 steps', f'final position error {error:.1e} m, heading always in (-pi, pi] '
         f'({wall:.0f} s wall)')

@@ -1,0 +1,145 @@
+"""
+The parameters of the simulator and the controller, each declared once (see ``parameters``).
+
+From these rows come the nodes' descriptors and frozen configs (``SimulatorConfig``,
+``ControllerConfig``), config/*.yaml and the README tables (``parameter_docs``).
+"""
+
+from mobile_robot_kinematics import plant, tracker
+from mobile_robot_kinematics.integrators import METHODS
+from mobile_robot_kinematics.parameters import (
+    drive_specs, DriveConfig, frame_specs, make_config, Spec, speed_limit_specs)
+from mobile_robot_kinematics.trajectories import (
+    AnalyticTrajectory, HEADINGS, load_trajectory_csv, SHAPES)
+
+COVARIANCE = [1e-6, 1e-6, 1e12, 1e12, 1e12, 1e-6]
+
+SIMULATOR_SPECS = (
+    Spec('dt', 0.1, 'Timer period and integration step, in seconds (s).', 1e-4, 10.0),
+    Spec('initial_pose', [0.0, 0.0, 0.0],
+         'Pose [x (m), y (m), psi (rad)] in the odom frame at start-up and after ~/reset.',
+         length=3),
+    Spec('integration_method', 'euler',
+         "Integrator of eta_dot = J(psi) zeta: 'euler' (the lecture's), 'rk4' or 'exact'.",
+         choices=METHODS),
+    Spec('cmd_timeout', 0.5,
+         'Stop when no command came for this long, in seconds (s); 0 disables the timeout.',
+         0.0, 3600.0),
+    Spec('holonomic', True,
+         "With drive 'body': true applies u, v and r; false ignores v (a unicycle). A wheeled "
+         'drive decides this itself.'),
+) + speed_limit_specs() + (
+    Spec('cmd_vel_stamped', False, 'Subscribe geometry_msgs/TwistStamped on cmd_vel instead '
+         'of Twist (a zero stamp = now).', read_only=True),
+) + frame_specs('Frame of the pose: header.frame_id of odom and the TF parent.',
+                'Frame of the robot body: child_frame_id of odom.') + (
+    Spec('publish_tf', True, 'Broadcast odom -> base_link on /tf when tf2_ros is installed.'),
+    Spec('pose_covariance_diagonal', COVARIANCE,
+         'Variances (x, y, z, roll, pitch, yaw) on the diagonal of odom pose.covariance.',
+         length=6, non_negative=True),
+    Spec('twist_covariance_diagonal', COVARIANCE,
+         'Variances (u, v, w, roll, pitch, yaw rates) on the diagonal of odom twist.covariance.',
+         length=6, non_negative=True),
+    Spec('max_catchup', 1.0,
+         'Longest clock gap, in seconds (s), that is integrated; a longer one is skipped.',
+         1e-6, 3600.0),
+) + drive_specs("'body': commands are body twists; a wheeled drive also takes wheel_cmd "
+                '(rad/s) and publishes joint_states.') + (
+    Spec('max_wheel_speed', 0.0, 'Limit on every wheel speed in rad/s, scaling all wheels '
+         'together so the motion keeps its direction; 0 = no limit.', 0.0, 1e6),
+    Spec('wheel_joint_prefix', '', 'Prefix of the wheel joint names in joint_states '
+         "(e.g. 'robot1_').", read_only=True),
+)
+
+
+class _SimulatorMethods(DriveConfig):
+    """Methods of SimulatorConfig."""
+
+    def plant_config(self):
+        """Return the plant's rules from these parameters."""
+        return plant.PlantConfig(
+            self.dt, self.integration_method, self.cmd_timeout, self.holonomic,
+            self.max_linear_speed, self.max_angular_speed, self.max_catchup,
+            self.max_wheel_speed, self.make_drive())
+
+
+SimulatorConfig = make_config('SimulatorConfig', SIMULATOR_SPECS, _SimulatorMethods)
+
+
+def _trajectory_file(value):
+    if not value:
+        return None
+    try:
+        load_trajectory_csv(value)
+    except ValueError as error:
+        return str(error)
+    return None
+
+
+CONTROLLER_SPECS = (
+    Spec('dt', 0.1, 'Control period, in seconds (s): one cmd_vel per dt on the node clock.',
+         1e-4, 10.0),
+    Spec('trajectory', 'figure8', 'Built-in trajectory: ' + ', '.join(SHAPES) + '.',
+         choices=SHAPES),
+    Spec('trajectory_file', '', 'CSV file with header t,x,y,psi (t in s, strictly increasing); '
+         "'' = the built-in one.", check=_trajectory_file),
+    Spec('size', 1.0, 'Size of the built-in trajectory in metres (m): line length, circle '
+         'radius, figure8 half-width, square side.', 1e-6, 1e4),
+    Spec('period', 20.0, 'Duration of one lap of the built-in trajectory, in seconds (s).',
+         1e-3, 1e6),
+    Spec('center', [0.0, 0.0], 'Centre [x, y] of the built-in trajectory in the odom frame (m).',
+         length=2),
+    Spec('heading', 'tangent',
+         "Heading along the trajectory: 'tangent', 'fixed' (heading_angle) or 'spin'.",
+         choices=HEADINGS),
+    Spec('heading_angle', 0.0, "Heading in rad for 'fixed', and the start heading for 'spin'.",
+         -1e3, 1e3),
+    Spec('spin_rate', 0.0, "Yaw rate in rad/s for heading 'spin'.", -1e3, 1e3),
+    Spec('gains', [1.0, 1.0, 1.0],
+         'Feedback gains K = diag(kx, ky, kpsi) in 1/s; [0, 0, 0] = pure inverse kinematics.',
+         length=3, non_negative=True),
+    Spec('holonomic', True,
+         'true: command (u, v, r); false: no lateral command, track a lookahead point.'),
+    Spec('lookahead', 0.1, 'Distance in metres (m) of the tracked point ahead of the axle when '
+         'holonomic is false.', 1e-4, 100.0),
+) + speed_limit_specs() + (
+    Spec('cmd_vel_stamped', False, 'Publish geometry_msgs/TwistStamped on cmd_vel, not Twist.',
+         read_only=True),
+) + frame_specs('Frame of the trajectory, of odometry and of ~/path poses.',
+                'Robot body frame: of ~/tracking_error and TwistStamped.') + (
+    Spec('path_speed', 0.2, 'Speed in m/s that times a ~/path whose stamps are all zero.',
+         1e-6, 100.0),
+    Spec('loop', False, 'Repeat the trajectory; false: stop at its end and log a summary.'),
+    Spec('autostart', True, 'Start at the first odometry; false: wait for ~/start.'),
+    Spec('start_delay', 0.25, 'Time in seconds (s) that cmd_vel must have had a subscriber '
+         'before the trajectory starts (zero commands meanwhile), so the first commands are not '
+         'lost or late while DDS discovery settles.', 0.0, 60.0),
+    Spec('odom_timeout', 0.5, 'Send zero commands when no odometry came for this long, in '
+         'seconds (s).', 1e-3, 3600.0),
+) + drive_specs("'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), "
+                'and differential or skid_steer use the lookahead law.')
+
+TRAJECTORY_PARAMETERS = {'trajectory', 'trajectory_file', 'size', 'period', 'center',
+                         'heading', 'heading_angle', 'spin_rate'}
+
+
+class _ControllerMethods(DriveConfig):
+    """Methods of ControllerConfig."""
+
+    def make_trajectory(self):
+        """Return the trajectory these parameters describe."""
+        if self.trajectory_file:
+            return load_trajectory_csv(self.trajectory_file)
+        return AnalyticTrajectory(self.trajectory, self.size, self.period, self.center,
+                                  self.heading, self.heading_angle, self.spin_rate)
+
+    def tracker_config(self, drive):
+        """Return the tracker's settings; the lookahead law when the robot cannot strafe."""
+        lookahead_law = not self.holonomic if drive is None else not drive.holonomic
+        return tracker.TrackerConfig(
+            self.dt, self.gains, lookahead_law, self.lookahead, self.max_linear_speed,
+            self.max_angular_speed, self.loop, self.autostart, self.start_delay,
+            self.odom_timeout)
+
+
+ControllerConfig = make_config('ControllerConfig', CONTROLLER_SPECS, _ControllerMethods)

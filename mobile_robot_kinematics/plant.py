@@ -1,0 +1,344 @@
+"""
+The simulated robots: N kinematic robots driven by explicit integer-nanosecond times.
+
+A ``Plant`` holds, one row per robot, the pose eta, the applied body velocity zeta and, for a
+wheeled drive, the wheel speeds omega and wheel angles. It owns the simulator's time rules, so a
+node (or a test) only feeds it commands and times:
+
+- a command applies from when it arrives: ``command(i, zeta, t)`` first brings robot i up to t
+  with its old command; a stamped command applies from its stamp when that lies between the
+  robot's last update and t;
+- ``advance(t)`` brings every robot up to t in equal steps of at most dt;
+- ``cmd_timeout``: a robot that got no command for that long stops, exactly at the deadline;
+- a backwards clock jump resets the time base without moving any robot;
+- a forward gap longer than ``max_catchup`` is skipped without moving;
+- a step that would leave the floating-point range is refused: that robot stops, pose kept;
+- the speed limits, the lateral velocity dropped for a non-holonomic body, an infeasible twist
+  projected onto W W^+ zeta and the wheel-speed limit of a wheeled drive.
+
+Times are integers in nanoseconds; ``None`` means "no clock yet" (such a command applies at
+once and its timeout counts from the first time given). Nothing here logs or reads a clock:
+every call returns the ``Event`` list of what happened.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Optional
+
+from mobile_robot_kinematics.control import saturate
+from mobile_robot_kinematics.integrators import increments, step_function
+from mobile_robot_kinematics.kinematics import wrap_angle, wrap_angle_scalar, ZETA_ZERO
+from mobile_robot_kinematics.wheels import saturate_wheels, WheelConfiguration
+import numpy as np
+
+NO_COMMAND = -1
+PENDING = -2  # commanded before the clock started: the timeout counts from the first time
+FOREVER = np.iinfo(np.int64).max
+
+# Event kinds.
+TIMEOUT = 'timeout'                    # value: cmd_timeout in s
+CLOCK_BACK = 'clock_back'              # value: how far back, in s
+GAP_SKIPPED = 'gap_skipped'            # value: the gap in s
+REFUSED_COMMAND = 'refused_command'    # value: the non-finite zeta
+REFUSED_WHEELS = 'refused_wheels'      # value: the wheel speeds
+REFUSED_OVERFLOW = 'refused_overflow'  # value: the zeta that would overflow the pose
+REFUSED_POSE = 'refused_pose'          # value: the non-finite pose
+LATERAL_DROPPED = 'lateral_dropped'    # value: the dropped v
+PROJECTED = 'projected'                # value: (asked zeta, the zeta the drive makes)
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something the plant did besides integrating: robot -1 means every robot."""
+
+    kind: str
+    robot: int = -1
+    value: object = None
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The rules of the plant; see the simulator's parameters for their meaning and units."""
+
+    dt: float = 0.1
+    integration_method: str = 'euler'
+    cmd_timeout: float = 0.5
+    holonomic: bool = True
+    max_linear_speed: float = 0.0
+    max_angular_speed: float = 0.0
+    max_catchup: float = 1.0
+    max_wheel_speed: float = 0.0
+    drive: Optional[WheelConfiguration] = None
+
+
+def _finite(values):
+    return all(math.isfinite(value) for value in values)
+
+
+class Plant:
+    """N robots integrating eta_dot = J(psi) zeta under the rules in the module docstring."""
+
+    def __init__(self, config=PlantConfig(), eta0=(0.0, 0.0, 0.0)):
+        """Start every robot at its row of ``eta0`` ((3,) for one robot, (N, 3) for N)."""
+        eta0 = np.array(eta0, dtype=float).reshape(-1, 3)
+        if eta0.shape[0] < 1 or not np.all(np.isfinite(eta0)):
+            raise ValueError(f'eta0 must be rows of 3 finite numbers (got {eta0.tolist()})')
+        self.count = eta0.shape[0]
+        self._eta0 = eta0
+        self.eta = eta0.copy()
+        self.zeta = np.zeros((self.count, 3))
+        self._t = None
+        self._t_robot = np.zeros(self.count, dtype=np.int64)
+        self._cmd_time = np.full(self.count, NO_COMMAND, dtype=np.int64)
+        self._deadline_bound = FOREVER
+        self.omega = self.wheel_angles = None
+        self.configure(config)
+
+    # Configuration ----------------------------------------------------------------------------
+
+    def configure(self, config):
+        """Apply new rules from now on; the state is kept (wheel arrays if the count is)."""
+        self.config = config
+        self.drive = config.drive
+        self._step = step_function(config.integration_method)
+        self._timeout_ns = int(round(config.cmd_timeout * 1e9))
+        self._max_gap_ns = int(round(config.max_catchup * 1e9))
+        wheels = self.drive.wheel_count if self.drive is not None else 0
+        if self.omega is None or self.omega.shape[1] != wheels:
+            self.omega = np.zeros((self.count, wheels))
+            self.wheel_angles = np.zeros((self.count, wheels))
+        self._deadline_bound = min(self._deadline_bound, self._earliest_deadline())
+
+    def set_initial_poses(self, eta0):
+        """Replace the poses that ``reset`` returns to (same shape as the constructor's)."""
+        eta0 = np.array(eta0, dtype=float).reshape(self.count, 3)
+        self._eta0 = eta0
+
+    # Reading ----------------------------------------------------------------------------------
+
+    @property
+    def time_ns(self):
+        """Return the plant's time (the latest time given), or None before the first."""
+        return self._t
+
+    def pose(self, i=0):
+        """Return robot i's eta as a tuple (x, y, psi)."""
+        return tuple(self.eta[i].tolist())
+
+    def twist(self, i=0):
+        """Return robot i's applied zeta as a tuple (u, v, r)."""
+        return tuple(self.zeta[i].tolist())
+
+    # Time -------------------------------------------------------------------------------------
+
+    def advance(self, t_ns):
+        """Bring every robot up to time t_ns; return the events."""
+        events = []
+        if not self._sync(t_ns, events):
+            return events
+        if t_ns >= self._deadline_bound:
+            self._time_out(t_ns, events)
+        if self.count == 1:
+            self._integrate_one(0, t_ns, events)
+        else:
+            self._integrate_all(t_ns, events)
+        return events
+
+    def _sync(self, t_ns, events):
+        """Follow the clock to t_ns; return False when the robots are not to be integrated."""
+        if self._t is None:
+            self._start(t_ns)
+            return False
+        if t_ns < self._t:
+            events.append(Event(CLOCK_BACK, value=(self._t - t_ns) * 1e-9))
+            self._t = t_ns
+            self._t_robot[:] = t_ns
+            later = self._cmd_time > t_ns
+            self._cmd_time[later] = t_ns
+            self._deadline_bound = self._earliest_deadline()
+            return False
+        if t_ns - self._t > self._max_gap_ns:
+            events.append(Event(GAP_SKIPPED, value=(t_ns - self._t) * 1e-9))
+            self._t = t_ns
+            self._t_robot[:] = t_ns
+            return False
+        self._t = t_ns
+        return True
+
+    def _start(self, t_ns):
+        self._t = t_ns
+        self._t_robot[:] = t_ns
+        self._cmd_time[self._cmd_time == PENDING] = t_ns
+        self._deadline_bound = self._earliest_deadline()
+
+    def _earliest_deadline(self):
+        if self._timeout_ns <= 0:
+            return FOREVER
+        commanded = self._cmd_time[self._cmd_time >= 0]
+        return int(commanded.min()) + self._timeout_ns if commanded.size else FOREVER
+
+    def _time_out(self, t_ns, events, robots=None):
+        """Stop the robots (all, or those given) whose command is older than cmd_timeout."""
+        if self._timeout_ns <= 0:
+            self._deadline_bound = FOREVER
+            return
+        cmd_time = self._cmd_time if robots is None else self._cmd_time[robots]
+        due = (cmd_time >= 0) & (cmd_time + self._timeout_ns <= t_ns)
+        for k in np.flatnonzero(due).tolist():
+            i = k if robots is None else robots[k]
+            deadline = int(self._cmd_time[i]) + self._timeout_ns
+            self._integrate_one(i, max(deadline, int(self._t_robot[i])), events)
+            if self.zeta[i].any():
+                events.append(Event(TIMEOUT, i, self.config.cmd_timeout))
+            self.stop(i)
+            self._cmd_time[i] = NO_COMMAND
+        if robots is None:
+            self._deadline_bound = self._earliest_deadline()
+
+    def _integrate_one(self, i, t_ns, events):
+        """Integrate robot i from its own time to t_ns with the plain-math step."""
+        elapsed = t_ns - int(self._t_robot[i])
+        if elapsed <= 0:
+            return
+        self._t_robot[i] = t_ns
+        zeta = self.twist(i)
+        if zeta == ZETA_ZERO:
+            return
+        duration = elapsed * 1e-9
+        n = max(1, math.ceil(duration / self.config.dt - 1e-9))
+        h = duration / n
+        eta, step = self.pose(i), self._step
+        for _ in range(n):
+            eta = step(eta, zeta, h)
+        if not _finite(eta):
+            events.append(Event(REFUSED_OVERFLOW, i, zeta))
+            self.stop(i)
+            return
+        if not -math.pi < eta[2] <= math.pi:
+            eta = (eta[0], eta[1], wrap_angle_scalar(eta[2]))
+        self.eta[i] = eta
+        if self.omega.shape[1]:
+            self.wheel_angles[i] += self.omega[i] * duration
+
+    def _integrate_all(self, t_ns, events):
+        """Integrate every robot to t_ns with one numpy update per step."""
+        duration = (t_ns - self._t_robot) * 1e-9
+        self._t_robot[:] = t_ns
+        if not self.zeta.any():
+            return
+        steps = np.maximum(1, np.ceil(duration / self.config.dt - 1e-9)).astype(np.int64)
+        h = duration / steps
+        eta = self.eta.copy()
+        method = self.config.integration_method
+        for k in range(int(steps.max())):
+            hk = h if k == 0 else np.where(k < steps, h, 0.0)
+            with np.errstate(over='ignore', invalid='ignore'):
+                eta += increments(method, eta[:, 2], self.zeta, hk)
+        bad = ~np.all(np.isfinite(eta), axis=1)
+        if bad.any():
+            eta[bad] = self.eta[bad]
+            for i in np.flatnonzero(bad).tolist():
+                events.append(Event(REFUSED_OVERFLOW, i, self.twist(i)))
+                self.stop(i)
+        outside = (eta[:, 2] <= -math.pi) | (eta[:, 2] > math.pi)
+        if outside.any():
+            eta[outside, 2] = wrap_angle(eta[outside, 2])
+        self.eta = eta
+        if self.omega.shape[1]:
+            self.wheel_angles += self.omega * duration[:, None]
+
+    def _arrive(self, i, t_ns, stamp_ns, events):
+        """Bring robot i to the time its command applies from; return that time (or None)."""
+        if t_ns is None:
+            return None
+        if self._t is None:
+            self._start(t_ns)
+        else:
+            self._sync(t_ns, events)
+        t_cmd = t_ns
+        if stamp_ns is not None:
+            t_cmd = min(max(stamp_ns, int(self._t_robot[i])), t_ns)
+        if t_cmd >= self._deadline_bound:
+            self._time_out(t_cmd, events, robots=[i])
+        self._integrate_one(i, t_cmd, events)
+        return t_cmd
+
+    def _commanded(self, i, t_cmd):
+        if t_cmd is None:
+            self._cmd_time[i] = PENDING if self._t is None else self._t
+        else:
+            self._cmd_time[i] = t_cmd
+        if self._timeout_ns > 0 and self._cmd_time[i] >= 0:
+            self._deadline_bound = min(self._deadline_bound,
+                                       int(self._cmd_time[i]) + self._timeout_ns)
+
+    # Commands ---------------------------------------------------------------------------------
+
+    def command(self, i, zeta, t_ns=None, stamp_ns=None):
+        """Apply the body velocity zeta to robot i from t_ns (or its stamp); return events."""
+        events = []
+        t_cmd = self._arrive(i, t_ns, stamp_ns, events)
+        zeta = tuple(float(c) for c in zeta)
+        cfg = self.config
+        if not _finite(zeta):
+            events.append(Event(REFUSED_COMMAND, i, zeta))
+            zeta = ZETA_ZERO
+        if self.drive is None and not cfg.holonomic and zeta[1] != 0.0:
+            events.append(Event(LATERAL_DROPPED, i, zeta[1]))
+            zeta = (zeta[0], 0.0, zeta[2])
+        zeta = saturate(zeta, cfg.max_linear_speed, cfg.max_angular_speed)
+        if self.drive is None:
+            self.zeta[i] = zeta
+        else:
+            if zeta != ZETA_ZERO and not self.drive.is_feasible(zeta):
+                events.append(Event(PROJECTED, i, (zeta, tuple(
+                    self.drive.nearest_feasible(zeta).tolist()))))
+            self._set_wheels(i, self.drive.to_wheels(zeta))
+        self._commanded(i, t_cmd)
+        return events
+
+    def command_wheels(self, i, omega, t_ns=None):
+        """Apply wheel speeds omega (rad/s) to robot i from t_ns; return events."""
+        events = []
+        t_cmd = self._arrive(i, t_ns, None, events)
+        omega = tuple(float(w) for w in omega)
+        if len(omega) != self.omega.shape[1] or not omega or not _finite(omega):
+            events.append(Event(REFUSED_WHEELS, i, omega))
+            self.stop(i)
+            self._cmd_time[i] = NO_COMMAND
+            return events
+        self._set_wheels(i, omega)
+        self._commanded(i, t_cmd)
+        return events
+
+    def _set_wheels(self, i, omega):
+        omega = saturate_wheels(omega, self.config.max_wheel_speed)
+        self.omega[i] = omega
+        self.zeta[i] = self.drive.to_body(omega)
+
+    def stop(self, i):
+        """Stop robot i at once: zeta = 0 and every wheel still."""
+        self.zeta[i] = 0.0
+        self.omega[i] = 0.0
+
+    def set_pose(self, i, eta, t_ns=None):
+        """Move robot i to eta at t_ns (after integrating it up to then); return events."""
+        events = []
+        eta = tuple(float(c) for c in eta)
+        if not _finite(eta):
+            events.append(Event(REFUSED_POSE, i, eta))
+            return events
+        self._arrive(i, t_ns, None, events)
+        self.eta[i] = (eta[0], eta[1], wrap_angle_scalar(eta[2]))
+        return events
+
+    def reset(self, t_ns=None):
+        """Put every robot back on its initial pose, stopped, wheels at 0, commands cleared."""
+        self.eta = self._eta0.copy()
+        self.zeta[:] = 0.0
+        self.omega[:] = 0.0
+        self.wheel_angles[:] = 0.0
+        self._cmd_time[:] = NO_COMMAND
+        self._deadline_bound = FOREVER
+        self._t = t_ns
+        self._t_robot[:] = 0 if t_ns is None else t_ns

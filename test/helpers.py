@@ -1,0 +1,73 @@
+"""Helpers that the tests import: paths, bounded spins, parameter overrides, a /clock driver."""
+
+import os
+import time
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+INSTALL = os.path.join(REPO, 'install', 'mobile_robot_kinematics')
+LIB = os.path.join(INSTALL, 'lib', 'mobile_robot_kinematics')
+
+
+def installed(name):
+    """Return the path of an installed executable (what ``ros2 run`` would run)."""
+    path = os.path.join(LIB, name)
+    assert os.access(path, os.X_OK), f'{path} is not installed: run make build'
+    return path
+
+
+def spin_until(executor, predicate, timeout=10.0, step=0.01):
+    """Spin ``executor`` until ``predicate()`` is true; return whether it became true in time."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        executor.spin_once(timeout_sec=step)
+    return bool(predicate())
+
+
+def spin_for(executor, seconds, step=0.01):
+    """Spin ``executor`` for ``seconds`` of wall time."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=min(step, max(0.0, deadline - time.monotonic())))
+
+
+def publish_until(executor, pub, msg, predicate, timeout=5.0):
+    """Publish ``msg`` until ``predicate()`` holds (discovery takes a moment)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        pub.publish(msg)
+        if spin_until(executor, predicate, timeout=0.05):
+            return
+    raise AssertionError(f'never happened: {predicate}')
+
+
+def overrides(**params):
+    """Return rclpy Parameter overrides from keyword arguments."""
+    from rclpy.parameter import Parameter
+    return [Parameter(name, value=value) for name, value in params.items()]
+
+
+class SimClock:
+    """Publishes /clock from a test node, driving every sim-time node on the executor."""
+
+    def __init__(self, node, executor, nodes):
+        """Create the /clock publisher; ``nodes`` are the ones whose clocks must follow."""
+        from rosgraph_msgs.msg import Clock
+        self._clock_type = Clock
+        self.pub = node.create_publisher(Clock, '/clock', 10)
+        self.executor, self.nodes = executor, nodes
+
+    def advance(self, seconds, timeout=5.0):
+        """Publish ``seconds`` until every node's clock reads it, then run the due timers."""
+        from rclpy.time import Time
+        ns = int(round(seconds * 1e9))
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.pub.publish(self._clock_type(clock=Time(nanoseconds=ns).to_msg()))
+            if spin_until(self.executor, lambda: all(
+                    n.get_clock().now().nanoseconds == ns for n in self.nodes), timeout=0.05):
+                for _ in range(5):
+                    self.executor.spin_once(timeout_sec=0.0)
+                return
+        raise AssertionError(f'clock never reached {seconds} s')
