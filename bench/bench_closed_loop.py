@@ -6,15 +6,14 @@ over each dt, the simulator's integrator; no transport), and the real nodes spun
 executor for part of a lap (real time, DDS in between), so the cost of transport shows.
 """
 
-import math
 import sys
 import time
 
 from common import table
-from mobile_robot_kinematics.control import tracking_command
-from mobile_robot_kinematics.integrators import METHODS, step_function
+from mobile_robot_kinematics.integrators import METHODS
+from mobile_robot_kinematics.plant import Plant, PlantConfig
+from mobile_robot_kinematics.tracker import Tracker, TrackerConfig
 from mobile_robot_kinematics.trajectories import AnalyticTrajectory
-import numpy as np
 
 FIG8 = AnalyticTrajectory('figure8', size=1.0, period=20.0)
 
@@ -23,22 +22,19 @@ def core_loop(dt, method, seconds):
     """
     Return the RMS position error of the sampled-data loop over ``seconds``.
 
-    The law is the node's: error at the sample, feedforward and heading for the middle of the
-    hold interval (the heading predicted with the last command's yaw rate).
+    The nodes' own model, without transport: the plant and the tracker stepped in integer time,
+    the command held over each dt.
     """
-    step = step_function(method)
-    eta = tuple(FIG8.sample(0.0)[0])
-    zeta = (0.0, 0.0, 0.0)
-    errors = []
+    dt_ns = int(round(dt * 1e9))
+    plant = Plant(PlantConfig(dt=dt, integration_method=method, cmd_timeout=0.0),
+                  FIG8.sample(0.0)[0])
+    tracker = Tracker(TrackerConfig(dt=dt, start_delay=0.0, loop=True), FIG8)
     for k in range(int(round(seconds / dt))):
-        t = k * dt
-        eta_d, _ = FIG8.sample(t)
-        _, eta_dot_ff = FIG8.sample(t + 0.5 * dt)
-        zeta = tracking_command(eta, eta_d, eta_dot_ff, (1.0, 1.0, 1.0),
-                                eta[2] + 0.5 * dt * zeta[2])
-        errors.append(math.hypot(eta[0] - eta_d[0], eta[1] - eta_d[1]))
-        eta = step(eta, zeta, dt)
-    return math.sqrt(np.mean(np.square(errors)))
+        t = k * dt_ns
+        plant.advance(t)
+        tracker.odometry(plant.pose(), plant.twist(), t, t)
+        plant.command(0, tracker.tick(t, 1).command, t)
+    return tracker.stats.rms
 
 
 def node_loop(dt, method, seconds):

@@ -11,6 +11,8 @@ import tracemalloc
 
 from common import alternate, table
 from mobile_robot_kinematics.integrators import METHODS, step_function
+from mobile_robot_kinematics.kinematics import wrap_angle_scalar
+from mobile_robot_kinematics.plant import Plant, PlantConfig
 from mobile_robot_kinematics.simulation import simulate, time_grid
 import numpy as np
 
@@ -98,7 +100,85 @@ def step_rows(number=200000):
                  rows)
 
 
+class TodaysTick:
+    """The simulator node's per-tick integration before the plant (commit b118c49), ROS-free.
+
+    Kept here as the baseline of the plant's per-tick cost: the same checks and steps.
+    """
+
+    def __init__(self, zeta, dt):
+        self.eta, self.zeta, self.dt = (0.0, 0.0, 0.0), zeta, dt
+        self.t_state, self.cmd_time, self.timed_out = 0, 0, False
+        self.timeout_ns, self.max_gap = 3600 * 10 ** 9, 1.0
+
+    @staticmethod
+    def step(eta, zeta, dt):
+        x, y, psi = eta
+        u, v, r = zeta
+        c, s = math.cos(psi), math.sin(psi)
+        return (x + dt * (c * u - s * v), y + dt * (s * u + c * v), psi + dt * r)
+
+    def advance_to(self, t_ns):
+        gap = (t_ns - self.t_state) * 1e-9
+        if gap < 0.0 or gap > self.max_gap:
+            self.t_state = t_ns
+            return
+        if self.cmd_time is not None and not self.timed_out:
+            if self.cmd_time + self.timeout_ns <= t_ns:
+                self.timed_out = True
+        self.integrate((t_ns - self.t_state) * 1e-9)
+        self.t_state = t_ns
+
+    def integrate(self, duration):
+        if duration <= 0.0 or self.zeta == (0.0, 0.0, 0.0):
+            return
+        n = max(1, math.ceil(duration / self.dt - 1e-9))
+        h = duration / n
+        eta = self.eta
+        for _ in range(n):
+            eta = self.step(eta, self.zeta, h)
+            eta = (eta[0], eta[1], wrap_angle_scalar(eta[2]))
+        if all(math.isfinite(c) for c in eta):
+            self.eta = eta
+
+
+def tick_rows(ticks=100000):
+    """Microseconds per tick of the time rules: the plant (1 and N robots) beside today's path."""
+    dt_ns = 10_000_000
+    zeta = (0.3, 0.1, 0.5)
+    rows = []
+    for count in (1, 10, 100, 1000):
+        n = ticks if count == 1 else max(200, ticks // count)
+        plant = Plant(PlantConfig(dt=0.01, cmd_timeout=3600.0), np.zeros((count, 3)))
+        for i in range(count):
+            plant.command(i, zeta, 0)
+        today = TodaysTick(zeta, 0.01)
+
+        def run_plant(state={'t': 0}):
+            t = state['t']
+            for k in range(1, n + 1):
+                plant.advance(t + k * dt_ns)
+            state['t'] = t + n * dt_ns
+
+        def run_today(state={'t': 0}):
+            t = state['t']
+            for k in range(1, n + 1):
+                today.advance_to(t + k * dt_ns)
+            state['t'] = t + n * dt_ns
+        fast, slow = alternate(run_plant, run_today, 5)
+        per_tick, per_today = fast / n, slow / n
+        rows.append([str(count), f'**{per_tick * 1e6:.2f}**', f'{per_tick / count * 1e6:.3f}',
+                     f'{per_today * 1e6:.2f}' if count == 1 else f'{per_today * 1e6 * count:.0f}'
+                     ' (N separate)', f'{per_today * count / per_tick:.2f}'])
+        print(f'  plant tick N={count}: {per_tick * 1e6:.2f} us ({per_tick / count * 1e6:.3f} us '
+              f'per robot); today {per_today * 1e6:.2f} us per robot', file=sys.stderr)
+    return table(['robots', 'plant.advance [us / tick]', 'per robot [us]',
+                  "today's per-tick path [us / tick]", 'speed ratio'], rows)
+
+
 if __name__ == '__main__':
     print(simulation_rows())
     print()
     print(step_rows())
+    print()
+    print(tick_rows())

@@ -28,6 +28,8 @@ def main():
          bench_core.simulation_rows),
         ('2. One integration step, the scalar path the simulator node calls per tick',
          bench_core.step_rows),
+        ("2b. One tick of the time rules: plant.advance beside today's per-tick path",
+         bench_core.tick_rows),
         (f'3. Simulator node vs a bare Odometry-publishing node ({args.duration:g} s per run)',
          lambda: bench_nodes.node_rows(args.duration)),
         ('4. Command-to-odometry latency', bench_latency.latency_rows),

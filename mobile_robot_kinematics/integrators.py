@@ -30,15 +30,17 @@ def euler_increment(eta_dot, dt, out=None):
     The one place the Euler rule eta[i+1] = eta[i] + dt J(psi_i) zeta_i is written: a tuple of
     floats for the scalar step, arrays for ``increments`` and ``simulation.simulate``.
     """
-    if isinstance(eta_dot, tuple):
-        return tuple(dt * rate for rate in eta_dot)
+    if out is None and isinstance(eta_dot, tuple):
+        x_dot, y_dot, psi_dot = eta_dot
+        return dt * x_dot, dt * y_dot, dt * psi_dot
     return np.multiply(eta_dot, dt, out=out)
 
 
 def euler_step(eta, zeta, dt):
     """Return eta + dt J(psi) zeta: the lecture's Euler step, as a tuple (x, y, psi)."""
     x, y, psi = eta
-    dx, dy, dpsi = euler_increment(body_to_world_cs(math.cos(psi), math.sin(psi), *zeta), dt)
+    u, v, r = zeta
+    dx, dy, dpsi = euler_increment(body_to_world_cs(math.cos(psi), math.sin(psi), u, v, r), dt)
     return (x + dx, y + dy, psi + dpsi)
 
 

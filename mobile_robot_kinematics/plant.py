@@ -34,6 +34,8 @@ import numpy as np
 NO_COMMAND = -1
 PENDING = -2  # commanded before the clock started: the timeout counts from the first time
 FOREVER = np.iinfo(np.int64).max
+PI = math.pi
+VECTOR_MIN = 16  # robots from which one numpy update per step beats plain math per robot
 
 # Event kinds.
 TIMEOUT = 'timeout'                    # value: cmd_timeout in s
@@ -86,6 +88,7 @@ class Plant:
         self.count = eta0.shape[0]
         self._eta0 = eta0
         self.eta = eta0.copy()
+        self._eta_flat = self.eta.reshape(-1)  # a view: one float written at a time, per tick
         self.zeta = np.zeros((self.count, 3))
         self._t = None
         self._t_robot = np.zeros(self.count, dtype=np.int64)
@@ -102,8 +105,9 @@ class Plant:
         self.drive = config.drive
         self._step = step_function(config.integration_method)
         self._timeout_ns = int(round(config.cmd_timeout * 1e9))
+        self._dt_ns = int(round(config.dt * 1e9))
         self._max_gap_ns = int(round(config.max_catchup * 1e9))
-        wheels = self.drive.wheel_count if self.drive is not None else 0
+        wheels = self._wheels = self.drive.wheel_count if self.drive is not None else 0
         if self.omega is None or self.omega.shape[1] != wheels:
             self.omega = np.zeros((self.count, wheels))
             self.wheel_angles = np.zeros((self.count, wheels))
@@ -138,8 +142,9 @@ class Plant:
             return events
         if t_ns >= self._deadline_bound:
             self._time_out(t_ns, events)
-        if self.count == 1:
-            self._integrate_one(0, t_ns, events)
+        if self.count < VECTOR_MIN:
+            for i in range(self.count):
+                self._integrate_one(i, t_ns, events)
         else:
             self._integrate_all(t_ns, events)
         return events
@@ -196,28 +201,34 @@ class Plant:
             self._deadline_bound = self._earliest_deadline()
 
     def _integrate_one(self, i, t_ns, events):
-        """Integrate robot i from its own time to t_ns with the plain-math step."""
-        elapsed = t_ns - int(self._t_robot[i])
+        """Integrate robot i from its own time to t_ns with the plain-math step (per tick)."""
+        t_robot = self._t_robot
+        elapsed = t_ns - t_robot.item(i)
         if elapsed <= 0:
             return
-        self._t_robot[i] = t_ns
-        zeta = self.twist(i)
-        if zeta == ZETA_ZERO:
+        t_robot[i] = t_ns
+        zeta = self.zeta.tolist()[i]
+        if not (zeta[0] or zeta[1] or zeta[2]):
             return
         duration = elapsed * 1e-9
-        n = max(1, math.ceil(duration / self.config.dt - 1e-9))
-        h = duration / n
-        eta, step = self.pose(i), self._step
-        for _ in range(n):
-            eta = step(eta, zeta, h)
-        if not _finite(eta):
-            events.append(Event(REFUSED_OVERFLOW, i, zeta))
+        eta, step = self.eta.tolist()[i], self._step
+        if elapsed <= self._dt_ns:
+            eta = step(eta, zeta, duration)
+        else:
+            n = math.ceil(duration / self.config.dt - 1e-9)
+            h = duration / n
+            for _ in range(n):
+                eta = step(eta, zeta, h)
+        x, y, psi = eta
+        if (x - x) + (y - y) + (psi - psi) != 0.0:  # NaN unless all three are finite
+            events.append(Event(REFUSED_OVERFLOW, i, tuple(zeta)))
             self.stop(i)
             return
-        if not -math.pi < eta[2] <= math.pi:
-            eta = (eta[0], eta[1], wrap_angle_scalar(eta[2]))
-        self.eta[i] = eta
-        if self.omega.shape[1]:
+        if not -PI < psi <= PI:
+            psi = wrap_angle_scalar(psi)
+        flat, k = self._eta_flat, 3 * i
+        flat[k], flat[k + 1], flat[k + 2] = x, y, psi
+        if self._wheels:
             self.wheel_angles[i] += self.omega[i] * duration
 
     def _integrate_all(self, t_ns, events):
@@ -243,8 +254,8 @@ class Plant:
         outside = (eta[:, 2] <= -math.pi) | (eta[:, 2] > math.pi)
         if outside.any():
             eta[outside, 2] = wrap_angle(eta[outside, 2])
-        self.eta = eta
-        if self.omega.shape[1]:
+        self.eta[:] = eta
+        if self._wheels:
             self.wheel_angles += self.omega * duration[:, None]
 
     def _arrive(self, i, t_ns, stamp_ns, events):
@@ -334,7 +345,7 @@ class Plant:
 
     def reset(self, t_ns=None):
         """Put every robot back on its initial pose, stopped, wheels at 0, commands cleared."""
-        self.eta = self._eta0.copy()
+        self.eta[:] = self._eta0
         self.zeta[:] = 0.0
         self.omega[:] = 0.0
         self.wheel_angles[:] = 0.0

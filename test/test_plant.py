@@ -213,22 +213,23 @@ def test_methods_on_a_curve(method, tolerance):
     assert p.pose()[2] == pytest.approx(math.remainder(exact[2], 2 * math.pi), abs=1e-12)
 
 
+@pytest.mark.parametrize('count', [5, plant.VECTOR_MIN + 4])
 @pytest.mark.parametrize('method', ['euler', 'rk4', 'exact'])
-def test_many_robots_equal_one_robot_each(method):
+def test_many_robots_equal_one_robot_each(method, count):
     """
-    Five robots in one plant equal five one-robot plants to 1e-12.
+    N robots in one plant equal N one-robot plants to 1e-12 (plain math and numpy paths).
 
     Each has its own commands and arrival times; robot 4 is never commanded and never moves.
     """
     rng = np.random.default_rng(3)
-    eta0 = rng.uniform(-1.0, 1.0, (5, 3))
+    eta0 = rng.uniform(-1.0, 1.0, (count, 3))
     config = PlantConfig(dt=0.1, cmd_timeout=0.35, integration_method=method)
     fleet = Plant(config, eta0)
     singles = [Plant(config, row) for row in eta0]
     for tick in range(60):
         t = tick * S // 10
-        arrivals = sorted((t + int(rng.integers(0, S // 10)), i) for i in range(4)
-                          if rng.random() < 0.3)  # robot 4 is never commanded
+        arrivals = sorted((t + int(rng.integers(0, S // 10)), i) for i in range(count)
+                          if i != 4 and rng.random() < 0.3)  # robot 4 is never commanded
         for arrival, i in arrivals:
             zeta = rng.uniform(-1.0, 1.0, 3)
             fleet.command(i, zeta, arrival)

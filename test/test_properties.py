@@ -57,13 +57,13 @@ def test_integrators_within_their_order_bound(method, u, v, r, psi0, dt):
 @given(commands=st.lists(st.tuples(ANY_FLOAT, ANY_FLOAT, ANY_FLOAT,
                                    st.integers(min_value=-10 ** 9, max_value=3 * 10 ** 9)),
                          min_size=1, max_size=20),
-       method=st.sampled_from(METHODS), robots=st.sampled_from([1, 3]))
+       method=st.sampled_from(METHODS), robots=st.sampled_from([1, 3, 20]))
 def test_plant_keeps_every_pose_finite_and_wrapped(commands, method, robots):
     """
     Any command floats, any clock steps: every pose stays finite and wrapped.
 
-    NaN, inf, 1e308, subnormals, -0.0; clock steps backwards and leaps; one robot (plain math)
-    or three (numpy).
+    NaN, inf, 1e308, subnormals, -0.0; clock steps backwards and leaps; one or three robots
+    (plain math per robot) or twenty (one numpy update per step).
     """
     plant = Plant(PlantConfig(integration_method=method, max_catchup=2.0),
                   np.zeros((robots, 3)))
