@@ -15,6 +15,8 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         (os.path.join('share', package_name, 'config'), glob('config/*.yaml')),
+        (os.path.join('share', package_name, 'launch'), glob('launch/*.launch.py')),
+        (os.path.join('share', package_name, 'rviz'), glob('rviz/*.rviz')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -29,6 +31,7 @@ setup(
             'simulator = mobile_robot_kinematics.entry_points:simulator',
             'controller = mobile_robot_kinematics.entry_points:controller',
             'demo = mobile_robot_kinematics.entry_points:demo',
+            'robot_description = mobile_robot_kinematics.entry_points:robot_description',
         ],
     },
 )

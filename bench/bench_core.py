@@ -101,7 +101,8 @@ def step_rows(number=200000):
 
 
 class TodaysTick:
-    """The simulator node's per-tick integration before the plant (commit b118c49), ROS-free.
+    """
+    The simulator node's per-tick integration before the plant (commit b118c49), ROS-free.
 
     Kept here as the baseline of the plant's per-tick cost: the same checks and steps.
     """

@@ -18,6 +18,8 @@ from mobile_robot_kinematics.parameters import ParameterTable
 from mobile_robot_kinematics.trajectories import SampledTrajectory, times_by_arc_length
 from nav_msgs.msg import Odometry, Path
 import numpy as np
+from rclpy.clock import JumpThreshold
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
@@ -57,7 +59,15 @@ class ControllerNode(Node):
         self.create_subscription(Path, '~/path', self._on_path, QOS)
         self.create_service(Trigger, '~/start', self._on_start)
         self.create_service(Trigger, '~/stop', self._on_stop)
-        self._timer = replace_timer(self, None, cfg.dt, self._on_timer)
+        self._answered = None
+        self._timer = None
+        if cfg.trigger == 'timer':
+            self._timer = replace_timer(self, None, cfg.dt, self._on_timer)
+            # Sim time going back (a restarted simulator) would leave the timer waiting.
+            self._jump_handle = self.get_clock().create_jump_callback(
+                JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
+                              on_clock_change=False),
+                post_callback=lambda jump: self._timer.reset())
         self._publish_desired_path()
 
     @property
@@ -84,7 +94,7 @@ class ControllerNode(Node):
         self.tracker.config = cfg.tracker_config(self.drive)
         if names & TRAJECTORY_PARAMETERS:
             self._set_trajectory(cfg.make_trajectory())
-        if cfg.dt != old.dt:
+        if cfg.dt != old.dt and self._timer is not None:
             self._timer = replace_timer(self, self._timer, cfg.dt, self._on_timer)
         self._warn_heading(old)
 
@@ -130,6 +140,9 @@ class ControllerNode(Node):
         elif kind == tracker.OUTAGE:
             log.warning(f'no odometry for {event.value:g} s (odom_timeout): sending zero '
                         'commands until it returns')
+        elif kind == tracker.CLOCK_BACK:
+            log.warning(f'odometry jumped back by {event.value:.3f} s (a new time base): the '
+                        'trajectory starts again')
         elif kind == tracker.RESUMED:
             log.info('odometry is back: tracking resumed')
         elif kind == tracker.REFUSED_ODOMETRY:
@@ -145,20 +158,31 @@ class ControllerNode(Node):
 
     def _on_odom(self, msg):
         eta, zeta = conversions.odometry_to_state(msg)
-        now = self.get_clock().now().nanoseconds
-        out = self.tracker.odometry(eta, zeta, conversions.stamp_to_ns(msg.header.stamp), now)
+        stamp = conversions.stamp_to_ns(msg.header.stamp)
+        by_odometry = self.config.trigger == 'odometry'
+        # Answering odometry, its stamp is the time: the run does not depend on /clock's arrival.
+        now = stamp if by_odometry and stamp else self.get_clock().now().nanoseconds
+        out = self.tracker.odometry(eta, zeta, stamp, now)
         for event in out.events:
             self._report(event)
         if out.error is not None:
             self._error_pub.publish(conversions.make_vector3_stamped(
                 out.error, msg.header.stamp, self.config.base_frame_id))
+        if by_odometry and stamp and stamp != self._answered:  # each stamp answered once
+            out = self.tracker.tick(stamp, self._listeners())
+            self._send(out, stamp)
+            if out.command is not None:
+                self._answered = stamp
 
-    def _on_timer(self):
-        now = self.get_clock().now().nanoseconds or None
+    def _listeners(self):
         listeners = self._cmd_pub.get_subscription_count()
         if self._wheel_pub is not None:
             listeners += self._wheel_pub.get_subscription_count()
-        self._send(self.tracker.tick(now, listeners), now)
+        return listeners
+
+    def _on_timer(self):
+        now = self.get_clock().now().nanoseconds or None
+        self._send(self.tracker.tick(now, self._listeners()), now)
 
     def _on_path(self, msg):
         frames = {msg.header.frame_id} | {p.header.frame_id for p in msg.poses}

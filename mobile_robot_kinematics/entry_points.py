@@ -34,3 +34,8 @@ def controller():
 def demo():
     """Run the demo."""
     _run('demo')
+
+
+def robot_description():
+    """Print the robot's URDF."""
+    _run('robot_description_cli')

@@ -1,7 +1,14 @@
-"""What the simulator and controller nodes share: the cmd_vel message type and the timer."""
+"""What the nodes share: the cmd_vel type, QoS, event logging, the TF broadcaster, timers."""
+
+import time
 
 from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.qos import QoSProfile
+
+try:
+    from tf2_ros import TransformBroadcaster
+except ImportError:
+    TransformBroadcaster = None
 
 # cmd_vel, odom, wheel_cmd, joint_states: reliable, volatile, depth 10 (what teleop sends).
 QOS = QoSProfile(depth=10)
@@ -10,6 +17,41 @@ QOS = QoSProfile(depth=10)
 def command_type(stamped):
     """Return the cmd_vel message type: TwistStamped when ``stamped``, else Twist."""
     return TwistStamped if stamped else Twist
+
+
+INFO, WARN = 'info', 'warning'
+
+
+class EventLog:
+    """Log the core's events by a table {kind: (level, text)}: info once, warnings throttled."""
+
+    def __init__(self, node, messages, throttle=1.0):
+        """Log through ``node``'s logger with the texts of ``messages`` ({value} formatted)."""
+        self._logger, self._messages, self._throttle = node.get_logger(), messages, throttle
+        self._last = {}  # kind: wall time of its last line (rclpy throttles by call site)
+
+    def log(self, events):
+        """Log each event whose kind the table knows."""
+        for event in events:
+            level, text = self._messages.get(event.kind, (None, None))
+            if level is None:
+                continue
+            now = time.monotonic()
+            last = self._last.get(event.kind)
+            if last is None or (level == WARN and now - last >= self._throttle):
+                self._last[event.kind] = now
+                if level == INFO:  # one call site per severity, as rclpy requires
+                    self._logger.info(text.format(value=event.value))
+                else:
+                    self._logger.warning(text.format(value=event.value))
+
+
+def tf_broadcaster(node, enabled):
+    """Return a TransformBroadcaster of ``node``, or None when off or without tf2_ros."""
+    if enabled and TransformBroadcaster is None:
+        node.get_logger().info('tf2_ros is not installed: odom -> base_link TF is off '
+                               '(odometry is still published on odom)', once=True)
+    return TransformBroadcaster(node) if enabled and TransformBroadcaster else None
 
 
 def replace_timer(node, timer, period, callback):

@@ -43,6 +43,16 @@ SIMULATOR_SPECS = (
     Spec('max_catchup', 1.0,
          'Longest clock gap, in seconds (s), that is integrated; a longer one is skipped.',
          1e-6, 3600.0),
+    Spec('publish_clock', False, 'Own simulated time: publish rosgraph_msgs/Clock on /clock, '
+         'stepping by dt each tick; other nodes then run with use_sim_time.', read_only=True),
+    Spec('clock_start', 100.0, 'Simulated time of the first tick with publish_clock, in seconds '
+         '(s); above 0, which sim-time nodes read as no clock yet.', 1e-3, 1e9, read_only=True),
+    Spec('speed_factor', 1.0, 'Simulated seconds per wall second with publish_clock: a tick '
+         'every dt / speed_factor of wall time.', 1e-3, 1e4),
+    Spec('lockstep', False, 'With publish_clock: step the clock only when every controller '
+         'answered the last odometry (or after lockstep_timeout).', read_only=True),
+    Spec('lockstep_timeout', 1.0, 'Wall time in seconds (s) that lock-step waits for answers '
+         'before it runs on at speed_factor.', 1e-3, 3600.0),
 ) + drive_specs("'body': commands are body twists; a wheeled drive also takes wheel_cmd "
                 '(rad/s) and publishes joint_states.') + (
     Spec('max_wheel_speed', 0.0, 'Limit on every wheel speed in rad/s, scaling all wheels '
@@ -54,6 +64,13 @@ SIMULATOR_SPECS = (
 
 class _SimulatorMethods(DriveConfig):
     """Methods of SimulatorConfig."""
+
+    def check(self):
+        """Return why these values cannot go together, or None."""
+        if self.lockstep and not self.publish_clock:
+            return ("parameter 'lockstep': needs publish_clock: true (got lockstep: true, "
+                    'publish_clock: false)')
+        return None
 
     def plant_config(self):
         """Return the plant's rules from these parameters."""
@@ -116,6 +133,9 @@ CONTROLLER_SPECS = (
          'lost or late while DDS discovery settles.', 0.0, 60.0),
     Spec('odom_timeout', 0.5, 'Send zero commands when no odometry came for this long, in '
          'seconds (s).', 1e-3, 3600.0),
+    Spec('trigger', 'timer', "'timer': a command every dt on the node clock; 'odometry': one "
+         'command answering each odometry (stamped with its stamp), for lock-step.',
+         choices=('timer', 'odometry'), read_only=True),
 ) + drive_specs("'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), "
                 'and differential or skid_steer use the lookahead law.')
 

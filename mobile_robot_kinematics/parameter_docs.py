@@ -1,5 +1,5 @@
 """
-Write config/NODE.yaml and the README's parameter tables from the nodes' ``Spec`` rows.
+Write config/NODE.yaml, config/simulation.yaml and the README tables from the ``Spec`` rows.
 
 ``python3 -m mobile_robot_kinematics.parameter_docs [REPO]`` (``make docs``) rewrites them; the
 docs test checks that the committed files equal what this writes.
@@ -9,10 +9,12 @@ import os
 import sys
 import textwrap
 
+from mobile_robot_kinematics.launch_plan import ARGUMENTS
 from mobile_robot_kinematics.node_parameters import CONTROLLER_SPECS, SIMULATOR_SPECS
 
 NODES = {'simulator': SIMULATOR_SPECS, 'controller': CONTROLLER_SPECS}
 BEGIN, END = '<!-- parameters: {} -->', '<!-- /parameters -->'
+LAUNCH_BEGIN, LAUNCH_END = '<!-- launch arguments -->', '<!-- /launch arguments -->'
 
 
 def yaml_value(value):
@@ -44,6 +46,17 @@ def yaml_text(node):
     return '\n'.join(lines) + '\n'
 
 
+def combined_yaml_text():
+    """Return config/simulation.yaml: both nodes' defaults, by node name in any namespace."""
+    lines = ['# Defaults of the simulator and the controller (the values they declare), written',
+             '# from their declarations by `make docs`: the params_file of simulation.launch.py.']
+    for node in NODES:
+        lines.append(f'/**/{node}:')
+        lines.append('  ros__parameters:')
+        lines += [f'    {spec.name}: {yaml_value(spec.default)}' for spec in NODES[node]]
+    return '\n'.join(lines) + '\n'
+
+
 def markdown_table(node):
     """Return the README table of ``node``'s parameters."""
     rows = ['| parameter | default | range / values | changes | meaning |',
@@ -55,14 +68,27 @@ def markdown_table(node):
     return '\n'.join(rows) + '\n'
 
 
+def launch_table():
+    """Return the README table of the launch file's arguments."""
+    rows = ['| argument | default | meaning |', '|---|---|---|']
+    for name, default, description in ARGUMENTS:
+        shown = ('the installed `config/simulation.yaml`' if default is None
+                 else '`' + (default or "''") + '`')
+        rows.append(f'| `{name}` | {shown} | {description} |')
+    return '\n'.join(rows) + '\n'
+
+
+def _between(text, begin, end, body):
+    head, rest = text.split(begin + '\n', 1)
+    _, tail = rest.split(end, 1)
+    return f'{head}{begin}\n{body}{end}{tail}'
+
+
 def readme_with_tables(text):
-    """Return the README text with each node's table between its markers rewritten."""
+    """Return the README text with the tables between their markers rewritten."""
     for node in NODES:
-        begin = BEGIN.format(node)
-        head, rest = text.split(begin + '\n', 1)
-        _, tail = rest.split(END, 1)
-        text = f'{head}{begin}\n{markdown_table(node)}{END}{tail}'
-    return text
+        text = _between(text, BEGIN.format(node), END, markdown_table(node))
+    return _between(text, LAUNCH_BEGIN, LAUNCH_END, launch_table())
 
 
 def main(argv=None):
@@ -72,6 +98,8 @@ def main(argv=None):
     for node in NODES:
         with open(os.path.join(repo, 'config', f'{node}.yaml'), 'w') as stream:
             stream.write(yaml_text(node))
+    with open(os.path.join(repo, 'config', 'simulation.yaml'), 'w') as stream:
+        stream.write(combined_yaml_text())
     path = os.path.join(repo, 'README.md')
     with open(path) as stream:
         text = readme_with_tables(stream.read())

@@ -22,7 +22,7 @@ class UsageError(Exception):
     """Bad command-line input: the message is printed on one line, exit code 2."""
 
 
-class _Parser(argparse.ArgumentParser):
+class QuietParser(argparse.ArgumentParser):
     """An argument parser that raises UsageError instead of printing usage and exiting."""
 
     def error(self, message):
@@ -42,7 +42,7 @@ def finite_float(text):
 
 def build_parser():
     """Return the argument parser of ``simulate``."""
-    parser = _Parser(
+    parser = QuietParser(
         prog='simulate',
         description='Integrate eta_dot = J(psi) zeta over t = 0:dt:t_final (the lecture).')
     source = parser.add_mutually_exclusive_group()

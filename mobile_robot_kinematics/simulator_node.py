@@ -10,11 +10,13 @@ events it returns into log lines.
 import sys
 
 from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
-from mobile_robot_kinematics import conversions, plant
-from mobile_robot_kinematics.node_common import command_type, QOS, replace_timer
+from mobile_robot_kinematics import conversions, plant, sim_clock
+from mobile_robot_kinematics.clock_driver import ClockDriver
+from mobile_robot_kinematics.node_common import (
+    command_type, EventLog, INFO, QOS, replace_timer, tf_broadcaster, WARN)
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.node_parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
-from mobile_robot_kinematics.parameters import ParameterTable
+from mobile_robot_kinematics.parameters import ParameterError, ParameterTable
 from nav_msgs.msg import Odometry
 from rclpy.clock import JumpThreshold
 from rclpy.duration import Duration
@@ -24,23 +26,23 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-try:
-    from tf2_ros import TransformBroadcaster
-except ImportError:
-    TransformBroadcaster = None
-
-MESSAGES = {
-    plant.TIMEOUT: 'no command for {value:g} s (cmd_timeout): stopping',
-    plant.CLOCK_BACK: 'clock jumped back by {value:.3f} s: time base reset, pose kept',
-    plant.GAP_SKIPPED: 'clock gap of {value:.3f} s exceeds max_catchup: skipped without moving',
-    plant.REFUSED_COMMAND: 'refused cmd_vel with a non-finite value {value}: stopping',
-    plant.REFUSED_OVERFLOW: 'the command {value} would move the pose out of floating-point '
-                            'range: stopping, pose kept',
-    plant.REFUSED_POSE: 'refused initialpose with a non-finite value {value}',
-    plant.LATERAL_DROPPED: 'holonomic is false: ignoring the lateral velocity linear.y',
-    plant.PROJECTED: 'the drive cannot make {value[0]}: projecting onto {value[1]}',
+MESSAGES = {  # event kind: (level, text); info lines are said once
+    plant.TIMEOUT: (WARN, 'no command for {value:g} s (cmd_timeout): stopping'),
+    plant.CLOCK_BACK: (WARN, 'clock jumped back by {value:.3f} s: time base reset, pose kept'),
+    plant.GAP_SKIPPED: (WARN, 'clock gap of {value:.3f} s exceeds max_catchup: skipped '
+                        'without moving'),
+    plant.REFUSED_COMMAND: (WARN, 'refused cmd_vel with a non-finite value {value}: stopping'),
+    plant.REFUSED_OVERFLOW: (WARN, 'the command {value} would move the pose out of '
+                             'floating-point range: stopping, pose kept'),
+    plant.REFUSED_POSE: (WARN, 'refused initialpose with a non-finite value {value}'),
+    plant.LATERAL_DROPPED: (INFO, 'holonomic is false: ignoring the lateral velocity linear.y'),
+    plant.PROJECTED: (INFO, 'the drive cannot make {value[0]}: projecting onto {value[1]}'),
+    sim_clock.WAITING: (INFO, 'lock-step: the clock stands at clock_start until a controller '
+                        'answers the odometry'),
+    sim_clock.TIMED_OUT: (WARN, 'lock-step: no answer within lockstep_timeout ({value:g} s): '
+                          'the clock runs on at speed_factor'),
+    sim_clock.RESUMED: (WARN, 'lock-step: answers are back, the clock waits for them again'),
 }
-ONCE = (plant.LATERAL_DROPPED, plant.PROJECTED)
 REFUSED = (plant.REFUSED_COMMAND, plant.REFUSED_OVERFLOW, plant.REFUSED_WHEELS)
 
 
@@ -52,23 +54,29 @@ class SimulatorNode(Node):
         super().__init__('simulator', **kwargs)
         self._param_table = ParameterTable(self, SPECS, on_change=self._on_parameters_changed)
         cfg = self.config = SimulatorConfig(**self._param_table.values())
+        if cfg.check():
+            raise ParameterError(cfg.check())
         self.plant = plant.Plant(cfg.plant_config(), cfg.initial_pose)
         self.refused_commands = self.refused_poses = self.timeouts = self.ticks = 0
-        self._said = set()
+        self._log = EventLog(self, MESSAGES)
         self._apply_config()
         self._odom_pub = self.create_publisher(Odometry, 'odom', QOS)
-        self.create_subscription(command_type(cfg.cmd_vel_stamped), 'cmd_vel', self._on_cmd_vel,
-                                 QOS)
+        self._command_subs = [self.create_subscription(
+            command_type(cfg.cmd_vel_stamped), 'cmd_vel', self._on_cmd_vel, QOS)]
         self._joint_pub = None
         if self.plant.drive is not None:
-            self.create_subscription(Float64MultiArray, 'wheel_cmd', self._on_wheel_cmd, QOS)
+            self._command_subs.append(self.create_subscription(
+                Float64MultiArray, 'wheel_cmd', self._on_wheel_cmd, QOS))
             self._joint_pub = self.create_publisher(JointState, 'joint_states', QOS)
             self._joint_names = [cfg.wheel_joint_prefix + n for n in self.plant.drive.wheel_names]
         self.create_subscription(PoseWithCovarianceStamped, 'initialpose', self._on_initial_pose,
                                  QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self._tf = None
-        self._make_tf_broadcaster()
+        self._tf = tf_broadcaster(self, cfg.publish_tf)
+        self._driver = None
+        if cfg.publish_clock:  # the simulator owns time: it steps it and publishes /clock
+            self._driver = ClockDriver(self, cfg, self._on_clock_tick, self._report)
+            return
         self._timer = replace_timer(self, None, cfg.dt, self._on_timer)
         # A backwards jump of sim time (a simulator restart) would leave the timer waiting for
         # the old time: re-arm it and restart the time base.
@@ -106,31 +114,33 @@ class SimulatorNode(Node):
         self._pose_cov = conversions.diagonal_covariance(cfg.pose_covariance_diagonal)
         self._twist_cov = conversions.diagonal_covariance(cfg.twist_covariance_diagonal)
 
-    def _make_tf_broadcaster(self):
-        if not self.config.publish_tf:
-            self._tf = None
-        elif TransformBroadcaster is None:
-            self.get_logger().info('tf2_ros is not installed: odom -> base_link TF is off '
-                                   '(odometry is still published on odom)', once=True)
-        elif self._tf is None:
-            self._tf = TransformBroadcaster(self)
-
     def _on_parameters_changed(self, names):
         old, cfg = self.config, SimulatorConfig(**self._param_table.values())
         self.config = cfg
         self.plant.configure(cfg.plant_config())
         self.plant.set_initial_poses(cfg.initial_pose)
         self._apply_config()
-        if cfg.dt != old.dt:
+        if self._driver is not None:
+            self._driver.configure(cfg)
+        elif cfg.dt != old.dt:
             self._timer = replace_timer(self, self._timer, cfg.dt, self._on_timer)
         if cfg.publish_tf != old.publish_tf:
-            self._make_tf_broadcaster()
+            self._tf = tf_broadcaster(self, cfg.publish_tf)
 
     # Time -------------------------------------------------------------------------------------
 
     def _now(self):
-        """Return the clock's time in ns, or None before a sim-time clock has ticked."""
+        """Return the time in ns: our own with publish_clock, else the node clock's (None
+        before a sim-time clock has ticked)."""
+        if self._driver is not None:
+            return self._driver.time_ns
         return self.get_clock().now().nanoseconds or None
+
+    def _answered(self, stamp_ns):
+        """In lock-step, count a command as an answer of the tick (see sim_clock)."""
+        if self._driver is not None:
+            expected = sum(sub.get_publisher_count() for sub in self._command_subs)
+            self._driver.answer(stamp_ns, expected)
 
     def _report(self, events):
         """Count the plant's events and log them (warnings throttled; some only once)."""
@@ -141,14 +151,7 @@ class SimulatorNode(Node):
                 self.refused_poses += 1
             elif event.kind == plant.TIMEOUT:
                 self.timeouts += 1
-            if event.kind in ONCE:
-                if event.kind in self._said:
-                    continue
-                self._said.add(event.kind)
-            text = MESSAGES.get(event.kind)
-            if text is None:
-                continue
-            self.get_logger().warning(text.format(value=event.value), throttle_duration_sec=1.0)
+        self._log.log(events)
 
     def _on_clock_jump(self, jump):
         now = self._now()
@@ -174,12 +177,14 @@ class SimulatorNode(Node):
 
     def _on_timer(self):
         now = self._now()
-        if now is None:
-            return
-        events = self.plant.advance(now)
+        if now is not None:
+            self._on_clock_tick(now, True)
+
+    def _on_clock_tick(self, t_ns, stepped):
+        events = self.plant.advance(t_ns)
         if events:
             self._report(events)
-        self.ticks += 1
+        self.ticks += stepped
         self._publish()
 
     def _on_cmd_vel(self, msg):
@@ -197,6 +202,7 @@ class SimulatorNode(Node):
                                     stamp or None)
         if events:
             self._report(events)
+        self._answered(stamp or None)
 
     def _on_wheel_cmd(self, msg):
         events = self.plant.command_wheels(0, msg.data, self._now())
@@ -206,6 +212,7 @@ class SimulatorNode(Node):
                 f'wheel speeds ({", ".join(self._joint_names)}): stopping',
                 throttle_duration_sec=1.0)
         self._report(events)
+        self._answered(None)
 
     def _on_initial_pose(self, msg):
         frame = msg.header.frame_id

@@ -37,6 +37,7 @@ FINISHED = 'finished'            # value: the run's summary
 STOPPED = 'stopped'              # value: the run's summary
 REFUSED_ODOMETRY = 'refused_odometry'
 REFUSED_COMMAND = 'refused_command'
+CLOCK_BACK = 'clock_back'        # value: how far back the odometry jumped, in s
 
 
 class State(enum.Enum):
@@ -175,7 +176,13 @@ class Tracker:
             out.events.append(Event(REFUSED_ODOMETRY, value=(eta, zeta)))
             return out
         if self._odom is not None and stamp_ns < self._odom[2]:
-            return out  # older than what we have
+            if self._odom[2] - stamp_ns <= self.config.odom_timeout * 1e9:
+                return out  # older than what we have
+            # Far older: a new time base (a restarted simulator): the run starts again.
+            out.events.append(Event(CLOCK_BACK, value=(self._odom[2] - stamp_ns) * 1e-9))
+            self._restart()
+            if self.running:
+                self.state = State.WAITING_FOR_LISTENER
         self._odom = (tuple(eta), tuple(zeta), stamp_ns)
         self._odom_rx = now_ns
         if self.state is State.WAITING_FOR_ODOMETRY:

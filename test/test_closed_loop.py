@@ -1,4 +1,9 @@
-"""SimulatorNode and ControllerNode in one executor: the closed loop, in real time."""
+"""
+SimulatorNode and ControllerNode in one executor: the closed loop.
+
+One lap runs in real time on the nodes' timers; the rest run in lock-step (the simulator owns
+the clock, the controller answers each odometry), the same loop many times faster.
+"""
 
 import math
 import time
@@ -17,19 +22,31 @@ FIG8 = AnalyticTrajectory('figure8', size=1.0, period=20.0)
 FIG8_START = list(FIG8.sample(0.0)[0])
 
 
+LOCKSTEP = {'publish_clock': True, 'lockstep': True}
+ANSWERING = {'use_sim_time': True, 'trigger': 'odometry'}
+
+
 def close_loop(make_node, probe, executor, seconds=None, start=FIG8_START, holonomic=True,
-               **controller):
-    """Run both nodes until the controller finishes (or for ``seconds``); return the record."""
+               real_time=False, **controller):
+    """Run both nodes until the controller finishes (or ``seconds`` of the trajectory)."""
     sim = make_node(SimulatorNode, dt=0.02, initial_pose=[float(c) for c in start],
-                    integration_method='exact', holonomic=holonomic)
+                    integration_method='exact', holonomic=holonomic,
+                    **({} if real_time else LOCKSTEP))
     params = {'dt': 0.02, 'trajectory': 'figure8', 'size': 1.0, 'period': 20.0,
-              'holonomic': holonomic}
+              'holonomic': holonomic, **({} if real_time else ANSWERING)}
     params.update(controller)
     ctl = make_node(ControllerNode, **params)
     odom = []
-    probe.create_subscription(Odometry, 'odom', odom.append, 100)
-    deadline = time.monotonic() + (seconds if seconds else 60.0)
-    while time.monotonic() < deadline and ctl.tracker.state is not State.FINISHED:
+    probe.create_subscription(Odometry, 'odom', odom.append, 2000)
+
+    def done():
+        if ctl.tracker.state is State.FINISHED:
+            return True
+        started = ctl.start_time is not None and odom
+        return bool(seconds and started and Time.from_msg(odom[-1].header.stamp).nanoseconds
+                    - ctl.start_time >= seconds * 1e9)
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and not done():
         executor.spin_once(timeout_sec=0.05)
     return sim, ctl, odom
 
@@ -50,8 +67,8 @@ def errors_over_time(ctl, odom, trajectory):
 
 
 def test_figure8_on_trajectory_rms_under_1cm(make_node, probe, executor):
-    """figure8, 1 m, 20 s, dt 0.02 on both, starting on it: RMS error over a lap < 1 cm."""
-    _, ctl, _ = close_loop(make_node, probe, executor)
+    """figure8, 1 m, 20 s, dt 0.02 on both timers, in real time: lap RMS error < 1 cm."""
+    _, ctl, _ = close_loop(make_node, probe, executor, real_time=True)
     assert ctl.tracker.state is State.FINISHED
     summary = ctl.tracker.summaries[-1]
     assert summary['duration'] == pytest.approx(20.0, abs=0.05)
@@ -109,9 +126,9 @@ def test_csv_trajectory_tracked(make_node, probe, executor, tmp_path):
 
 def test_path_topic_tracked(make_node, probe, executor):
     """A nav_msgs/Path with zero stamps (as RViz tools send) is tracked at path_speed."""
-    sim = make_node(SimulatorNode, dt=0.02, integration_method='exact')
+    sim = make_node(SimulatorNode, dt=0.02, integration_method='exact', **LOCKSTEP)
     ctl = make_node(ControllerNode, dt=0.02, trajectory='line', size=1e-3, period=1e3,
-                    path_speed=0.3)
+                    path_speed=0.3, **ANSWERING)
     pub = probe.create_publisher(Path, '/controller/path', 10)
     corners = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.5, 0.5, 0.0], [0.0, 0.5, 0.0]])
     dense = np.concatenate([np.linspace(a, b, 20, endpoint=False)

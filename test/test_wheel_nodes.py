@@ -105,17 +105,19 @@ FIG8 = AnalyticTrajectory('figure8', 1.0, 20.0)
 
 
 def closed_loop(make_node, context, executor, drive, heading, **geometry):
-    """Run one figure8 lap with the simulator driven only by wheel_cmd (cmd_vel remapped)."""
+    """Run one figure8 lap in lock-step, the simulator driven only by wheel_cmd (cmd_vel
+    remapped away), which also answers its odometry."""
     start = [float(c) for c in FIG8.sample(0.0)[0]]
     if heading == 'fixed':
         start[2] = 0.0
     params = dict(drive=drive, **geometry)
     sim = make_node(SimulatorNode, dt=0.02, integration_method='exact', initial_pose=start,
-                    **params)
+                    publish_clock=True, lockstep=True, **params)
     ctl = ControllerNode(context=context, cli_args=['--ros-args', '-r', 'cmd_vel:=unused'],
                          parameter_overrides=[Parameter(k, value=v) for k, v in dict(
                              dt=0.02, trajectory='figure8', size=1.0, period=20.0,
-                             heading=heading, **params).items()])
+                             heading=heading, use_sim_time=True, trigger='odometry',
+                             **params).items()])
     executor.add_node(ctl)
     deadline = time.monotonic() + 45.0
     while ctl.tracker.state is not State.FINISHED and time.monotonic() < deadline:

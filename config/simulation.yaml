@@ -1,0 +1,58 @@
+# Defaults of the simulator and the controller (the values they declare), written
+# from their declarations by `make docs`: the params_file of simulation.launch.py.
+/**/simulator:
+  ros__parameters:
+    dt: 0.1
+    initial_pose: [0.0, 0.0, 0.0]
+    integration_method: 'euler'
+    cmd_timeout: 0.5
+    holonomic: true
+    max_linear_speed: 0.0
+    max_angular_speed: 0.0
+    cmd_vel_stamped: false
+    odom_frame_id: 'odom'
+    base_frame_id: 'base_link'
+    publish_tf: true
+    pose_covariance_diagonal: [1.0e-06, 1.0e-06, 1000000000000.0, 1000000000000.0, 1000000000000.0, 1.0e-06]
+    twist_covariance_diagonal: [1.0e-06, 1.0e-06, 1000000000000.0, 1000000000000.0, 1000000000000.0, 1.0e-06]
+    max_catchup: 1.0
+    drive: 'body'
+    wheel_radius: 0.05
+    track_width: 0.3
+    half_length: 0.15
+    half_width: 0.15
+    base_radius: 0.15
+    omni_angles: [0.0, 120.0, 240.0]
+    max_wheel_speed: 0.0
+    wheel_joint_prefix: ''
+/**/controller:
+  ros__parameters:
+    dt: 0.1
+    trajectory: 'figure8'
+    trajectory_file: ''
+    size: 1.0
+    period: 20.0
+    center: [0.0, 0.0]
+    heading: 'tangent'
+    heading_angle: 0.0
+    spin_rate: 0.0
+    gains: [1.0, 1.0, 1.0]
+    holonomic: true
+    lookahead: 0.1
+    max_linear_speed: 0.0
+    max_angular_speed: 0.0
+    cmd_vel_stamped: false
+    odom_frame_id: 'odom'
+    base_frame_id: 'base_link'
+    path_speed: 0.2
+    loop: false
+    autostart: true
+    start_delay: 0.25
+    odom_timeout: 0.5
+    drive: 'body'
+    wheel_radius: 0.05
+    track_width: 0.3
+    half_length: 0.15
+    half_width: 0.15
+    base_radius: 0.15
+    omni_angles: [0.0, 120.0, 240.0]

@@ -1,0 +1,81 @@
+"""
+The robot's URDF, built from the same geometry as W, so RViz shows the wheels where W has them.
+
+A base link (``base_frame_id``, at wheel-axle height) and, for a wheeled drive, one continuous
+joint per wheel named exactly as in joint_states (``wheel_joint_prefix`` + the drive's wheel
+name), at the wheel's position (x, y) in the base frame. A wheel rolling the robot forward in
+the direction d for a positive speed spins about the axis z x d, so that d = axis x z: +y for
+the differential, skid-steer and mecanum wheels, pointing to the centre for omni wheels.
+"""
+
+import math
+from xml.etree import ElementTree
+
+from mobile_robot_kinematics.wheels import make_drive
+
+WHEEL_WIDTH = 0.5   # of the wheel radius
+BODY_SIZE = (0.3, 0.2, 0.1)  # a box for drive 'body' (m)
+
+
+def rolling_direction(drive, i):
+    """Return the unit (dx, dy) in which a positive speed of wheel i rolls the robot."""
+    if drive.name == 'omni':
+        x, y = drive.positions[i]
+        radius = math.hypot(x, y)
+        return (-y / radius, x / radius)  # tangential, counter-clockwise
+    return (1.0, 0.0)
+
+
+def _fmt(*values):
+    return ' '.join(f'{value:.9g}' for value in values)
+
+
+def _link(robot, name, geometry, size, xyz='0 0 0', rpy='0 0 0', colour=(0.6, 0.6, 0.6)):
+    link = ElementTree.SubElement(robot, 'link', name=name)
+    visual = ElementTree.SubElement(link, 'visual')
+    ElementTree.SubElement(visual, 'origin', xyz=xyz, rpy=rpy)
+    shape = ElementTree.SubElement(ElementTree.SubElement(visual, 'geometry'), geometry)
+    for key, value in size.items():
+        shape.set(key, _fmt(value) if isinstance(value, float) else value)
+    material = ElementTree.SubElement(visual, 'material', name=f'{name}_colour')
+    ElementTree.SubElement(material, 'color', rgba=_fmt(*colour, 1.0))
+
+
+def urdf(drive='body', wheel_radius=0.05, track_width=0.3, half_length=0.15, half_width=0.15,
+         base_radius=0.15, omni_angles=(0.0, 120.0, 240.0), wheel_joint_prefix='',
+         base_frame_id='base_link', name='mobile_robot'):
+    """Return the URDF (an XML string) of a robot with the simulator's geometry parameters."""
+    robot = ElementTree.Element('robot', name=name)
+    if drive == 'body':
+        _link(robot, base_frame_id, 'box', {'size': _fmt(*BODY_SIZE)})
+        return _text(robot)
+    wheels = make_drive(drive, wheel_radius, track_width, half_length, half_width,
+                        base_radius, omni_angles)
+    xs, ys = wheels.positions[:, 0], wheels.positions[:, 1]
+    if drive == 'omni':
+        _link(robot, base_frame_id, 'cylinder',
+              {'radius': float(0.8 * base_radius), 'length': float(wheel_radius)})
+    else:
+        length = max(2.0 * float(abs(xs).max()) + 2.0 * wheel_radius, 0.8 * track_width)
+        width = max(2.0 * float(abs(ys).max()) - WHEEL_WIDTH * wheel_radius, wheel_radius)
+        _link(robot, base_frame_id, 'box', {'size': _fmt(length, width, wheel_radius)})
+    for i, wheel in enumerate(wheels.wheel_names):
+        joint_name = wheel_joint_prefix + wheel
+        link_name = joint_name.removesuffix('_joint') + '_link'
+        dx, dy = rolling_direction(wheels, i)
+        axis = (-dy, dx)  # z x d
+        yaw = math.atan2(axis[1], axis[0])
+        _link(robot, link_name, 'cylinder',
+              {'radius': float(wheel_radius), 'length': float(WHEEL_WIDTH * wheel_radius)},
+              rpy=_fmt(0.0, math.pi / 2, yaw), colour=(0.1, 0.1, 0.1))
+        joint = ElementTree.SubElement(robot, 'joint', name=joint_name, type='continuous')
+        ElementTree.SubElement(joint, 'parent', link=base_frame_id)
+        ElementTree.SubElement(joint, 'child', link=link_name)
+        ElementTree.SubElement(joint, 'origin', xyz=_fmt(xs[i], ys[i], 0.0), rpy='0 0 0')
+        ElementTree.SubElement(joint, 'axis', xyz=_fmt(axis[0], axis[1], 0.0))
+    return _text(robot)
+
+
+def _text(robot):
+    ElementTree.indent(robot)
+    return '<?xml version="1.0"?>\n' + ElementTree.tostring(robot, encoding='unicode') + '\n'

@@ -1,0 +1,225 @@
+"""The simulator's own clock: the stepping rules in integers, then the nodes on it."""
+
+import math
+import time
+
+from geometry_msgs.msg import Twist, TwistStamped, Vector3
+from helpers import spin_for, spin_until
+from mobile_robot_kinematics import sim_clock
+from mobile_robot_kinematics.controller_node import ControllerNode
+from mobile_robot_kinematics.parameters import ParameterError
+from mobile_robot_kinematics.plant import Plant, PlantConfig
+from mobile_robot_kinematics.sim_clock import SimulatedClock
+from mobile_robot_kinematics.simulator_node import SimulatorNode
+from mobile_robot_kinematics.tracker import State, Tracker, TrackerConfig
+from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from nav_msgs.msg import Odometry
+import pytest
+from rcl_interfaces.msg import Log
+from rclpy.parameter import Parameter
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
+
+S = 1_000_000_000
+MS = 1_000_000
+START = 100 * S
+FIG8 = AnalyticTrajectory('figure8', 1.0, 20.0)
+
+
+def kinds(events):
+    """Return the kinds of events."""
+    return [event.kind for event in events]
+
+
+def test_free_running_steps_every_wall_tick():
+    """Without lock-step each wall tick steps by dt; answers change nothing."""
+    clock = SimulatedClock(START, 20 * MS)
+    assert clock.wall_tick(0) == (True, [])
+    assert clock.step(0) == START + 20 * MS
+    assert clock.answer(None, 1) == (False, [])
+
+
+def test_lockstep_stands_at_the_start_until_the_first_answer():
+    """No timeout before the first answer: the run starts when its controller does."""
+    clock = SimulatedClock(START, 20 * MS, lockstep=True, timeout_ns=S)
+    for wall in (0, 5 * S, 60 * S):
+        step, events = clock.wall_tick(wall)
+        assert not step and kinds(events) == [sim_clock.WAITING]
+    assert clock.time_ns == START
+    assert clock.answer(START, 1) == (True, [])
+
+
+def test_lockstep_waits_for_every_controller_and_the_right_stamp():
+    """Two publishers: two answers step it; a stamp of another tick is not an answer."""
+    clock = SimulatedClock(START, 20 * MS, lockstep=True, timeout_ns=S)
+    assert clock.answer(START - 20 * MS, 2) == (False, [])  # an old tick's stamp
+    assert clock.answer(START, 2) == (False, [])
+    assert clock.answer(None, 2) == (True, [])
+    clock.step(10 * MS)
+    assert clock.wall_tick(10 * MS + S - 1) == (False, [])
+
+
+def test_lockstep_times_out_once_runs_free_and_resumes():
+    """No answer within the timeout: one event, free-running, then lock-step again."""
+    clock = SimulatedClock(START, 20 * MS, lockstep=True, timeout_ns=S)
+    clock.answer(START, 1)
+    clock.step(0)
+    step, events = clock.wall_tick(S)
+    assert step and kinds(events) == [sim_clock.TIMED_OUT] and events[0].value == 1.0
+    clock.step(S)
+    for k in range(1, 5):
+        assert clock.wall_tick(S + k * MS) == (True, [])  # no new timeout per tick
+        clock.step(S + k * MS)
+    step, events = clock.answer(clock.time_ns, 1)
+    assert step and kinds(events) == [sim_clock.RESUMED]
+    clock.step(2 * S)
+    assert clock.wall_tick(2 * S + 1) == (False, [])
+
+
+def lockstep_nodes(make_node, dt=0.02, **simulator):
+    """Return a lock-step simulator and an odometry-triggered controller, in one executor."""
+    start = [float(c) for c in FIG8.sample(0.0)[0]]
+    params = dict(dt=dt, publish_clock=True, lockstep=True, initial_pose=start,
+                  integration_method='exact')
+    params.update(simulator)
+    sim = make_node(SimulatorNode, **params)
+    ctl = make_node(ControllerNode, dt=dt, use_sim_time=True, trigger='odometry')
+    return sim, ctl
+
+
+def offline_run(dt_ns, ticks, start_delay=0.25):
+    """The lock-step loop without ROS: tick k at START + k dt: advance, measure, command."""
+    plant = Plant(PlantConfig(dt=dt_ns * 1e-9, integration_method='exact'), FIG8.sample(0.0)[0])
+    tracker = Tracker(TrackerConfig(dt=dt_ns * 1e-9, start_delay=start_delay), FIG8)
+    poses = {}
+    for k in range(ticks):
+        t = START + k * dt_ns
+        plant.advance(t)
+        poses[t] = plant.pose()
+        tracker.odometry(plant.pose(), plant.twist(), t, t)
+        out = tracker.tick(t, 1)
+        if out.command is not None:
+            plant.command(0, out.command, t)
+    return poses
+
+
+def test_lockstep_loop_equals_the_offline_loop(make_node, probe, executor):
+    """Every odometry of a lock-step lap equals the offline plant-tracker loop to 1e-9 m."""
+    sim, ctl = lockstep_nodes(make_node)
+    odom = {}
+    probe.create_subscription(
+        Odometry, 'odom', lambda m: odom.setdefault(Time.from_msg(m.header.stamp).nanoseconds,
+                                                    m.pose.pose), 2000)
+    assert spin_until(executor, lambda: ctl.tracker.state is State.FINISHED, timeout=60.0)
+    spin_for(executor, 0.1)
+    offline = offline_run(20 * MS, 1100)
+    assert ctl.tracker.summaries[-1]['samples'] == 1000
+    assert min(odom) == START and len(odom) > 1000
+    stamps = sorted(odom)
+    assert all(b - a == 20 * MS for a, b in zip(stamps, stamps[1:]))
+    worst = max(math.hypot(odom[t].position.x - offline[t][0],
+                           odom[t].position.y - offline[t][1]) for t in stamps)
+    assert worst <= 1e-9
+    assert ctl.tracker.summaries[-1]['rms'] < 5e-5
+
+
+def test_clock_steps_by_dt_from_clock_start(make_node, probe, executor):
+    """publish_clock: /clock from clock_start in steps of exactly dt; odometry on those stamps."""
+    make_node(SimulatorNode, dt=0.05, publish_clock=True, clock_start=7.5, speed_factor=4.0)
+    clocks, odom = [], []
+    probe.create_subscription(Clock, '/clock',
+                              lambda m: clocks.append(Time.from_msg(m.clock).nanoseconds), 100)
+    probe.create_subscription(Odometry, 'odom', lambda m: odom.append(
+        Time.from_msg(m.header.stamp).nanoseconds), 100)
+    assert spin_until(executor, lambda: len(clocks) >= 20 and len(odom) >= 20)
+    assert clocks[0] == 7_500_000_000
+    assert all(b - a == 50 * MS for a, b in zip(clocks, clocks[1:]))
+    assert set(odom) <= set(clocks) and odom[0] == clocks[0]
+
+
+def test_speed_factor_sets_the_wall_period_and_changes_live(make_node, probe, executor):
+    """dt 0.1 at speed_factor 20 ticks 200 times a wall second; set to 5, 50 times."""
+    sim = make_node(SimulatorNode, dt=0.1, publish_clock=True, speed_factor=20.0)
+    spin_for(executor, 0.3)
+    for factor, rate in ((20.0, 200), (5.0, 50)):
+        sim.set_parameters([Parameter('speed_factor', value=factor)])
+        spin_for(executor, 0.2)
+        before, start = sim.ticks, time.monotonic()
+        spin_for(executor, 1.0)
+        measured = (sim.ticks - before) / (time.monotonic() - start)
+        assert 0.6 * rate <= measured <= 1.1 * rate, (factor, measured)
+
+
+def test_lockstep_waits_times_out_and_resumes(make_node, probe, executor):
+    """
+    The clock stands until answered, runs on after lockstep_timeout, waits again when answered.
+
+    One warning for the timeout; the odometry watcher never holds the clock.
+    """
+    sim = make_node(SimulatorNode, dt=0.1, publish_clock=True, lockstep=True,
+                    lockstep_timeout=0.3, speed_factor=2.0)
+    odom, warnings = [], []
+    probe.create_subscription(Odometry, 'odom', odom.append, 100)
+    probe.create_subscription(Log, '/rosout', lambda m: warnings.append(m.msg)
+                              if m.name == 'simulator' and m.level >= 30 else None, 100)
+    cmd = probe.create_publisher(Twist, 'cmd_vel', 10)
+    spin_for(executor, 1.0)
+    assert odom and {Time.from_msg(m.header.stamp).nanoseconds for m in odom} == {START}
+    answered = 0
+    while answered < 5:  # answer each new tick: one step per answer
+        count = sim.ticks
+        cmd.publish(Twist(linear=Vector3(x=0.1)))
+        assert spin_until(executor, lambda: sim.ticks == count + 1, timeout=5.0)
+        answered += 1
+    assert sim.plant.time_ns == START + 5 * S // 10
+    count = sim.ticks
+    spin_for(executor, 1.3)  # silence: 0.3 s timeout, then a tick every 0.05 s of wall time
+    assert 10 <= sim.ticks - count <= 24
+    assert sum('no answer within lockstep_timeout' in w for w in warnings) == 1
+    cmd.publish(Twist())
+    assert spin_until(executor, lambda: any('answers are back' in w for w in warnings))
+    count = sim.ticks
+    spin_for(executor, 0.2)
+    assert sim.ticks == count  # waiting again, within the timeout
+
+
+def test_controller_answers_each_odometry_once_with_its_stamp(make_node, probe, executor):
+    """trigger odometry: one TwistStamped per odometry stamp, stamped with it."""
+    make_node(ControllerNode, use_sim_time=True, trigger='odometry', cmd_vel_stamped=True,
+              start_delay=0.0)
+    commands = []
+    probe.create_subscription(TwistStamped, 'cmd_vel', commands.append, 100)
+    odom = probe.create_publisher(Odometry, 'odom', 10)
+    assert spin_until(executor, lambda: odom.get_subscription_count() > 0)
+    from mobile_robot_kinematics.conversions import make_odometry
+    for k in range(5):
+        stamp = Time(nanoseconds=START + k * 100 * MS).to_msg()
+        for _ in range(2):  # the same odometry twice: answered once
+            odom.publish(make_odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), stamp, 'odom',
+                                       'base_link'))
+        assert spin_until(executor, lambda: len(commands) >= k + 1)
+    spin_for(executor, 0.2)
+    assert [Time.from_msg(c.header.stamp).nanoseconds for c in commands] == [
+        START + k * 100 * MS for k in range(5)]
+
+
+@pytest.mark.parametrize('overrides, message', [
+    ({'speed_factor': 0.0}, "parameter 'speed_factor': must be in 0.001 .. 10000 (got 0)"),
+    ({'speed_factor': -2.0}, "parameter 'speed_factor': must be in"),
+    ({'speed_factor': float('nan')}, "parameter 'speed_factor': must be a finite number"),
+    ({'speed_factor': float('inf')}, "parameter 'speed_factor': must be a finite number"),
+    ({'lockstep': True}, "parameter 'lockstep': needs publish_clock: true"),
+])
+def test_bad_clock_parameters_refused(context, overrides, message):
+    """A speed_factor of 0, negative, NaN or inf; lockstep without publish_clock: one line."""
+    with pytest.raises(ParameterError) as error:
+        SimulatorNode(context=context, parameter_overrides=[
+            Parameter(name, value=value) for name, value in overrides.items()])
+    assert message in str(error.value) and '\n' not in str(error.value)
+
+
+def test_speed_factor_refused_at_run_time(make_node):
+    """Through set_parameters: refused, the old value kept."""
+    sim = make_node(SimulatorNode, publish_clock=True)
+    result = sim.set_parameters([Parameter('speed_factor', value=0.0)])[0]
+    assert not result.successful and sim.get_parameter('speed_factor').value == 1.0
