@@ -84,7 +84,7 @@ def _shut_down_soon(seconds=1.0):
 def run(node_class, executable, args=None):
     """Spin one node of ``node_class`` until shutdown; return the process exit code."""
     argv = sys.argv if args is None else args
-    node = None
+    node = executor = None
     code = 0
     # Ours first: rclpy's handlers, installed by init, chain to it.
     signal.signal(signal.SIGINT, _on_signal)
@@ -116,6 +116,8 @@ def run(node_class, executable, args=None):
             raise
     finally:
         _ignore_signals()
+        if executor is not None:  # now, not when collected after rclpy's shutdown
+            executor.shutdown(timeout_sec=1.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -1,6 +1,9 @@
 """Helpers that the tests import: paths, bounded spins, parameter overrides, a /clock driver."""
 
 import os
+import shlex
+import signal
+import subprocess
 import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -13,6 +16,26 @@ def installed(name):
     path = os.path.join(LIB, name)
     assert os.access(path, os.X_OK), f'{path} is not installed: run make build'
     return path
+
+
+def start(executable, *ros_args):
+    """Start an installed executable after sourcing the workspace, as a ros2 run terminal."""
+    command = (f'source install/setup.bash && exec {installed(executable)} '
+               + ' '.join(shlex.quote(arg) for arg in ros_args))
+    return subprocess.Popen(['bash', '-c', command], cwd=REPO, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def stop(process, sig=signal.SIGINT, timeout=20.0):
+    """Send ``sig``, wait, and return (exit code, stderr)."""
+    process.send_signal(sig)
+    try:
+        _, err = process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        _, err = process.communicate()
+        raise AssertionError(f'process did not exit on {sig!r}: {err}')
+    return process.returncode, err
 
 
 def spin_until(executor, predicate, timeout=10.0, step=0.01):

@@ -6,31 +6,12 @@ import subprocess
 import time
 
 from geometry_msgs.msg import Twist, Vector3
-from helpers import installed, REPO, spin_for, spin_until
+from helpers import spin_for, spin_until, start, stop
 from nav_msgs.msg import Odometry
 import pytest
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.parameter import Parameter
 from rclpy.time import Time
-
-
-def start(executable, *ros_args):
-    """Start an installed executable after sourcing the workspace, as a ros2 run terminal."""
-    command = f'source install/setup.bash && exec {installed(executable)} ' + ' '.join(ros_args)
-    return subprocess.Popen(['bash', '-c', command], cwd=REPO, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-
-
-def stop(process, sig=signal.SIGINT, timeout=20.0):
-    """Send ``sig``, wait, and return (exit code, stderr)."""
-    process.send_signal(sig)
-    try:
-        _, err = process.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        _, err = process.communicate()
-        pytest.fail(f'process did not exit on {sig!r}: {err}')
-    return process.returncode, err
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
