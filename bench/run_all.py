@@ -5,6 +5,7 @@ import os
 import sys
 import time
 
+import bench_clock
 import bench_closed_loop
 import bench_core
 import bench_latency
@@ -38,6 +39,8 @@ def main():
         ('5b. Closed-loop tracking of the figure8 (1 m, 20 s)', bench_closed_loop.tracking_rows),
         (f'6. Scale: N simulators in one process at dt = 0.02 ({args.duration:g} s)',
          lambda: bench_nodes.scale_rows(args.duration)),
+        ('7. The simulator as the clock: one figure8 lap, real time beside it',
+         bench_clock.clock_rows),
     ]
     report = ['# Benchmark results', '',
               f"Measured {facts['date']} on {facts['cpu']} ({facts['cores']} cores); Python "

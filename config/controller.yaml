@@ -50,6 +50,9 @@
     start_delay: 0.25
     # Send zero commands when no odometry came for this long, in seconds (s).
     odom_timeout: 0.5
+    # 'timer': a command every dt on the node clock; 'odometry': one command answering each
+    # odometry (stamped with its stamp), for lock-step. Read-only: set it at start-up.
+    trigger: 'timer'
     # 'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), and
     # differential or skid_steer use the lookahead law. Read-only: set it at start-up.
     drive: 'body'

@@ -16,6 +16,11 @@
     pose_covariance_diagonal: [1.0e-06, 1.0e-06, 1000000000000.0, 1000000000000.0, 1000000000000.0, 1.0e-06]
     twist_covariance_diagonal: [1.0e-06, 1.0e-06, 1000000000000.0, 1000000000000.0, 1000000000000.0, 1.0e-06]
     max_catchup: 1.0
+    publish_clock: false
+    clock_start: 100.0
+    speed_factor: 1.0
+    lockstep: false
+    lockstep_timeout: 1.0
     drive: 'body'
     wheel_radius: 0.05
     track_width: 0.3
@@ -49,6 +54,7 @@
     autostart: true
     start_delay: 0.25
     odom_timeout: 0.5
+    trigger: 'timer'
     drive: 'body'
     wheel_radius: 0.05
     track_width: 0.3

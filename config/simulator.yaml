@@ -34,6 +34,21 @@
     twist_covariance_diagonal: [1.0e-06, 1.0e-06, 1000000000000.0, 1000000000000.0, 1000000000000.0, 1.0e-06]
     # Longest clock gap, in seconds (s), that is integrated; a longer one is skipped.
     max_catchup: 1.0
+    # Own simulated time: publish rosgraph_msgs/Clock on /clock, stepping by dt each tick;
+    # other nodes then run with use_sim_time. Read-only: set it at start-up.
+    publish_clock: false
+    # Simulated time of the first tick with publish_clock, in seconds (s); above 0, which sim-
+    # time nodes read as no clock yet. Read-only: set it at start-up.
+    clock_start: 100.0
+    # Simulated seconds per wall second with publish_clock: a tick every dt / speed_factor of
+    # wall time.
+    speed_factor: 1.0
+    # With publish_clock: step the clock only when every controller answered the last odometry
+    # (or after lockstep_timeout). Read-only: set it at start-up.
+    lockstep: false
+    # Wall time in seconds (s) that lock-step waits for answers before it runs on at
+    # speed_factor.
+    lockstep_timeout: 1.0
     # 'body': commands are body twists; a wheeled drive also takes wheel_cmd (rad/s) and
     # publishes joint_states. Read-only: set it at start-up.
     drive: 'body'

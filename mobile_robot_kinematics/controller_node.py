@@ -30,8 +30,8 @@ PATH_SAMPLES = 400
 
 
 def _summary_line(what, s):
-    return (f'{what}: {s["duration"]:.2f} s tracked, position error RMS {100 * s["rms"]:.2f} cm, '
-            f'max {100 * s["max"]:.2f} cm, final {100 * s["final"]:.2f} cm '
+    return (f'{what}: {s["duration"]:.2f} s tracked, position error RMS {1e3 * s["rms"]:.3f} mm, '
+            f'max {1e3 * s["max"]:.3f} mm, final {1e3 * s["final"]:.3f} mm '
             f'({s["samples"]} odometry samples)')
 
 
@@ -69,6 +69,10 @@ class ControllerNode(Node):
                               on_clock_change=False),
                 post_callback=lambda jump: self._timer.reset())
         self._publish_desired_path()
+        self.get_logger().info(  # also the first log line, which costs a few milliseconds
+            f'{cfg.trajectory_file or cfg.trajectory}, {self.tracker.trajectory.duration:g} s, '
+            f'dt {cfg.dt:g} s, trigger {cfg.trigger}: '
+            f"{'starts at the first odometry' if cfg.autostart else 'waiting for ~/start'}")
 
     @property
     def start_time(self):
@@ -112,9 +116,7 @@ class ControllerNode(Node):
 
     def _send(self, out, now_ns):
         cfg = self.config
-        for event in out.events:
-            self._report(event)
-        if out.command is not None:
+        if out.command is not None:  # before the log lines, which can take milliseconds
             stamp = Time(nanoseconds=now_ns).to_msg() if cfg.cmd_vel_stamped else None
             self._cmd_pub.publish(conversions.make_command(out.command, cfg.cmd_vel_stamped,
                                                            stamp, cfg.base_frame_id))
@@ -126,6 +128,8 @@ class ControllerNode(Node):
             self._reference_pub.publish(conversions.make_odometry(
                 eta_d, zeta_d, Time(nanoseconds=now_ns).to_msg(), cfg.odom_frame_id,
                 cfg.base_frame_id))
+        for event in out.events:
+            self._report(event)
 
     def _report(self, event):
         log = self.get_logger()

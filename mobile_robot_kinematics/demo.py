@@ -57,11 +57,11 @@ def lecture(output):
 class Recorder:
     """A node in this process recording odometry and the controller's reference."""
 
-    def __init__(self, context):
-        """Create the subscriptions on a private context."""
+    def __init__(self, context, namespace=''):
+        """Create the subscriptions on a private context, in ``namespace``."""
         import rclpy
         from nav_msgs.msg import Odometry
-        self.node = rclpy.create_node('demo_recorder', context=context)
+        self.node = rclpy.create_node('demo_recorder', namespace=namespace, context=context)
         self.odom, self.reference = [], []
         self.node.create_subscription(Odometry, 'odom', self._on_odom, 50)
         self.reference_sub = self.node.create_subscription(
@@ -80,19 +80,27 @@ class Recorder:
         self.reference.append(self._sample(msg))
 
 
-def start_nodes(dt, trajectory, period, holonomic, logs, simulator_ready, processes):
+LOCKSTEP = (['-p', 'publish_clock:=true', '-p', 'lockstep:=true'],
+            ['-p', 'use_sim_time:=true', '-p', 'trigger:=odometry'])
+REAL_TIME = ([], ['-p', 'autostart:=false'])
+
+
+def start_nodes(dt, trajectory, period, holonomic, logs, simulator_ready, processes,
+                mode=REAL_TIME, namespace='/'):
     """Start the simulator, then (once ``simulator_ready()``) the controller, into processes."""
     start = [float(c) for c in AnalyticTrajectory(trajectory, 1.0, period).sample(0.0)[0]]
-    common = ['-p', f'dt:={dt!r}', '-p', f'holonomic:={str(holonomic).lower()}']
+    common = ['-r', f'__ns:={namespace}', '-p', f'dt:={dt!r}',
+              '-p', f'holonomic:={str(holonomic).lower()}']
     sim_args = common + ['-p', f'initial_pose:=[{start[0]!r}, {start[1]!r}, {start[2]!r}]',
-                         '-p', 'integration_method:=exact']
+                         '-p', 'integration_method:=exact', *mode[0]]
     ctl_args = common + ['-p', f'trajectory:={trajectory}', '-p', f'period:={period!r}',
-                         '-p', 'size:=1.0', '-p', 'autostart:=false']
+                         '-p', 'size:=1.0', *mode[1]]
     for name, args in (('simulator', sim_args), ('controller', ctl_args)):
         if name == 'controller' and not simulator_ready():
             raise RuntimeError('no odometry from the simulator in 30 s: is DDS discovery '
                                'blocked?')
-        log = open(os.path.join(logs, f'{name}.log'), 'w')
+        log = open(os.path.join(logs, f'{name}{namespace.replace("/", "_").rstrip("_")}.log'),
+                   'w')
         processes.append(subprocess.Popen([executable_path(name), '--ros-args', *args],
                                           stdout=log, stderr=subprocess.STDOUT))
         print(f'  started {name} (pid {processes[-1].pid})', flush=True)
@@ -208,12 +216,12 @@ def closed_loop(output, gif, dt, trajectory, period, holonomic):
     reference = reference[reference[:, 0] - reference[0, 0] <= period]
     t, error, odom = tracking_errors(recorder.odom, reference)
     print(f'one lap tracked: {t[-1]:.2f} s, {len(t)} odometry samples; position error '
-          f'RMS {1000 * math.sqrt(np.mean(error ** 2)):.2f} mm, max {1000 * error.max():.2f} mm, '
-          f'final {1000 * error[-1]:.2f} mm')
+          f'RMS {1000 * math.sqrt(np.mean(error ** 2)):.3f} mm, max {1000 * error.max():.3f} '
+          f'mm, final {1000 * error[-1]:.3f} mm, in {period:g} s of wall time (real time)')
     with open(os.path.join(output, 'controller.log')) as log:
         for line in log:
             if 'position error' in line:
-                print('  controller says:', line.split('] ', 2)[-1].strip())
+                print('  controller says:', line.split(']: ', 1)[-1].strip())
     plot = os.path.join(output, 'closed_loop.png')
     plot_closed_loop(odom, reference, t, error, plot)
     print(f'  wrote {plot}')
@@ -225,6 +233,51 @@ def closed_loop(output, gif, dt, trajectory, period, holonomic):
         animate_run(run, path, reference=reference[:, 1:3])
         print(f'  wrote {path}')
     print(f'nodes stopped with exit codes {codes}')
+    return 0 if all(code == 0 for code in codes) else 1
+
+
+def lockstep_lap(output, dt, trajectory, period, holonomic):
+    """Run the same lap in lock-step (the simulator owns the clock); print its wall time."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    context = Context()
+    rclpy.init(context=context)
+    recorder = Recorder(context, namespace='/lockstep')
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(recorder.node)
+
+    def simulator_ready(timeout=30.0):
+        deadline = time.monotonic() + timeout
+        while not recorder.odom and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        return bool(recorder.odom)
+    processes = []
+    try:
+        start_nodes(dt, trajectory, period, holonomic, output, simulator_ready, processes,
+                    LOCKSTEP, '/lockstep')
+        deadline = time.monotonic() + 60.0
+        first = end = None
+        while time.monotonic() < deadline and end is None:
+            executor.spin_once(timeout_sec=0.05)
+            if recorder.reference and first is None:
+                first = (time.monotonic(), recorder.reference[0][0])
+            if first and recorder.odom[-1][0] >= first[1] + period:
+                end = time.monotonic()
+        if end is None:
+            raise RuntimeError('no lock-step lap completed in 60 s: see the logs in ' + output)
+    finally:
+        codes = stop_nodes(processes)
+        executor.shutdown()
+        recorder.node.destroy_node()
+        context.try_shutdown()
+    wall = end - first[0]
+    reference = np.asarray(recorder.reference)
+    t, error, _ = tracking_errors(recorder.odom, reference[reference[:, 0] - first[1] <= period])
+    print(f'lock-step lap: {period:g} s simulated in {wall:.2f} s of wall time '
+          f'({period / wall:.0f}x real time), {len(t)} odometry samples; position error RMS '
+          f'{1000 * math.sqrt(np.mean(error ** 2)):.3f} mm, max {1000 * error.max():.3f} mm; '
+          f'exit codes {codes}')
     return 0 if all(code == 0 for code in codes) else 1
 
 
@@ -257,6 +310,8 @@ def main(argv=None):
             lecture(args.output)
         code = closed_loop(args.output, args.gif, args.dt, args.trajectory, args.period,
                            not args.differential)
+        code = code or lockstep_lap(args.output, args.dt, args.trajectory, args.period,
+                                    not args.differential)
     except (RuntimeError, FileNotFoundError) as error:
         print(f'demo: error: {error}', file=sys.stderr)
         code = 1

@@ -73,6 +73,11 @@ class SimulatorNode(Node):
                                  QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self._tf = tf_broadcaster(self, cfg.publish_tf)
+        self.get_logger().info(  # also the first log line, which costs a few milliseconds
+            f'drive {cfg.drive}, dt {cfg.dt:g} s, {cfg.integration_method}, time: '
+            + ('publishes /clock' + (' in lock-step' if cfg.lockstep else
+                                     f' at speed_factor {cfg.speed_factor:g}')
+               if cfg.publish_clock else 'the node clock'))
         self._driver = None
         if cfg.publish_clock:  # the simulator owns time: it steps it and publishes /clock
             self._driver = ClockDriver(self, cfg, self._on_clock_tick, self._report)
@@ -130,8 +135,7 @@ class SimulatorNode(Node):
     # Time -------------------------------------------------------------------------------------
 
     def _now(self):
-        """Return the time in ns: our own with publish_clock, else the node clock's (None
-        before a sim-time clock has ticked)."""
+        """Return the time in ns: ours with publish_clock, else the node clock's (or None)."""
         if self._driver is not None:
             return self._driver.time_ns
         return self.get_clock().now().nanoseconds or None

@@ -46,8 +46,7 @@ def record_lap(probe, executor, namespace):
 
 
 def test_two_lockstep_runs_publish_bit_identical_odometry(probe, executor):
-    """Simulator and controller as two processes, figure8 at dt 0.02, one lap, twice: every
-    stamp and every pose the same."""
+    """Two lock-step laps of simulator and controller processes: the same stamps and poses."""
     first = record_lap(probe, executor, '/run_a')
     second = record_lap(probe, executor, '/run_b')
     assert min(first) == START and len(first) >= 1025
@@ -63,8 +62,11 @@ def warnings_of(probe, name):
 
 
 def test_controller_killed_and_restarted(make_node, probe, executor):
-    """Lock-step goes on after lockstep_timeout with one warning, the robot stops at
-    cmd_timeout of simulated time, and lock-step resumes with a restarted controller."""
+    """
+    Controller killed: lock-step goes on after lockstep_timeout; restarted: lock-step resumes.
+
+    One warning; the robot stops at cmd_timeout of simulated time.
+    """
     sim = make_node(SimulatorNode, dt=0.02, publish_clock=True, lockstep=True,
                     lockstep_timeout=0.5, cmd_timeout=0.5, initial_pose=FIG8_START)
     warnings = warnings_of(probe, 'simulator')
@@ -92,8 +94,7 @@ def test_controller_killed_and_restarted(make_node, probe, executor):
 
 
 def test_simulator_killed_and_restarted(make_node, probe, executor):
-    """The controller sends nothing while no simulator runs, and starts again from the new
-    simulator's time base."""
+    """Simulator killed: the controller goes silent, then starts again on the new time base."""
     ctl = make_node(ControllerNode, dt=0.02, use_sim_time=True, trigger='odometry')
     commands = []
     probe.create_subscription(Odometry, 'controller/reference', commands.append, 1000)

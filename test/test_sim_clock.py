@@ -79,8 +79,8 @@ def test_lockstep_times_out_once_runs_free_and_resumes():
 def lockstep_nodes(make_node, dt=0.02, **simulator):
     """Return a lock-step simulator and an odometry-triggered controller, in one executor."""
     start = [float(c) for c in FIG8.sample(0.0)[0]]
-    params = dict(dt=dt, publish_clock=True, lockstep=True, initial_pose=start,
-                  integration_method='exact')
+    params = {'dt': dt, 'publish_clock': True, 'lockstep': True, 'initial_pose': start,
+              'integration_method': 'exact'}
     params.update(simulator)
     sim = make_node(SimulatorNode, **params)
     ctl = make_node(ControllerNode, dt=dt, use_sim_time=True, trigger='odometry')
@@ -88,7 +88,7 @@ def lockstep_nodes(make_node, dt=0.02, **simulator):
 
 
 def offline_run(dt_ns, ticks, start_delay=0.25):
-    """The lock-step loop without ROS: tick k at START + k dt: advance, measure, command."""
+    """Run the lock-step loop without ROS: tick k at START + k dt: advance, measure, command."""
     plant = Plant(PlantConfig(dt=dt_ns * 1e-9, integration_method='exact'), FIG8.sample(0.0)[0])
     tracker = Tracker(TrackerConfig(dt=dt_ns * 1e-9, start_delay=start_delay), FIG8)
     poses = {}
@@ -138,7 +138,7 @@ def test_clock_steps_by_dt_from_clock_start(make_node, probe, executor):
 
 
 def test_speed_factor_sets_the_wall_period_and_changes_live(make_node, probe, executor):
-    """dt 0.1 at speed_factor 20 ticks 200 times a wall second; set to 5, 50 times."""
+    """At dt 0.1 and speed_factor 20 it ticks 200 times a wall second; set to 5, 50 times."""
     sim = make_node(SimulatorNode, dt=0.1, publish_clock=True, speed_factor=20.0)
     spin_for(executor, 0.3)
     for factor, rate in ((20.0, 200), (5.0, 50)):
@@ -184,7 +184,7 @@ def test_lockstep_waits_times_out_and_resumes(make_node, probe, executor):
 
 
 def test_controller_answers_each_odometry_once_with_its_stamp(make_node, probe, executor):
-    """trigger odometry: one TwistStamped per odometry stamp, stamped with it."""
+    """With trigger odometry: one TwistStamped per odometry stamp, stamped with it."""
     make_node(ControllerNode, use_sim_time=True, trigger='odometry', cmd_vel_stamped=True,
               start_delay=0.0)
     commands = []

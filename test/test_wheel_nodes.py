@@ -105,8 +105,7 @@ FIG8 = AnalyticTrajectory('figure8', 1.0, 20.0)
 
 
 def closed_loop(make_node, context, executor, drive, heading, **geometry):
-    """Run one figure8 lap in lock-step, the simulator driven only by wheel_cmd (cmd_vel
-    remapped away), which also answers its odometry."""
+    """Run one figure8 lap in lock-step, driven and answered by wheel_cmd only (no cmd_vel)."""
     start = [float(c) for c in FIG8.sample(0.0)[0]]
     if heading == 'fixed':
         start[2] = 0.0
