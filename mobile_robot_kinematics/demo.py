@@ -57,15 +57,21 @@ def lecture(output):
 class Recorder:
     """A node in this process recording odometry and the controller's reference."""
 
-    def __init__(self, context, namespace=''):
-        """Create the subscriptions on a private context, in ``namespace``."""
+    def __init__(self, namespace=''):
+        """Create the subscriptions in ``namespace``, on a private context and executor."""
         import rclpy
         from nav_msgs.msg import Odometry
-        self.node = rclpy.create_node('demo_recorder', namespace=namespace, context=context)
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('demo_recorder', namespace=namespace, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
         self.odom, self.reference = [], []
-        self.node.create_subscription(Odometry, 'odom', self._on_odom, 50)
+        self.node.create_subscription(Odometry, 'odom', self._on_odom, 5000)
         self.reference_sub = self.node.create_subscription(
-            Odometry, 'controller/reference', self._on_reference, 50)
+            Odometry, 'controller/reference', self._on_reference, 5000)
 
     @staticmethod
     def _sample(msg):
@@ -79,9 +85,22 @@ class Recorder:
     def _on_reference(self, msg):
         self.reference.append(self._sample(msg))
 
+    def simulator_ready(self, timeout=30.0):
+        """Spin until odometry arrives: the recorder must see the whole lap."""
+        deadline = time.monotonic() + timeout
+        while not self.odom and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+        return bool(self.odom)
+
+    def close(self):
+        """Destroy the node, the executor and the context."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
 
 LOCKSTEP = (['-p', 'publish_clock:=true', '-p', 'lockstep:=true'],
-            ['-p', 'use_sim_time:=true', '-p', 'trigger:=odometry'])
+            ['-p', 'use_sim_time:=true', '-p', 'trigger:=odometry', '-p', 'autostart:=false'])
 REAL_TIME = ([], ['-p', 'autostart:=false'])
 
 
@@ -173,25 +192,12 @@ def plot_closed_loop(odom, reference, t, error, path):
 
 def closed_loop(output, gif, dt, trajectory, period, holonomic):
     """Run the two processes for one lap; print the summary, write the figures."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    context = Context()
-    rclpy.init(context=context)
-    recorder = Recorder(context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(recorder.node)
-
-    def simulator_ready(timeout=30.0):
-        # The recorder must see the whole lap: start the controller once odometry flows here.
-        deadline = time.monotonic() + timeout
-        while not recorder.odom and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        return bool(recorder.odom)
-
+    recorder = Recorder()
+    executor = recorder.executor
     processes = []
     try:
-        start_nodes(dt, trajectory, period, holonomic, output, simulator_ready, processes)
+        start_nodes(dt, trajectory, period, holonomic, output, recorder.simulator_ready,
+                    processes)
         start_lap(recorder, executor)
         print(f'closed loop: simulator and controller started as two processes '
               f'(pids {processes[0].pid}, {processes[1].pid}), {trajectory}, period '
@@ -209,9 +215,7 @@ def closed_loop(output, gif, dt, trajectory, period, holonomic):
             raise RuntimeError('no lap completed in time: is DDS discovery blocked?')
     finally:
         codes = stop_nodes(processes)
-        executor.shutdown()
-        recorder.node.destroy_node()
-        context.try_shutdown()
+        recorder.close()
     reference = np.asarray(recorder.reference)
     reference = reference[reference[:, 0] - reference[0, 0] <= period]
     t, error, odom = tracking_errors(recorder.odom, reference)
@@ -236,41 +240,35 @@ def closed_loop(output, gif, dt, trajectory, period, holonomic):
     return 0 if all(code == 0 for code in codes) else 1
 
 
+def _says(path, text):
+    """Return True when the log file at ``path`` has a line containing ``text``."""
+    with open(path) as stream:
+        return any(text in line for line in stream)
+
+
 def lockstep_lap(output, dt, trajectory, period, holonomic):
     """Run the same lap in lock-step (the simulator owns the clock); print its wall time."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    context = Context()
-    rclpy.init(context=context)
-    recorder = Recorder(context, namespace='/lockstep')
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(recorder.node)
-
-    def simulator_ready(timeout=30.0):
-        deadline = time.monotonic() + timeout
-        while not recorder.odom and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        return bool(recorder.odom)
+    recorder = Recorder(namespace='/lockstep')
+    executor = recorder.executor
     processes = []
     try:
-        start_nodes(dt, trajectory, period, holonomic, output, simulator_ready, processes,
-                    LOCKSTEP, '/lockstep')
+        start_nodes(dt, trajectory, period, holonomic, output, recorder.simulator_ready,
+                    processes, LOCKSTEP, '/lockstep')
+        start_lap(recorder, executor)  # the clock stands until the controller answers
         deadline = time.monotonic() + 60.0
         first = end = None
+        log = os.path.join(output, 'controller_lockstep.log')
         while time.monotonic() < deadline and end is None:
-            executor.spin_once(timeout_sec=0.05)
+            executor.spin_once(timeout_sec=0.01)
             if recorder.reference and first is None:
                 first = (time.monotonic(), recorder.reference[0][0])
-            if first and recorder.odom[-1][0] >= first[1] + period:
+            if first and (recorder.odom[-1][0] >= first[1] + period or _says(log, 'finished:')):
                 end = time.monotonic()
         if end is None:
             raise RuntimeError('no lock-step lap completed in 60 s: see the logs in ' + output)
     finally:
         codes = stop_nodes(processes)
-        executor.shutdown()
-        recorder.node.destroy_node()
-        context.try_shutdown()
+        recorder.close()
     wall = end - first[0]
     reference = np.asarray(recorder.reference)
     t, error, _ = tracking_errors(recorder.odom, reference[reference[:, 0] - first[1] <= period])

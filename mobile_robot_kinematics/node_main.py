@@ -32,20 +32,24 @@ def _executor_choice(argv):
 
 
 _stopping = []
+_initialised = []
 
 
 def _on_signal(signum, frame):
     """
-    Unwind on the first SIGINT / SIGTERM and ignore the rest.
+    Stop on the first SIGINT / SIGTERM and ignore the rest.
 
     ``ros2 launch`` forwards a SIGINT on top of the terminal's own: a second KeyboardInterrupt
-    raised inside ``destroy_node`` would end the process with a traceback.
+    raised inside ``destroy_node`` would end the process with a traceback. Once rclpy is
+    initialised its own handler (which runs first) shuts the context down and the spin returns
+    at a safe point; an exception raised here then could land inside rclpy's locks.
     """
     if _stopping:
         return
     _stopping.append(signum)
     _ignore_signals()
-    raise KeyboardInterrupt
+    if not _initialised:  # still starting up: no rclpy handler, so unwind from here
+        raise KeyboardInterrupt
 
 
 def _ignore(signum, frame):
@@ -91,6 +95,7 @@ def run(node_class, executable, args=None):
     signal.signal(signal.SIGTERM, _on_signal)
     try:
         rclpy.init(args=argv)
+        _initialised.append(True)
         user_args = rclpy.utilities.remove_ros_args(argv)[1:]
         executor_name, extra = _executor_choice(user_args)
         if executor_name not in ('single_threaded', 'events'):

@@ -11,7 +11,8 @@ import sys
 
 from mobile_robot_kinematics.launch_plan import GEOMETRY, simulator_parameters
 from mobile_robot_kinematics.robot_description import urdf
-from mobile_robot_kinematics.simulate_cli import finite_float, QuietParser, UsageError
+from mobile_robot_kinematics.simulate_cli import (
+    exit_with, finite_float, QuietParser, UsageError)
 from mobile_robot_kinematics.wheels import DRIVE_NAMES
 
 
@@ -57,18 +58,7 @@ def run(argv=None):
 
 def main(argv=None):
     """Console entry point: exit 2 with one line on bad input, never a traceback."""
-    try:
-        code = run(argv)
-    except (UsageError, ValueError) as error:
-        print(f'robot_description: error: {error}', file=sys.stderr)
-        code = 2
-    except OSError as error:
-        print(f'robot_description: error: {error.filename or ""}: {error.strerror or error}',
-              file=sys.stderr)
-        code = 2
-    except KeyboardInterrupt:
-        code = 130
-    sys.exit(code)
+    exit_with('robot_description', run, argv)
 
 
 if __name__ == '__main__':

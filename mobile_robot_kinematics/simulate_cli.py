@@ -178,20 +178,25 @@ def run(argv=None):
     return 0
 
 
-def main(argv=None):
-    """Console entry point: exit 2 with one line on bad input, never a traceback."""
+def exit_with(prog, run_tool, argv=None):
+    """Run a tool and exit: 2 with one line on bad input (never a traceback), 130 on Ctrl-C."""
     try:
-        code = run(argv)
+        code = run_tool(argv)
     except (UsageError, ValueError) as error:
-        print(f'simulate: error: {error}', file=sys.stderr)
+        print(f'{prog}: error: {error}', file=sys.stderr)
         code = 2
     except KeyboardInterrupt:
         code = 130
     except OSError as error:
-        print(f'simulate: error: {error.filename or ""}: {error.strerror or error}',
+        print(f'{prog}: error: {error.filename or ""}: {error.strerror or error}',
               file=sys.stderr)
         code = 2
     sys.exit(code)
+
+
+def main(argv=None):
+    """Console entry point of ``simulate``."""
+    exit_with('simulate', run, argv)
 
 
 if __name__ == '__main__':

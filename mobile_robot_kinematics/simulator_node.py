@@ -78,7 +78,7 @@ class SimulatorNode(Node):
             + ('publishes /clock' + (' in lock-step' if cfg.lockstep else
                                      f' at speed_factor {cfg.speed_factor:g}')
                if cfg.publish_clock else 'the node clock'))
-        self._driver = None
+        self._driver = self._external_ns = None
         if cfg.publish_clock:  # the simulator owns time: it steps it and publishes /clock
             self._driver = ClockDriver(self, cfg, self._on_clock_tick, self._report)
             return
@@ -92,25 +92,21 @@ class SimulatorNode(Node):
 
     # State ------------------------------------------------------------------------------------
 
-    @property
-    def eta(self):
-        """Return the pose (x, y, psi) in the odom frame."""
-        return self.plant.pose(0)
+    eta = property(lambda self: self.plant.pose(0), doc='The pose (x, y, psi) in odom.')
+    zeta = property(lambda self: self.plant.twist(0), doc='The body velocity (u, v, r) applied.')
+    omega = property(lambda self: tuple(self.plant.omega[0].tolist()),
+                     doc="The wheel speeds (rad/s) applied; empty for drive 'body'.")
+    wheel_angles = property(lambda self: tuple(self.plant.wheel_angles[0].tolist()),
+                            doc="The integrated wheel angles (rad); empty for drive 'body'.")
 
-    @property
-    def zeta(self):
-        """Return the body velocity (u, v, r) being applied."""
-        return self.plant.twist(0)
+    def set_clock(self, t_ns):
+        """Take the time from the caller from now on (the test kit): commands apply at t_ns."""
+        self._external_ns = t_ns
 
-    @property
-    def omega(self):
-        """Return the wheel speeds (rad/s) being applied; empty for drive 'body'."""
-        return tuple(self.plant.omega[0].tolist())
-
-    @property
-    def wheel_angles(self):
-        """Return the integrated wheel angles (rad); empty for drive 'body'."""
-        return tuple(self.plant.wheel_angles[0].tolist())
+    def tick(self, t_ns):
+        """Advance to t_ns and publish the tick's odometry: the timer's work, done by a caller."""
+        self.set_clock(t_ns)
+        self._on_clock_tick(t_ns, True)
 
     # Set-up -----------------------------------------------------------------------------------
 
@@ -138,6 +134,8 @@ class SimulatorNode(Node):
         """Return the time in ns: ours with publish_clock, else the node clock's (or None)."""
         if self._driver is not None:
             return self._driver.time_ns
+        if self._external_ns is not None:
+            return self._external_ns
         return self.get_clock().now().nanoseconds or None
 
     def _answered(self, stamp_ns):

@@ -7,7 +7,7 @@ from helpers import REPO
 import pytest
 
 SOURCES = [os.path.join(REPO, name) for name in
-           ('mobile_robot_kinematics', 'test', 'bench', 'setup.py')]
+           ('mobile_robot_kinematics', 'test', 'bench', 'examples', 'launch', 'setup.py')]
 
 
 @pytest.mark.linter

@@ -51,24 +51,20 @@ def send_until(executor, probe, sim, msg, expected, timeout=5.0):
     raise AssertionError(f'simulator never applied {expected}: zeta = {sim.zeta}')
 
 
-def test_lecture_run_through_the_timer_on_sim_time(make_node, probe, executor):
-    """Ticks driven by /clock in 0.1 s steps land on the lecture's pose, stamped by the clock."""
-    sim = make_node(SimulatorNode, use_sim_time=True, initial_pose=LECTURE_POSE,
-                    cmd_timeout=0.0)
-    io = Probe(probe)
-    clock = SimClock(probe, executor, [sim])
-    clock.advance(100.0)
-    send_until(executor, io, sim, twist(0.1, 0.05), (0.1, 0.05, 0.0))
-    for k in range(1, 101):
-        clock.advance(100.0 + 0.1 * k)
-    assert spin_until(executor, lambda: Time.from_msg(io.odom[-1].header.stamp).nanoseconds
-                      == 110 * 10 ** 9)
-    x, y, _ = sim.eta
+def test_lecture_run_on_the_kit(sim):
+    """The lecture's run, 100 ticks of 0.1 s in the kit's world: its pose and its odometry."""
+    robot = sim.add_robot(initial_pose=LECTURE_POSE, cmd_timeout=0.0)
+    odom = sim.record('odom', Odometry)
+    sim.advance(0.0)
+    sim.publish('cmd_vel', twist(0.1, 0.05))
+    sim.advance(10.0)
+    x, y, _ = robot.pose
     assert x == pytest.approx(0.35355339, abs=1e-8)
     assert y == pytest.approx(1.06066017, abs=1e-8)
-    stamps = [Time.from_msg(m.header.stamp).nanoseconds for m in io.odom]
-    assert stamps == sorted(stamps)
-    msg = io.odom[-1]
+    stamps = [Time.from_msg(m.header.stamp).nanoseconds for m in odom]
+    assert stamps == [100 * 10 ** 9 + k * 10 ** 8 for k in range(101)]
+    assert robot.history.eta[-1].tolist() == list(robot.pose)
+    msg = odom[-1]
     assert msg.header.frame_id == 'odom' and msg.child_frame_id == 'base_link'
     assert (msg.pose.pose.position.x, msg.pose.pose.position.y) == (x, y)
     assert msg.pose.pose.position.z == 0.0
@@ -97,36 +93,28 @@ def test_real_time_displacement_matches_stamps(make_node, probe, executor):
     assert moved == pytest.approx(0.5 * elapsed, abs=1e-9)
 
 
-def test_timeout_stops_the_robot(make_node, probe, executor):
+def test_timeout_stops_the_robot(sim):
     """One command, then silence: the robot moves for exactly cmd_timeout, then stops."""
-    sim = make_node(SimulatorNode, use_sim_time=True, cmd_timeout=0.3, dt=0.05)
-    io = Probe(probe)
-    clock = SimClock(probe, executor, [sim])
-    clock.advance(50.0)
-    send_until(executor, io, sim, twist(1.0), (1.0, 0.0, 0.0))
-    for k in range(1, 21):
-        clock.advance(50.0 + 0.05 * k)
-    assert sim.zeta == (0.0, 0.0, 0.0)
-    assert sim.eta[0] == pytest.approx(0.3, abs=1e-9)
-    assert sim.timeouts == 1
-    spin_until(executor, lambda: io.odom[-1].twist.twist.linear.x == 0.0)
-    # A new command starts it again.
-    send_until(executor, io, sim, twist(0.5), (0.5, 0.0, 0.0))
-    clock.advance(51.1)
-    assert sim.eta[0] == pytest.approx(0.35, abs=1e-9)
+    robot = sim.add_robot(cmd_timeout=0.3, dt=0.05)
+    sim.advance(0.0)
+    sim.publish('cmd_vel', twist(1.0))
+    sim.advance(1.0)
+    assert robot.twist == (0.0, 0.0, 0.0)
+    assert robot.pose[0] == pytest.approx(0.3, abs=1e-9)
+    assert robot.node.timeouts == 1
+    sim.publish('cmd_vel', twist(0.5))  # a new command starts it again
+    sim.advance(0.1)
+    assert robot.pose[0] == pytest.approx(0.35, abs=1e-9)
 
 
-def test_zero_timeout_holds_the_command(make_node, probe, executor):
+def test_zero_timeout_holds_the_command(sim):
     """cmd_timeout = 0 disables the timeout."""
-    sim = make_node(SimulatorNode, use_sim_time=True, cmd_timeout=0.0)
-    io = Probe(probe)
-    clock = SimClock(probe, executor, [sim])
-    clock.advance(1.0)
-    send_until(executor, io, sim, twist(0.0, 0.0, 0.5), (0.0, 0.0, 0.5))
-    for k in range(1, 11):
-        clock.advance(1.0 + 0.5 * k)
-    assert sim.eta[2] == pytest.approx(2.5)
-    assert sim.timeouts == 0
+    robot = sim.add_robot(cmd_timeout=0.0)
+    sim.advance(0.0)
+    sim.publish('cmd_vel', twist(0.0, 0.0, 0.5))
+    sim.advance(5.0)
+    assert robot.pose[2] == pytest.approx(2.5)
+    assert robot.node.timeouts == 0
 
 
 def test_twist_stamped_mode(make_node, probe, executor):

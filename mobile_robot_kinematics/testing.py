@@ -1,0 +1,323 @@
+"""
+A pytest kit: test your own nodes against simulated robots in plain pytest, the same every run.
+
+Load it from your conftest (opt-in; installing the package changes no other test run)::
+
+    pytest_plugins = ['mobile_robot_kinematics.testing']
+
+Loading it keeps DDS on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST), gives the run a
+ROS domain of its own (two runs at once do not see each other), and fails a test that touches
+rclpy's default context. Fixtures: ``ros_context`` (a private, initialised Context) and ``sim``
+(a ``SimWorld`` on it). ``--mrk-executor events`` runs the world on rclpy's EventsExecutor.
+
+The world owns simulated time. Each tick it publishes /clock and, once every message that
+caused is delivered (it counts what each publisher sends and what each subscription receives),
+it ticks the robots, then again delivers everything their odometry causes. So a node that
+commands on each odometry, and one that commands from a timer whose period is a multiple of
+dt, see the same inputs at the same simulated times on every run.
+"""
+
+import fcntl
+import math
+import os
+import random
+import time
+
+import pytest
+
+CLOCK_START = 100.0  # s; above 0, which sim-time nodes read as "no clock yet" (see the README)
+_LOCKS = []
+
+
+def _reserve_domain():
+    """Hold a lock on one of the domains 1..100 so that concurrent runs never share one."""
+    domains = list(range(1, 101))
+    random.shuffle(domains)
+    for domain in domains:
+        stream = open(f'/tmp/mobile_robot_kinematics-ros-domain-{domain}.lock', 'w')
+        try:
+            fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            stream.close()
+            continue
+        _LOCKS.append(stream)
+        return domain
+    raise RuntimeError('all ROS domains 1..100 are taken by other test runs')
+
+
+# At load, before any test initialises a Context; inherited by every process a test starts.
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ['ROS_DOMAIN_ID'] = str(_reserve_domain())
+os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
+
+
+def pytest_addoption(parser):
+    """Add --mrk-executor: single_threaded (default) or events."""
+    parser.addoption('--mrk-executor', choices=('single_threaded', 'events'),
+                     default=os.environ.get('MRK_TEST_EXECUTOR', 'single_threaded'),
+                     help='executor of the sim world and the test nodes (default: '
+                          'single_threaded, or MRK_TEST_EXECUTOR)')
+
+
+@pytest.fixture(autouse=True)
+def _no_default_context():
+    """Fail a test that initialised rclpy's default (global) context instead of its own."""
+    yield
+    import sys
+    if 'rclpy' in sys.modules:
+        import rclpy.utilities
+        default = rclpy.utilities.get_default_context()
+        if default.ok():
+            default.try_shutdown()
+            pytest.fail('a test used the default rclpy context; give nodes a private Context')
+
+
+@pytest.fixture
+def ros_context():
+    """Return a private, initialised rclpy Context, shut down after the test."""
+    import rclpy
+    from rclpy.context import Context
+    context = Context()
+    rclpy.init(context=context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    yield context
+    context.try_shutdown()
+
+
+@pytest.fixture
+def sim(ros_context, request):
+    """Return a SimWorld on the test's private context; its nodes are destroyed after."""
+    world = SimWorld(ros_context, request.config.getoption('--mrk-executor'))
+    yield world
+    world.close()
+
+
+class History:
+    """What a robot did, one row per tick: ``t`` (N,) in s and ``eta`` (N, 3)."""
+
+    def __init__(self, rows):
+        """Make the arrays from the recorded (t, x, y, psi) rows."""
+        import numpy as np
+        table = np.array(rows, dtype=float).reshape(-1, 4)
+        self.t, self.eta = table[:, 0], table[:, 1:]
+
+
+class Robot:
+    """A simulated robot in the world: its ``node`` (a SimulatorNode) and its state."""
+
+    def __init__(self, name, node):
+        """Wrap ``node``; rows of the history are added each tick."""
+        self.name, self.node, self._rows = name, node, []
+
+    @property
+    def pose(self):
+        """Return eta = (x, y, psi) now."""
+        return self.node.eta
+
+    @property
+    def twist(self):
+        """Return zeta = (u, v, r) being applied now."""
+        return self.node.zeta
+
+    @property
+    def history(self):
+        """Return the History of every tick so far."""
+        return History(self._rows)
+
+    def _record(self, t):
+        self._rows.append((t, *self.node.eta))
+
+
+class SimWorld:
+    """Simulated robots and your nodes on one executor, with simulated time the world owns."""
+
+    def __init__(self, context, executor='single_threaded', dt=None):
+        """Create the executor and the world's own node (its clock, records and publishers)."""
+        import rclpy
+        from mobile_robot_kinematics.node_main import make_executor
+        from rosgraph_msgs.msg import Clock
+        self._context = context
+        self._executor = make_executor(executor, context=context)
+        self._node = rclpy.create_node(f'sim_world_{id(self):x}', context=context)
+        self._executor.add_node(self._node)
+        self._clock_type = Clock
+        self._clock_pub = self._node.create_publisher(Clock, '/clock', 10)
+        self._publishers = {}
+        self._nodes = [self._node]
+        self._robots = []
+        self._pending = 0
+        self._wrapped = set()
+        self._settled = False
+        self.dt = dt
+        self._t_ns = int(CLOCK_START * 1e9)
+        self._started = False
+
+    @property
+    def time(self):
+        """Return the simulated time in seconds."""
+        return self._t_ns * 1e-9
+
+    # Building the world -----------------------------------------------------------------------
+
+    def add_robot(self, name=None, **simulator_parameters):
+        """Add a SimulatorNode (namespaced by ``name``) with use_sim_time; return its Robot."""
+        from mobile_robot_kinematics.simulator_node import SimulatorNode
+        node = self._construct(SimulatorNode, name, simulator_parameters)
+        for timer in list(node.timers):  # the world ticks it, in a fixed order
+            node.destroy_timer(timer)
+        dt = node.config.dt
+        if self.dt is None:
+            self.dt = dt
+        elif not math.isclose(dt, self.dt, rel_tol=0.0, abs_tol=1e-12):
+            node.destroy_node()
+            raise ValueError(f'add_robot: dt {dt:g} s differs from the world dt {self.dt:g} s '
+                             '(every robot of a world ticks together)')
+        robot = Robot(name or node.get_name(), node)
+        self._robots.append(robot)
+        return robot
+
+    def add_node(self, node_class, namespace=None, **parameters):
+        """Construct node_class(context=, namespace=, parameter_overrides=) into the world."""
+        from rclpy.node import Node
+        if not (isinstance(node_class, type) and issubclass(node_class, Node)):
+            raise TypeError(f'add_node: {node_class!r} is not an rclpy Node class (a class '
+                            'whose __init__ passes **kwargs on to Node)')
+        return self._construct(node_class, namespace, parameters)
+
+    def _construct(self, node_class, namespace, parameters):
+        from rclpy.parameter import Parameter
+        overrides = [Parameter('use_sim_time', value=True)]
+        overrides += [Parameter(key, value=value) for key, value in parameters.items()]
+        node = node_class(context=self._context, namespace=namespace,
+                          parameter_overrides=overrides)
+        self._executor.add_node(node)
+        self._nodes.append(node)
+        self._settled = False
+        return node
+
+    def record(self, topic, msg_type, depth=1000):
+        """Return a list that fills with every message on ``topic``."""
+        messages = []
+        self._node.create_subscription(msg_type, topic, messages.append, depth)
+        self._settled = False
+        return messages
+
+    def publish(self, topic, msg):
+        """Publish ``msg`` on ``topic`` now, and deliver what it causes at the current time."""
+        if topic not in self._publishers:
+            self._publishers[topic] = self._node.create_publisher(type(msg), topic, 10)
+            self._settled = False
+        self._settle()
+        self._publishers[topic].publish(msg)
+        self._deliver()
+
+    # Time -------------------------------------------------------------------------------------
+
+    def advance(self, seconds):
+        """
+        Advance simulated time by whole ticks (rounded), delivering all each tick causes.
+
+        The first call first ticks the start itself, at CLOCK_START.
+        """
+        if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and seconds >= 0):
+            raise ValueError(f'advance: seconds must be a finite number >= 0 (got {seconds!r})')
+        if not self._started:
+            self._tick()
+        for _ in range(int(round(seconds / self._dt()))):
+            self._tick()
+
+    def run_until(self, predicate, timeout):
+        """Advance tick by tick until predicate() is true; AssertionError after ``timeout`` s."""
+        if not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and timeout > 0):
+            raise ValueError(f'run_until: timeout must be a finite number > 0 (got {timeout!r})')
+        end = self._t_ns + int(round(timeout * 1e9))
+        if not self._started:
+            self._tick()
+        while not predicate():
+            if self._t_ns >= end:
+                where = '; '.join(f'{r.name} at x={r.pose[0]:.4f} y={r.pose[1]:.4f} '
+                                  f'psi={r.pose[2]:.4f}' for r in self._robots) or 'no robots'
+                raise AssertionError(
+                    f'run_until: {getattr(predicate, "__name__", predicate)} still false after '
+                    f'{timeout:g} s of simulated time (t = {self.time:.3f} s); {where}')
+            self._tick()
+
+    def _dt(self):
+        if self.dt is None:
+            self.dt = 0.1  # the simulator's default, for a world without robots
+        return self.dt
+
+    def _tick(self):
+        self._settle()
+        if self._started:
+            self._t_ns += int(round(self._dt() * 1e9))
+        self._started = True
+        for robot in self._robots:  # a command from a timer due now applies now
+            robot.node.set_clock(self._t_ns)
+        from rclpy.time import Time
+        self._clock_pub.publish(self._clock_type(clock=Time(nanoseconds=self._t_ns).to_msg()))
+        self._deliver()   # /clock to every node; the timers due now fire
+        for robot in self._robots:
+            robot.node.tick(self._t_ns)
+            robot._record(self.time)
+        self._deliver()   # the odometry and all it causes
+
+    # Delivery ---------------------------------------------------------------------------------
+
+    def _instrument(self):
+        """Count sends and receipts of every publisher and subscription of the world's nodes."""
+        for node in self._nodes:
+            for publisher in list(node.publishers):
+                if id(publisher) not in self._wrapped:
+                    self._wrapped.add(id(publisher))
+                    publisher.publish = self._counted_publish(publisher, publisher.publish)
+            for subscription in list(node.subscriptions):
+                if id(subscription) not in self._wrapped:
+                    self._wrapped.add(id(subscription))
+                    subscription.callback = self._counted_callback(subscription.callback)
+
+    def _counted_publish(self, publisher, publish):
+        def counted(msg):
+            publish(msg)
+            self._pending += publisher.get_subscription_count()
+        return counted
+
+    def _counted_callback(self, callback):
+        def counted(*args):
+            self._pending -= 1
+            return callback(*args)
+        return counted
+
+    def _deliver(self, timeout=2.0):
+        """Spin until every counted message is received and no timer is due."""
+        self._instrument()
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            due = any(timer.is_ready() for node in self._nodes for timer in node.timers)
+            if self._pending <= 0 and not due:
+                self._pending = 0
+                return
+            self._executor.spin_once(timeout_sec=0.01)
+        self._pending = 0
+        raise AssertionError('the sim world: messages were still undelivered after '
+                             f'{timeout:g} s of wall time (a full queue? a node that blocks?)')
+
+    def _settle(self, timeout=5.0):
+        """Before a tick: wait until publishers see the subscriptions of their topics."""
+        if self._settled:
+            return
+        self._instrument()
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if all(publisher.get_subscription_count() >=
+                   self._node.count_subscribers(publisher.topic_name)
+                   for node in self._nodes for publisher in node.publishers):
+                break
+            self._executor.spin_once(timeout_sec=0.01)
+        self._settled = True
+
+    def close(self):
+        """Destroy the nodes and the executor."""
+        for node in self._nodes:
+            self._executor.remove_node(node)
+            node.destroy_node()
+        self._executor.shutdown()
