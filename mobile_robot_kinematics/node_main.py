@@ -1,7 +1,9 @@
 """The ``main()`` of every node: spin, exit cleanly on Ctrl-C / SIGTERM, one line on bad input."""
 
+import os
 import signal
 import sys
+import threading
 import time
 
 from mobile_robot_kinematics.parameters import ParameterError
@@ -63,16 +65,23 @@ def _ignore_signals(handler=_ignore):
 
 def spin(executor, context):
     """
-    Spin until the context shuts down.
+    Spin until the context shuts down or a signal came (checked at least every 0.1 s).
 
     ``EventsExecutor.spin()`` in the Jazzy wheels never runs timers; ``spin_once`` with a
-    timeout, in a loop, does. The SingleThreadedExecutor spins as usual.
+    timeout, in a loop, does, for either executor.
     """
-    if isinstance(executor, SingleThreadedExecutor):
-        executor.spin()
-        return
-    while context.ok():
+    while context.ok() and not _stopping:
         executor.spin_once(timeout_sec=0.1)
+
+
+def _exit_if_stuck(code, seconds=5.0):
+    """Make sure the process ends even if the clean-up below hangs (one line, then exit)."""
+    def expire():
+        print(f'shutdown took over {seconds:g} s: exiting', file=sys.stderr, flush=True)
+        os._exit(code)
+    timer = threading.Timer(seconds, expire)
+    timer.daemon = True
+    timer.start()
 
 
 def _shut_down_soon(seconds=1.0):
@@ -121,6 +130,7 @@ def run(node_class, executable, args=None):
             raise
     finally:
         _ignore_signals()
+        _exit_if_stuck(code)
         if executor is not None:  # now, not when collected after rclpy's shutdown
             executor.shutdown(timeout_sec=1.0)
         if node is not None:
