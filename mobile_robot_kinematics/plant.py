@@ -138,11 +138,16 @@ class Plant:
     def advance(self, t_ns):
         """Bring every robot up to time t_ns; return the events."""
         events = []
-        if not self._sync(t_ns, events):
+        t = self._t
+        if t is not None and t <= t_ns <= t + self._max_gap_ns:  # the usual tick
+            self._t = t_ns
+        elif not self._sync(t_ns, events):
             return events
         if t_ns >= self._deadline_bound:
             self._time_out(t_ns, events)
-        if self.count < VECTOR_MIN:
+        if self.count == 1:
+            self._integrate_one(0, t_ns, events)
+        elif self.count < VECTOR_MIN:
             for i in range(self.count):
                 self._integrate_one(i, t_ns, events)
         else:
