@@ -74,6 +74,8 @@ class Spec:
 
     def reason(self, value):
         """Return why ``value`` is refused, or None when it is accepted."""
+        if value is None:  # rclpy's NOT_SET, e.g. from -p name:=[]
+            return f'has no value (an empty list has no type; expected {_kind(self.default)})'
         if isinstance(self.default, (float, int)) and not isinstance(self.default, bool):
             if not math.isfinite(value):
                 return f'must be a finite number (got {value})'

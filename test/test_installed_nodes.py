@@ -45,6 +45,15 @@ def test_installed_node_bad_parameter_exits_2_with_one_line(executable):
     assert lines == [f"{executable}: parameter 'dt': must be in 0.0001 .. 10 (got -1)"], err
 
 
+def test_installed_simulator_empty_list_exits_2():
+    """An empty list has no type in rclpy: one line naming the parameter, exit code 2."""
+    process = start('simulator', '--ros-args', '-p', 'initial_pose:=[]')
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 2, err
+    assert err.strip() == ("simulator: parameter 'initial_pose': has no value (an empty list "
+                           'has no type; expected a list of numbers such as [1.0, 2.0])'), err
+
+
 def test_installed_simulator_unknown_argument_exits_2():
     """A stray argument outside --ros-args is named; exit code 2."""
     process = start('simulator', '--speed', 'fast')

@@ -183,13 +183,13 @@ def bad_values(spec):
         return values
     if isinstance(d, str):
         values = [5, 1.5, True]
-        if spec.check is not None and spec.check('#invalid#') is not None:
+        if spec.reason('#invalid#') is not None:
             values.append('#invalid#')
         if spec.name.endswith('frame_id'):
             values += ['', '/odom']
         return values
     n = len(d)
-    lengths = [[0.0] * k for k in (n - 1, n + 1) if spec.check([0.0] * k) is not None]
+    lengths = [[0.0] * k for k in (n - 1, n + 1) if spec.reason([0.0] * k) is not None]
     return [[], *lengths, [1] * n, [math.nan] * n, [math.inf] * n, 'abc', 1.0]
 
 
