@@ -11,8 +11,9 @@ rclpy's default context. Fixtures: ``ros_context`` (a private, initialised Conte
 (a ``SimWorld`` on it). ``--mrk-executor events`` runs the world on rclpy's EventsExecutor.
 
 The world owns simulated time. Each tick it publishes /clock and, once every message that
-caused is delivered (it counts what each publisher sends and what each subscription receives),
-it ticks the robots, then again delivers everything their odometry causes. So a node that
+caused is delivered (it counts what each publisher sends to the world's subscriptions on its
+topic, and what each subscription receives), it ticks the robots, then again delivers
+everything their odometry causes. So a node that
 commands on each odometry, and one that commands from a timer whose period is a multiple of
 dt, see the same inputs at the same simulated times on every run.
 """
@@ -145,6 +146,7 @@ class SimWorld:
         self._nodes = [self._node]
         self._robots = []
         self._pending = 0
+        self._receivers = {}
         self._wrapped = set()
         self._settled = False
         self.dt = dt
@@ -265,6 +267,11 @@ class SimWorld:
 
     def _instrument(self):
         """Count sends and receipts of every publisher and subscription of the world's nodes."""
+        self._receivers = {}
+        for node in self._nodes:
+            for subscription in node.subscriptions:
+                topic = subscription.topic_name
+                self._receivers[topic] = self._receivers.get(topic, 0) + 1
         for node in self._nodes:
             for publisher in list(node.publishers):
                 if id(publisher) not in self._wrapped:
@@ -276,9 +283,11 @@ class SimWorld:
                     subscription.callback = self._counted_callback(subscription.callback)
 
     def _counted_publish(self, publisher, publish):
+        # The world's own subscriptions on the topic will each receive it; a subscriber
+        # elsewhere in the domain (another process, a test's leftover node) is not waited for.
         def counted(msg):
             publish(msg)
-            self._pending += publisher.get_subscription_count()
+            self._pending += self._receivers.get(publisher.topic_name, 0)
         return counted
 
     def _counted_callback(self, callback):
@@ -309,7 +318,7 @@ class SimWorld:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if all(publisher.get_subscription_count() >=
-                   self._node.count_subscribers(publisher.topic_name)
+                   self._receivers.get(publisher.topic_name, 0)
                    for node in self._nodes for publisher in node.publishers):
                 break
             self._executor.spin_once(timeout_sec=0.01)
