@@ -39,24 +39,19 @@ class Spec:
     non_negative: bool = False
     read_only: bool = False
     check: Optional[Callable[[object], Optional[str]]] = None
-    rule: str = ''
 
     @property
     def constraints(self):
         """Return the range or values in words (the README column, ``ros2 param describe``)."""
         if self.choices:
-            text = 'one of ' + ', '.join(self.choices)
-        elif self.low is not None:
-            text = f'{self.low:g} .. {self.high:g}'
-        elif isinstance(self.default, list):
+            return 'one of ' + ', '.join(self.choices)
+        if self.low is not None:
+            return f'{self.low:g} .. {self.high:g}'
+        if isinstance(self.default, list):
             count = (f'{self.length}' if self.length is not None
                      else f'{self.min_length} or more')
-            text = f'{count} finite numbers' + (' >= 0' if self.non_negative else '')
-        elif isinstance(self.default, bool):
-            text = 'true / false'
-        else:
-            text = ''
-        return '; '.join(part for part in (text, self.rule) if part)
+            return f'{count} finite numbers' + (' >= 0' if self.non_negative else '')
+        return 'true / false' if isinstance(self.default, bool) else ''
 
     def descriptor(self, with_range=True):
         """Return the ParameterDescriptor; the range and read-only only ``with_range``."""
