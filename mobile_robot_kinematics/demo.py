@@ -240,12 +240,6 @@ def closed_loop(output, gif, dt, trajectory, period, holonomic):
     return 0 if all(code == 0 for code in codes) else 1
 
 
-def _says(path, text):
-    """Return True when the log file at ``path`` has a line containing ``text``."""
-    with open(path) as stream:
-        return any(text in line for line in stream)
-
-
 def lockstep_lap(output, dt, trajectory, period, holonomic):
     """Run the same lap in lock-step (the simulator owns the clock); print its wall time."""
     recorder = Recorder(namespace='/lockstep')
@@ -257,12 +251,11 @@ def lockstep_lap(output, dt, trajectory, period, holonomic):
         start_lap(recorder, executor)  # the clock stands until the controller answers
         deadline = time.monotonic() + 60.0
         first = end = None
-        log = os.path.join(output, 'controller_lockstep.log')
         while time.monotonic() < deadline and end is None:
             executor.spin_once(timeout_sec=0.01)
             if recorder.reference and first is None:
                 first = (time.monotonic(), recorder.reference[0][0])
-            if first and (recorder.odom[-1][0] >= first[1] + period or _says(log, 'finished:')):
+            if first and recorder.odom[-1][0] >= first[1] + period:
                 end = time.monotonic()
         if end is None:
             raise RuntimeError('no lock-step lap completed in 60 s: see the logs in ' + output)

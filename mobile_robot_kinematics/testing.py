@@ -135,12 +135,13 @@ class SimWorld:
         """Create the executor and the world's own node (its clock, records and publishers)."""
         import rclpy
         from mobile_robot_kinematics.node_main import make_executor
+        from rclpy.time import Time
         from rosgraph_msgs.msg import Clock
         self._context = context
         self._executor = make_executor(executor, context=context)
         self._node = rclpy.create_node(f'sim_world_{id(self):x}', context=context)
         self._executor.add_node(self._node)
-        self._clock_type = Clock
+        self._clock_type, self._time_type = Clock, Time
         self._clock_pub = self._node.create_publisher(Clock, '/clock', 10)
         self._publishers = {}
         self._nodes = [self._node]
@@ -255,8 +256,8 @@ class SimWorld:
         self._started = True
         for robot in self._robots:  # a command from a timer due now applies now
             robot.node.set_clock(self._t_ns)
-        from rclpy.time import Time
-        self._clock_pub.publish(self._clock_type(clock=Time(nanoseconds=self._t_ns).to_msg()))
+        stamp = self._time_type(nanoseconds=self._t_ns).to_msg()
+        self._clock_pub.publish(self._clock_type(clock=stamp))
         self._deliver()   # /clock to every node; the timers due now fire
         for robot in self._robots:
             robot.node.tick(self._t_ns)

@@ -239,8 +239,7 @@ class Tracker:
         """Wait for a listener and start_delay; return True once the trajectory started."""
         if listeners == 0:
             self._matched_since = None
-            if self.state is not State.WAITING_FOR_LISTENER:
-                self.state = State.WAITING_FOR_LISTENER
+            self.state = State.WAITING_FOR_LISTENER
             out.events.append(Event(WAITING))
             return False
         if self._matched_since is None:
