@@ -53,6 +53,17 @@
     # 'timer': a command every dt on the node clock; 'odometry': one command answering each
     # odometry (stamped with its stamp), for lock-step. Read-only: set it at start-up.
     trigger: 'timer'
+    # Limit on the change of the commanded (u, v) in m/s^2, along the direction of the change;
+    # 0 = no limit (zero commands are never limited).
+    max_linear_accel: 0.0
+    # Limit on the change of the commanded r in rad/s^2; 0 = no limit.
+    max_angular_accel: 0.0
+    # Distance (m) and heading error (rad) within which the final pose of a trajectory that is
+    # not looped counts as reached.
+    goal_tolerance: [0.05, 0.1]
+    # Time in seconds (s) past the end of a trajectory that is not looped to keep driving to
+    # its final pose until within goal_tolerance; 0 = end at the end.
+    goal_timeout: 0.0
     # 'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), and
     # differential or skid_steer use the lookahead law. Read-only: set it at start-up.
     drive: 'body'

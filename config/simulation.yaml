@@ -30,6 +30,13 @@
     omni_angles: [0.0, 120.0, 240.0]
     max_wheel_speed: 0.0
     wheel_joint_prefix: ''
+    max_linear_accel: 0.0
+    max_angular_accel: 0.0
+    max_wheel_accel: 0.0
+    odom_noise: [0.0, 0.0, 0.0]
+    wheel_noise: 0.0
+    noise_seed: 0
+    publish_ground_truth: false
 /**/controller:
   ros__parameters:
     dt: 0.1
@@ -55,6 +62,10 @@
     start_delay: 0.25
     odom_timeout: 0.5
     trigger: 'timer'
+    max_linear_accel: 0.0
+    max_angular_accel: 0.0
+    goal_tolerance: [0.05, 0.1]
+    goal_timeout: 0.0
     drive: 'body'
     wheel_radius: 0.05
     track_width: 0.3

@@ -71,3 +71,23 @@
     # Prefix of the wheel joint names in joint_states (e.g. 'robot1_'). Read-only: set it at
     # start-up.
     wheel_joint_prefix: ''
+    # Limit on the rate of change of (u, v) in m/s^2, along the direction of the change: the
+    # twist ramps to the command; 0 = no limit.
+    max_linear_accel: 0.0
+    # Limit on the rate of change of r in rad/s^2; 0 = no limit.
+    max_angular_accel: 0.0
+    # Limit on every wheel acceleration in rad/s^2, all wheels ramping together so the motion
+    # keeps its direction; 0 = no limit.
+    max_wheel_accel: 0.0
+    # Standard deviations of the odometry velocity error on (u, v, r) in (m/s, m/s, rad/s),
+    # drawn each integration step: odom drifts from ground_truth.
+    odom_noise: [0.0, 0.0, 0.0]
+    # Standard deviation of each measured wheel speed in rad/s (slip), applied before W;
+    # joint_states report the measured wheels.
+    wheel_noise: 0.0
+    # Seed of the odometry noise: the same seed gives the same run. Read-only: set it at start-
+    # up.
+    noise_seed: 0
+    # Publish ground_truth (the true pose and twist) also without noise; with noise it is
+    # always published. Read-only: set it at start-up.
+    publish_ground_truth: false

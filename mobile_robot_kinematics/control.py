@@ -28,6 +28,23 @@ def saturate(zeta, max_linear_speed=0.0, max_angular_speed=0.0):
     return (u, v, r)
 
 
+def rate_limit(previous, zeta, max_linear_accel, max_angular_accel, dt):
+    """
+    Return zeta moved from ``previous`` by at most an acceleration limit over dt. 0 = off.
+
+    The change of (u, v) is scaled as a vector (its direction kept) to max_linear_accel dt, the
+    change of r clamped to max_angular_accel dt: the simulator's acceleration limits, per command.
+    """
+    du, dv, dr = (zeta[k] - previous[k] for k in range(3))
+    if max_linear_accel > 0.0:
+        change, most = math.hypot(du, dv), max_linear_accel * dt
+        if change > most:
+            du, dv = du * most / change, dv * most / change
+    if max_angular_accel > 0.0 and abs(dr) > max_angular_accel * dt:
+        dr = math.copysign(max_angular_accel * dt, dr)
+    return (previous[0] + du, previous[1] + dv, previous[2] + dr)
+
+
 def pose_error(eta_d, eta):
     """Return eta_d - eta in the inertial frame with the yaw error wrapped to (-pi, pi]."""
     return (eta_d[0] - eta[0], eta_d[1] - eta[1], wrap_angle_scalar(eta_d[2] - eta[2]))

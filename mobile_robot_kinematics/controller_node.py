@@ -30,9 +30,12 @@ PATH_SAMPLES = 400
 
 
 def _summary_line(what, s):
+    goal = '' if s['goal'] is None else (
+        f'; goal {s["goal"]}: {1e3 * s["goal_error"][0]:.1f} mm, '
+        f'{s["goal_error"][1]:.3f} rad off')
     return (f'{what}: {s["duration"]:.2f} s tracked, position error RMS {1e3 * s["rms"]:.3f} mm, '
             f'max {1e3 * s["max"]:.3f} mm, final {1e3 * s["final"]:.3f} mm '
-            f'({s["samples"]} odometry samples)')
+            f'({s["samples"]} odometry samples){goal}')
 
 
 class ControllerNode(Node):

@@ -70,7 +70,8 @@ def make_odometry(eta, zeta, stamp, frame_id, child_frame_id,
     The covariances are 36-element row-major arrays (see ``diagonal_covariance``).
     """
     msg = Odometry()
-    msg.header.stamp = stamp
+    if stamp is not None:
+        msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     msg.child_frame_id = child_frame_id
     msg.pose.pose.position.x = float(eta[0])
@@ -82,6 +83,27 @@ def make_odometry(eta, zeta, stamp, frame_id, child_frame_id,
     if twist_covariance is not None:
         msg.twist.covariance = twist_covariance
     return msg
+
+
+def fill_odometry(msg, eta, zeta, stamp):
+    """Write eta, zeta and the stamp into an Odometry from ``make_odometry`` (per tick)."""
+    msg.header.stamp = stamp
+    pose, twist = msg.pose.pose, msg.twist.twist
+    pose.position.x, pose.position.y = float(eta[0]), float(eta[1])
+    pose.orientation.z, pose.orientation.w = math.sin(0.5 * eta[2]), math.cos(0.5 * eta[2])
+    twist.linear.x, twist.linear.y = float(zeta[0]), float(zeta[1])
+    twist.angular.z = float(zeta[2])
+
+
+PLANAR = (0, 1, 5)  # x, y, yaw (or u, v, r) among the 6 rows of a pose or twist covariance
+
+
+def planar_covariance(covariance, block, add):
+    """Return the 36-element covariance with the (x, y, yaw) 3 x 3 ``block`` added or put in."""
+    full = np.array(covariance, dtype=float).reshape(6, 6)
+    index = np.ix_(PLANAR, PLANAR)
+    full[index] = full[index] + block if add else block
+    return full.reshape(36)
 
 
 def diagonal_covariance(diagonal):

@@ -10,6 +10,8 @@ Three methods, by name in ``METHODS``:
 The scalar functions (``euler_step``, ``rk4_step``, ``exact_step``) use plain ``math`` on
 floats: the simulator node calls one per tick. ``increments`` computes the same steps for
 arrays of headings and twists at once, for the vectorized offline simulation.
+``ramp_increments`` integrates a twist that changes linearly within the step (an acceleration
+limit), with the same three methods.
 """
 
 import math
@@ -124,3 +126,43 @@ def increments(method, psi, zeta, dt):
         bx = dt * (sinc * u - cosc * v)
         by = dt * (cosc * u + sinc * v)
     return np.stack(body_to_world_cs(c, s, bx, by, dt * r * np.ones_like(c)), axis=-1)
+
+
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
+
+
+def ramp_increments(method, psi, zeta0, zeta1, dt):
+    """
+    Return the world-frame change of one step whose twist goes linearly from zeta0 to zeta1.
+
+    Arrays: psi (N,), zeta0 and zeta1 (N, 3), dt (N,). The heading change dt (r0 + r1) / 2 is
+    exact for every method. ``euler`` moves along J(psi) times the step's mean twist (the
+    lecture's step for a held twist); ``rk4`` is classical Runge-Kutta of the time-varying
+    twist; ``exact`` integrates J(psi(t)) over the exact quadratic heading psi(t) with 8-point
+    Gauss-Legendre (error below 1e-15 of the step for heading changes up to a radian).
+    """
+    step_function(method)
+    psi, dt = np.asarray(psi, dtype=float), np.asarray(dt, dtype=float)
+    zeta0, zeta1 = np.asarray(zeta0, dtype=float), np.asarray(zeta1, dtype=float)
+    dpsi = 0.5 * dt * (zeta0[:, 2] + zeta1[:, 2])
+    if method == 'euler':
+        mean = 0.5 * (zeta0 + zeta1)
+        x_dot, y_dot, _ = body_to_world_cs(np.cos(psi), np.sin(psi), mean[:, 0], mean[:, 1], 0.0)
+        return np.stack((dt * x_dot, dt * y_dot, dpsi), axis=-1)
+    if method == 'rk4':
+        mid = 0.5 * (zeta0 + zeta1)
+        stages = ((psi, zeta0, 1.0), (psi + 0.5 * dt * zeta0[:, 2], mid, 2.0),
+                  (psi + 0.5 * dt * mid[:, 2], mid, 2.0), (psi + dt * mid[:, 2], zeta1, 1.0))
+    else:
+        slope = zeta1 - zeta0
+        stages = []
+        for node, weight in zip(_GAUSS_NODES, _GAUSS_WEIGHTS):
+            s = 0.5 * (node + 1.0)  # the fraction of the step
+            heading = psi + dt * s * (zeta0[:, 2] + 0.5 * s * slope[:, 2])
+            stages.append((heading, zeta0 + s * slope, 3.0 * weight))
+    x_dot = y_dot = 0.0
+    for heading, zeta, weight in stages:
+        dx, dy, _ = body_to_world_cs(np.cos(heading), np.sin(heading), zeta[:, 0], zeta[:, 1],
+                                     0.0)
+        x_dot, y_dot = x_dot + weight * dx, y_dot + weight * dy
+    return np.stack((dt * x_dot / 6.0, dt * y_dot / 6.0, dpsi), axis=-1)

@@ -59,6 +59,21 @@ SIMULATOR_SPECS = (
          'together so the motion keeps its direction; 0 = no limit.', 0.0, 1e6),
     Spec('wheel_joint_prefix', '', 'Prefix of the wheel joint names in joint_states '
          "(e.g. 'robot1_').", read_only=True),
+    Spec('max_linear_accel', 0.0, 'Limit on the rate of change of (u, v) in m/s^2, along the '
+         'direction of the change: the twist ramps to the command; 0 = no limit.', 0.0, 1e6),
+    Spec('max_angular_accel', 0.0, 'Limit on the rate of change of r in rad/s^2; 0 = no limit.',
+         0.0, 1e6),
+    Spec('max_wheel_accel', 0.0, 'Limit on every wheel acceleration in rad/s^2, all wheels '
+         'ramping together so the motion keeps its direction; 0 = no limit.', 0.0, 1e6),
+    Spec('odom_noise', [0.0, 0.0, 0.0], 'Standard deviations of the odometry velocity error on '
+         '(u, v, r) in (m/s, m/s, rad/s), drawn each integration step: odom drifts from '
+         'ground_truth.', length=3, non_negative=True),
+    Spec('wheel_noise', 0.0, 'Standard deviation of each measured wheel speed in rad/s (slip), '
+         'applied before W; joint_states report the measured wheels.', 0.0, 1e3),
+    Spec('noise_seed', 0, 'Seed of the odometry noise: the same seed gives the same run.',
+         0, 2 ** 31 - 1, read_only=True),
+    Spec('publish_ground_truth', False, 'Publish ground_truth (the true pose and twist) also '
+         'without noise; with noise it is always published.', read_only=True),
 )
 
 
@@ -77,7 +92,9 @@ class _SimulatorMethods(DriveConfig):
         return plant.PlantConfig(
             self.dt, self.integration_method, self.cmd_timeout, self.holonomic,
             self.max_linear_speed, self.max_angular_speed, self.max_catchup,
-            self.max_wheel_speed, self.make_drive())
+            self.max_wheel_speed, self.make_drive(), self.max_linear_accel,
+            self.max_angular_accel, self.max_wheel_accel, self.odom_noise, self.wheel_noise,
+            self.noise_seed)
 
 
 SimulatorConfig = make_config('SimulatorConfig', SIMULATOR_SPECS, _SimulatorMethods)
@@ -136,6 +153,17 @@ CONTROLLER_SPECS = (
     Spec('trigger', 'timer', "'timer': a command every dt on the node clock; 'odometry': one "
          'command answering each odometry (stamped with its stamp), for lock-step.',
          choices=('timer', 'odometry'), read_only=True),
+    Spec('max_linear_accel', 0.0, 'Limit on the change of the commanded (u, v) in m/s^2, along '
+         'the direction of the change; 0 = no limit (zero commands are never limited).',
+         0.0, 1e6),
+    Spec('max_angular_accel', 0.0, 'Limit on the change of the commanded r in rad/s^2; '
+         '0 = no limit.', 0.0, 1e6),
+    Spec('goal_tolerance', [0.05, 0.1], 'Distance (m) and heading error (rad) within which the '
+         'final pose of a trajectory that is not looped counts as reached.', length=2,
+         non_negative=True),
+    Spec('goal_timeout', 0.0, 'Time in seconds (s) past the end of a trajectory that is not '
+         'looped to keep driving to its final pose until within goal_tolerance; 0 = end at '
+         'the end.', 0.0, 3600.0),
 ) + drive_specs("'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), "
                 'and differential or skid_steer use the lookahead law.')
 
@@ -159,7 +187,8 @@ class _ControllerMethods(DriveConfig):
         return tracker.TrackerConfig(
             self.dt, self.gains, lookahead_law, self.lookahead, self.max_linear_speed,
             self.max_angular_speed, self.loop, self.autostart, self.start_delay,
-            self.odom_timeout)
+            self.odom_timeout, self.max_linear_accel, self.max_angular_accel,
+            self.goal_tolerance, self.goal_timeout)
 
 
 ControllerConfig = make_config('ControllerConfig', CONTROLLER_SPECS, _ControllerMethods)

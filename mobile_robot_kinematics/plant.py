@@ -14,7 +14,10 @@ node (or a test) only feeds it commands and times:
 - a forward gap longer than ``max_catchup`` is skipped without moving;
 - a step that would leave the floating-point range is refused: that robot stops, pose kept;
 - the speed limits, the lateral velocity dropped for a non-holonomic body, an infeasible twist
-  projected onto W W^+ zeta and the wheel-speed limit of a wheeled drive.
+  projected onto W W^+ zeta and the wheel-speed limit of a wheeled drive;
+- switched on, the realism of ``realism``: acceleration limits (a command is a target the
+  twist ramps to; a timeout or a refused command decelerates) and odometry noise (``odom_eta``
+  drifts from the true ``eta``). Off, the plant is the lecture's model exactly.
 
 Times are integers in nanoseconds; ``None`` means "no clock yet" (such a command applies at
 once and its timeout counts from the first time given). Nothing here logs or reads a clock:
@@ -28,6 +31,7 @@ from typing import Optional
 from mobile_robot_kinematics.control import saturate
 from mobile_robot_kinematics.integrators import increments, step_function
 from mobile_robot_kinematics.kinematics import wrap_angle, wrap_angle_scalar, ZETA_ZERO
+from mobile_robot_kinematics.realism import Realism
 from mobile_robot_kinematics.wheels import saturate_wheels, WheelConfiguration
 import numpy as np
 
@@ -71,6 +75,18 @@ class PlantConfig:
     max_catchup: float = 1.0
     max_wheel_speed: float = 0.0
     drive: Optional[WheelConfiguration] = None
+    max_linear_accel: float = 0.0
+    max_angular_accel: float = 0.0
+    max_wheel_accel: float = 0.0
+    odom_noise: tuple = (0.0, 0.0, 0.0)
+    wheel_noise: float = 0.0
+    noise_seed: int = 0
+
+    @property
+    def realistic(self):
+        """Return True when an acceleration limit or odometry noise is on."""
+        return bool(self.max_linear_accel or self.max_angular_accel or self.max_wheel_accel
+                    or any(self.odom_noise) or self.wheel_noise)
 
 
 def _finite(values):
@@ -95,6 +111,7 @@ class Plant:
         self._cmd_time = np.full(self.count, NO_COMMAND, dtype=np.int64)
         self._deadline_bound = FOREVER
         self.omega = self.wheel_angles = None
+        self._real = None
         self.configure(config)
 
     # Configuration ----------------------------------------------------------------------------
@@ -111,6 +128,11 @@ class Plant:
         if self.omega is None or self.omega.shape[1] != wheels:
             self.omega = np.zeros((self.count, wheels))
             self.wheel_angles = np.zeros((self.count, wheels))
+            self._real = None
+        if self._real is not None:
+            self._real.configure(config)
+        elif config.realistic:  # once on, kept: odometry that drifted stays where it is
+            self._real = Realism(self)
         self._deadline_bound = min(self._deadline_bound, self._earliest_deadline())
 
     def set_initial_poses(self, eta0):
@@ -133,6 +155,24 @@ class Plant:
         """Return robot i's applied zeta as a tuple (u, v, r)."""
         return tuple(self.zeta[i].tolist())
 
+    @property
+    def noisy(self):
+        """Return True when the odometry differs from the truth (noise is on)."""
+        return self._real is not None and self._real.noisy
+
+    # What the robots' odometry says: the truth unless realism is on.
+    odom_eta = property(lambda self: self.eta if self._real is None else self._real.eta)
+    odom_zeta = property(lambda self: self.zeta if self._real is None else self._real.zeta)
+    odom_omega = property(lambda self: self.omega if self._real is None else self._real.omega)
+    odom_wheel_angles = property(
+        lambda self: self.wheel_angles if self._real is None else self._real.wheel_angles)
+
+    def odom_covariance(self, i=0):
+        """Return robot i's odometry pose covariance (x, y, psi) and twist covariance (u, v, r)."""
+        if self._real is None:
+            return np.zeros((3, 3)), np.zeros((3, 3))
+        return self._real.covariance[i], self._real.twist_covariance
+
     # Time -------------------------------------------------------------------------------------
 
     def advance(self, t_ns):
@@ -145,7 +185,9 @@ class Plant:
             return events
         if t_ns >= self._deadline_bound:
             self._time_out(t_ns, events)
-        if self.count == 1:
+        if self._real is not None:
+            self._integrate_real(np.arange(self.count), t_ns, events)
+        elif self.count == 1:
             self._integrate_one(0, t_ns, events)
         elif self.count < VECTOR_MIN:
             for i in range(self.count):
@@ -198,15 +240,18 @@ class Plant:
             i = k if robots is None else robots[k]
             deadline = int(self._cmd_time[i]) + self._timeout_ns
             self._integrate_one(i, max(deadline, int(self._t_robot[i])), events)
-            if self.zeta[i].any():
+            if self.zeta[i].any() or (self._real is not None
+                                      and self._real.target_zeta[i].any()):
                 events.append(Event(TIMEOUT, i, self.config.cmd_timeout))
-            self.stop(i)
+            self._apply(i, ZETA_ZERO, 0.0 if self._wheels else None)
             self._cmd_time[i] = NO_COMMAND
         if robots is None:
             self._deadline_bound = self._earliest_deadline()
 
     def _integrate_one(self, i, t_ns, events):
         """Integrate robot i from its own time to t_ns with the plain-math step (per tick)."""
+        if self._real is not None:
+            return self._integrate_real(np.array([i]), t_ns, events)
         t_robot = self._t_robot
         elapsed = t_ns - t_robot.item(i)
         if elapsed <= 0:
@@ -263,6 +308,35 @@ class Plant:
         if self._wheels:
             self.wheel_angles += self.omega * duration[:, None]
 
+    def _integrate_real(self, rows, t_ns, events):
+        """Integrate rows to t_ns with the realism on (ramps, noise): numpy, any count."""
+        elapsed = t_ns - self._t_robot[rows]
+        rows, elapsed = rows[elapsed > 0], elapsed[elapsed > 0]
+        if not rows.size:
+            return
+        self._t_robot[rows] = t_ns
+        real = self._real
+        if not (self.zeta[rows].any() or real.target_zeta[rows].any()):
+            return
+        duration = elapsed * 1e-9
+        steps = np.maximum(1, np.ceil(duration / self.config.dt - 1e-9)).astype(np.int64)
+        h = duration / steps
+        before = self.eta[rows], real.eta[rows]
+        with np.errstate(over='ignore', invalid='ignore'):
+            for k in range(int(steps.max())):
+                real.step(self, rows, np.where(k < steps, h, 0.0), self.config.integration_method)
+        bad = ~(np.all(np.isfinite(self.eta[rows]), axis=1)
+                & np.all(np.isfinite(real.eta[rows]), axis=1))
+        for k in np.flatnonzero(bad).tolist():
+            i = int(rows[k])
+            events.append(Event(REFUSED_OVERFLOW, i, tuple(real.target_zeta[i].tolist())))
+            self.eta[i], real.eta[i] = before[0][k], before[1][k]
+            self.stop(i)
+        for eta in (self.eta, real.eta):
+            outside = (eta[rows, 2] <= -PI) | (eta[rows, 2] > PI)
+            if outside.any():
+                eta[rows[outside], 2] = wrap_angle(eta[rows[outside], 2])
+
     def _arrive(self, i, t_ns, stamp_ns, events):
         """Bring robot i to the time its command applies from; return that time (or None)."""
         if t_ns is None:
@@ -304,7 +378,7 @@ class Plant:
             zeta = (zeta[0], 0.0, zeta[2])
         zeta = saturate(zeta, cfg.max_linear_speed, cfg.max_angular_speed)
         if self.drive is None:
-            self.zeta[i] = zeta
+            self._apply(i, zeta)
         else:
             if zeta != ZETA_ZERO and not self.drive.is_feasible(zeta):
                 events.append(Event(PROJECTED, i, (zeta, tuple(
@@ -320,7 +394,7 @@ class Plant:
         omega = tuple(float(w) for w in omega)
         if len(omega) != self.omega.shape[1] or not omega or not _finite(omega):
             events.append(Event(REFUSED_WHEELS, i, omega))
-            self.stop(i)
+            self._apply(i, ZETA_ZERO, 0.0)
             self._cmd_time[i] = NO_COMMAND
             return events
         self._set_wheels(i, omega)
@@ -329,13 +403,27 @@ class Plant:
 
     def _set_wheels(self, i, omega):
         omega = saturate_wheels(omega, self.config.max_wheel_speed)
-        self.omega[i] = omega
-        self.zeta[i] = self.drive.to_body(omega)
+        self._apply(i, self.drive.to_body(omega), omega)
+
+    def _apply(self, i, zeta, omega=None):
+        """Make zeta (and the wheel speeds omega) robot i's twist: at once, or its target."""
+        real = self._real
+        if real is not None:
+            real.target_zeta[i] = zeta
+            if omega is not None:
+                real.target_omega[i] = omega
+            if real.ramps:
+                return
+        self.zeta[i] = zeta
+        if omega is not None:
+            self.omega[i] = omega
 
     def stop(self, i):
-        """Stop robot i at once: zeta = 0 and every wheel still."""
+        """Stop robot i at once: zeta = 0 and every wheel still (no ramp)."""
         self.zeta[i] = 0.0
         self.omega[i] = 0.0
+        if self._real is not None:
+            self._real.target_zeta[i] = self._real.target_omega[i] = 0.0
 
     def set_pose(self, i, eta, t_ns=None):
         """Move robot i to eta at t_ns (after integrating it up to then); return events."""
@@ -346,6 +434,9 @@ class Plant:
             return events
         self._arrive(i, t_ns, None, events)
         self.eta[i] = (eta[0], eta[1], wrap_angle_scalar(eta[2]))
+        if self._real is not None:
+            self._real.eta[i] = self.eta[i]
+            self._real.covariance[i] = 0.0
         return events
 
     def reset(self, t_ns=None):
@@ -354,6 +445,9 @@ class Plant:
         self.zeta[:] = 0.0
         self.omega[:] = 0.0
         self.wheel_angles[:] = 0.0
+        if self._real is not None:
+            self._real.reset(slice(None), self._eta0)
+            self._real.wheel_angles[:] = 0.0
         self._cmd_time[:] = NO_COMMAND
         self._deadline_bound = FOREVER
         self._t = t_ns

@@ -13,16 +13,15 @@ from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
 from mobile_robot_kinematics import conversions, plant, sim_clock
 from mobile_robot_kinematics.clock_driver import ClockDriver
 from mobile_robot_kinematics.node_common import (
-    command_type, EventLog, INFO, QOS, replace_timer, tf_broadcaster, WARN)
+    command_type, EventLog, INFO, QOS, replace_timer, WARN)
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.node_parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
 from mobile_robot_kinematics.parameters import ParameterError, ParameterTable
-from nav_msgs.msg import Odometry
+from mobile_robot_kinematics.simulator_outputs import Outputs
 from rclpy.clock import JumpThreshold
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.time import Time
-from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
@@ -59,20 +58,18 @@ class SimulatorNode(Node):
         self.plant = plant.Plant(cfg.plant_config(), cfg.initial_pose)
         self.refused_commands = self.refused_poses = self.timeouts = self.ticks = 0
         self._log = EventLog(self, MESSAGES)
-        self._apply_config()
-        self._odom_pub = self.create_publisher(Odometry, 'odom', QOS)
         self._command_subs = [self.create_subscription(
             command_type(cfg.cmd_vel_stamped), 'cmd_vel', self._on_cmd_vel, QOS)]
-        self._joint_pub = None
+        self._joint_names = []
         if self.plant.drive is not None:
             self._command_subs.append(self.create_subscription(
                 Float64MultiArray, 'wheel_cmd', self._on_wheel_cmd, QOS))
-            self._joint_pub = self.create_publisher(JointState, 'joint_states', QOS)
             self._joint_names = [cfg.wheel_joint_prefix + n for n in self.plant.drive.wheel_names]
+        self._outputs = Outputs(self, [''], self.plant, self._joint_names)
+        self._outputs.configure(cfg)
         self.create_subscription(PoseWithCovarianceStamped, 'initialpose', self._on_initial_pose,
                                  QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self._tf = tf_broadcaster(self, cfg.publish_tf)
         self.get_logger().info(  # also the first log line, which costs a few milliseconds
             f'drive {cfg.drive}, dt {cfg.dt:g} s, {cfg.integration_method}, time: '
             + ('publishes /clock' + (' in lock-step' if cfg.lockstep else
@@ -110,23 +107,16 @@ class SimulatorNode(Node):
 
     # Set-up -----------------------------------------------------------------------------------
 
-    def _apply_config(self):
-        cfg = self.config
-        self._pose_cov = conversions.diagonal_covariance(cfg.pose_covariance_diagonal)
-        self._twist_cov = conversions.diagonal_covariance(cfg.twist_covariance_diagonal)
-
     def _on_parameters_changed(self, names):
         old, cfg = self.config, SimulatorConfig(**self._param_table.values())
         self.config = cfg
         self.plant.configure(cfg.plant_config())
         self.plant.set_initial_poses(cfg.initial_pose)
-        self._apply_config()
+        self._outputs.configure(cfg)
         if self._driver is not None:
             self._driver.configure(cfg)
         elif cfg.dt != old.dt:
             self._timer = replace_timer(self, self._timer, cfg.dt, self._on_timer)
-        if cfg.publish_tf != old.publish_tf:
-            self._tf = tf_broadcaster(self, cfg.publish_tf)
 
     # Time -------------------------------------------------------------------------------------
 
@@ -162,18 +152,7 @@ class SimulatorNode(Node):
         self._timer.reset()
 
     def _publish(self):
-        stamp = Time(nanoseconds=self.plant.time_ns or 0).to_msg()
-        cfg = self.config
-        eta, zeta = self.plant.eta[0], self.plant.zeta[0]
-        self._odom_pub.publish(conversions.make_odometry(
-            eta, zeta, stamp, cfg.odom_frame_id, cfg.base_frame_id, self._pose_cov,
-            self._twist_cov))
-        if self._tf is not None:
-            self._tf.sendTransform(conversions.make_transform(
-                eta, stamp, cfg.odom_frame_id, cfg.base_frame_id))
-        if self._joint_pub is not None:
-            self._joint_pub.publish(conversions.make_joint_state(
-                self._joint_names, self.plant.wheel_angles[0], self.plant.omega[0], stamp))
+        self._outputs.publish(Time(nanoseconds=self.plant.time_ns or 0).to_msg())
 
     # Callbacks --------------------------------------------------------------------------------
 

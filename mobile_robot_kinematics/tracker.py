@@ -3,7 +3,8 @@ The controller's behaviour as a state machine driven by explicit integer-nanosec
 
 States (``State``): waiting for odometry -> waiting for a listener (nobody subscribes to the
 commands yet) -> settling (``start_delay`` of zero commands while DDS discovery settles) ->
-tracking -> finished (the end of a trajectory that is not looped). Odometry older than
+tracking -> (with ``goal_timeout``, holding the final pose until it is within ``goal_tolerance``
+or the timeout passes) -> finished (a trajectory that is not looped). Odometry older than
 ``odom_timeout`` puts it in outage (zero commands) until odometry returns; ``stop()`` holds it
 stopped until ``start()``.
 
@@ -22,7 +23,7 @@ import math
 from typing import Optional
 
 from mobile_robot_kinematics.control import (
-    body_error, lookahead_command, saturate, tracking_command)
+    body_error, lookahead_command, pose_error, rate_limit, saturate, tracking_command)
 from mobile_robot_kinematics.kinematics import world_to_body, ZETA_ZERO
 from mobile_robot_kinematics.plant import Event
 import numpy as np
@@ -66,6 +67,10 @@ class TrackerConfig:
     autostart: bool = True
     start_delay: float = 0.25
     odom_timeout: float = 0.5
+    max_linear_accel: float = 0.0
+    max_angular_accel: float = 0.0
+    goal_tolerance: tuple = (0.0, 0.0)
+    goal_timeout: float = 0.0
 
 
 @dataclass
@@ -91,10 +96,14 @@ class TrackingStats:
         """Return the RMS position error in metres."""
         return math.sqrt(self.sum_sq / self.samples) if self.samples else math.nan
 
+    goal: Optional[str] = None            # 'reached' or 'timed out', once the run ended
+    goal_error: tuple = (math.nan, math.nan)  # distance (m), heading error (rad) at the end
+
     def summary(self):
-        """Return the statistics as a dict: duration, rms, max, final, samples."""
+        """Return the statistics as a dict: duration, rms, max, final, samples, goal."""
         return {'duration': self.duration, 'rms': self.rms, 'max': self.max_error,
-                'final': self.final_error, 'samples': self.samples}
+                'final': self.final_error, 'samples': self.samples, 'goal': self.goal,
+                'goal_error': self.goal_error}
 
 
 @dataclass
@@ -118,6 +127,7 @@ class Tracker:
         self.summaries = []
         self._odom = None
         self._odom_rx = None
+        self._sent = (ZETA_ZERO, None)  # the last command and its time, for the rate limit
         self._restart()
 
     def _restart(self):
@@ -153,6 +163,7 @@ class Tracker:
     def stop(self):
         """Hold: return the zero command to send and the summary event of the run, if any."""
         out = Output(command=ZETA_ZERO)
+        self._sent = (ZETA_ZERO, self._sent[1])
         if self.running and self.stats.samples:
             out.events.append(self._summary(STOPPED))
         self.state = State.STOPPED
@@ -209,6 +220,12 @@ class Tracker:
 
     def tick(self, now_ns, listeners):
         """Return the command for now_ns; ``listeners`` = subscribers of the commands."""
+        out = self._tick(now_ns, listeners)
+        if out.command is not None:
+            self._sent = (out.command, now_ns)
+        return out
+
+    def _tick(self, now_ns, listeners):
         out = Output()
         if now_ns is None or not self.running or self._odom is None:
             return out
@@ -225,15 +242,28 @@ class Tracker:
         eta, zeta, stamp = self._odom
         if self.start_time is None and not self._settled(now_ns, listeners, out):
             return out
-        if not cfg.loop and (stamp - self.start_time) * 1e-9 >= self.trajectory.duration:
+        past_end = (stamp - self.start_time) * 1e-9 - self.trajectory.duration
+        if not cfg.loop and past_end >= 0.0 and self._goal_done(eta, past_end):
             self.state = State.FINISHED
             out.command = ZETA_ZERO
             out.events.append(self._summary(FINISHED))
             return out
-        out.command = self._command(eta, zeta, stamp, now_ns, out)
+        out.command = self._command(eta, zeta, stamp, now_ns, out,
+                                    hold=not cfg.loop and past_end >= 0.0)
         eta_now, eta_dot_now = self.trajectory.sample(self._tau(now_ns))
         out.reference = (eta_now, world_to_body(eta_now[2], eta_dot_now))
         return out
+
+    def _goal_done(self, eta, past_end):
+        """Past the end: record the goal error; return True once within tolerance or too late."""
+        ex, ey, epsi = pose_error(self.trajectory.sample(self.trajectory.duration)[0], eta)
+        self.stats.goal_error = (math.hypot(ex, ey), abs(epsi))
+        tolerance = self.config.goal_tolerance
+        if self.stats.goal_error[0] <= tolerance[0] and self.stats.goal_error[1] <= tolerance[1]:
+            self.stats.goal = 'reached'
+        elif past_end >= self.config.goal_timeout:
+            self.stats.goal = 'timed out'
+        return self.stats.goal is not None
 
     def _settled(self, now_ns, listeners, out):
         """Wait for a listener and start_delay; return True once the trajectory started."""
@@ -253,12 +283,17 @@ class Tracker:
         out.events.append(Event(STARTED))
         return True
 
-    def _command(self, eta, zeta, stamp, now_ns, out):
+    def _command(self, eta, zeta, stamp, now_ns, out, hold=False):
+        """Return the law's command (limited); ``hold``: toward the final pose, no feedforward."""
         cfg = self.config
         # The command is held over [now, now + dt]: aim the feedforward at its middle.
         t_mid = now_ns + int(0.5 * cfg.dt * 1e9)
-        eta_d, _ = self.trajectory.sample(self._tau(stamp))
-        eta_ff, eta_dot_ff = self.trajectory.sample(self._tau(t_mid))
+        if hold:
+            eta_d = eta_ff = self.trajectory.sample(self.trajectory.duration)[0]
+            eta_dot_ff = np.zeros(3)
+        else:
+            eta_d, _ = self.trajectory.sample(self._tau(stamp))
+            eta_ff, eta_dot_ff = self.trajectory.sample(self._tau(t_mid))
         psi = eta[2] + zeta[2] * (t_mid - stamp) * 1e-9
         if not math.isfinite(psi):
             psi = eta[2]  # an absurd yaw rate in the odometry: do not extrapolate
@@ -272,4 +307,9 @@ class Tracker:
         if not all(math.isfinite(c) for c in command):
             out.events.append(Event(REFUSED_COMMAND))
             return ZETA_ZERO
+        previous, sent_ns = self._sent
+        if cfg.max_linear_accel or cfg.max_angular_accel:
+            held = cfg.dt if sent_ns is None else max(0, now_ns - sent_ns) * 1e-9
+            command = rate_limit(previous, command, cfg.max_linear_accel,
+                                 cfg.max_angular_accel, held)
         return command

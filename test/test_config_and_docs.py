@@ -59,11 +59,13 @@ def test_one_range_per_parameter(node, context):
             if spec.low is None:
                 assert not descriptor.floating_point_range, spec.name
                 continue
-            (bounds,) = descriptor.floating_point_range
+            integer = isinstance(spec.default, int)
+            (bounds,) = (descriptor.integer_range if integer
+                         else descriptor.floating_point_range)
             assert (bounds.from_value, bounds.to_value) == (spec.low, spec.high), spec.name
             assert spec.reason(spec.low) is None and spec.reason(spec.high) is None
-            below = math.nextafter(spec.low, -math.inf)
-            above = math.nextafter(spec.high, math.inf)
+            below = spec.low - 1 if integer else math.nextafter(spec.low, -math.inf)
+            above = spec.high + 1 if integer else math.nextafter(spec.high, math.inf)
             assert 'must be in' in spec.reason(below) and 'must be in' in spec.reason(above)
     finally:
         instance.destroy_node()

@@ -1,0 +1,84 @@
+"""
+What the simulator publishes each tick, for one robot or a fleet.
+
+odom, ground_truth, joint_states and one TFMessage of every robot's odom -> base_link.
+
+Robot i's topics and frames are scoped by its name (``scoped``): '' for the single robot (the
+plain names), else ``<name>/odom`` and frames ``<name>/odom`` -> ``<name>/base_link``. The
+Odometry messages are made once and refilled, which keeps a fleet's tick near the cost of
+publishing.
+"""
+
+from mobile_robot_kinematics import conversions
+from mobile_robot_kinematics.node_common import QOS, tf_broadcaster
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+
+
+def scoped(name, item):
+    """Return a topic or frame of the robot called name ('' = the single robot: unchanged)."""
+    return f'{name}/{item}' if name else item
+
+
+class Outputs:
+    """The publishers of the robots of a plant, named by ``names``."""
+
+    def __init__(self, node, names, plant, joint_names):
+        """Create odom (and joint_states for a wheeled drive) publishers for every robot."""
+        self._node, self.names, self._plant = node, names, plant
+        self._odom = [node.create_publisher(Odometry, scoped(n, 'odom'), QOS) for n in names]
+        self._joints = self._truth = self._tf = None
+        self._joint_names = joint_names
+        if plant.drive is not None:
+            self._joints = [node.create_publisher(JointState, scoped(n, 'joint_states'), QOS)
+                            for n in names]
+        self._tf_on = None
+
+    def configure(self, cfg):
+        """Take covariances and frames from the config; create ground_truth and TF if now on."""
+        self._cfg = cfg
+        self._pose_cov = conversions.diagonal_covariance(cfg.pose_covariance_diagonal)
+        self._twist_cov = conversions.diagonal_covariance(cfg.twist_covariance_diagonal)
+        frames = [(scoped(n, cfg.odom_frame_id), scoped(n, cfg.base_frame_id)) for n in self.names]
+        self.frames = frames
+        self._msgs = [conversions.make_odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), None, *f,
+                                                self._pose_cov, self._twist_cov) for f in frames]
+        self._truth_msgs = [conversions.make_odometry(
+            (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), None, *f) for f in frames]
+        if self._truth is None and (cfg.publish_ground_truth or self._plant.noisy):
+            self._truth = [self._node.create_publisher(
+                Odometry, scoped(n, 'ground_truth'), QOS) for n in self.names]
+        if cfg.publish_tf != self._tf_on:
+            self._tf_on = cfg.publish_tf
+            self._tf = tf_broadcaster(self._node, cfg.publish_tf)
+
+    def publish(self, stamp, robots=None):
+        """Publish the tick of every robot (or of the robots given) stamped ``stamp``."""
+        plant = self._plant
+        robots = range(len(self.names)) if robots is None else robots
+        eta, zeta = plant.odom_eta.tolist(), plant.odom_zeta.tolist()
+        noisy = plant.noisy
+        for i in robots:
+            msg = self._msgs[i]
+            conversions.fill_odometry(msg, eta[i], zeta[i], stamp)
+            if noisy:
+                pose_block, twist_block = plant.odom_covariance(i)
+                msg.pose.covariance = conversions.planar_covariance(
+                    self._pose_cov, pose_block, add=True)
+                msg.twist.covariance = conversions.planar_covariance(
+                    self._twist_cov, twist_block, add=False)
+            self._odom[i].publish(msg)
+        if self._truth is not None:
+            truth_eta, truth_zeta = plant.eta.tolist(), plant.zeta.tolist()
+            for i in robots:
+                msg = self._truth_msgs[i]
+                conversions.fill_odometry(msg, truth_eta[i], truth_zeta[i], stamp)
+                self._truth[i].publish(msg)
+        if self._tf is not None:
+            self._tf.sendTransform([conversions.make_transform(eta[i], stamp, *self.frames[i])
+                                    for i in robots])
+        if self._joints is not None:
+            angles, omega = plant.odom_wheel_angles, plant.odom_omega
+            for i in robots:
+                self._joints[i].publish(conversions.make_joint_state(
+                    self._joint_names, angles[i], omega[i], stamp))
