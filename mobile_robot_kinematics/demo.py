@@ -17,6 +17,7 @@ import sys
 import time
 
 from mobile_robot_kinematics.conversions import odometry_to_state
+from mobile_robot_kinematics.drift_demo import drift_figure
 from mobile_robot_kinematics.simulation import simulate
 from mobile_robot_kinematics.trajectories import AnalyticTrajectory
 import numpy as np
@@ -299,6 +300,7 @@ def main(argv=None):
     try:
         if not args.skip_lecture:
             lecture(args.output)
+            drift_figure(args.output)
         code = closed_loop(args.output, args.gif, args.dt, args.trajectory, args.period,
                            not args.differential)
         code = code or lockstep_lap(args.output, args.dt, args.trajectory, args.period,

@@ -141,3 +141,30 @@ def animate_run(result, path, max_frames=120, fps=10, progress=None, reference=N
     animation.save(path, writer=PillowWriter(fps=fps), progress_callback=callback)
     plt.close(fig)
     return len(frames)
+
+
+def plot_drift(run, path, title):
+    """Write a PNG of a closed loop with noisy odometry: the paths and the errors over time."""
+    _ensure_dir(path)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 5))
+    left.plot(run.reference[:, 0], run.reference[:, 1], 'k--', lw=1, label='reference')
+    left.plot(run.odom[:, 0], run.odom[:, 1], 'C0', label='odom (what the controller sees)')
+    left.plot(run.truth[:, 0], run.truth[:, 1], 'C3', label='ground_truth')
+    left.set_xlabel('x [m]')
+    left.set_ylabel('y [m]')
+    left.axis('equal')
+    left.grid(True)
+    left.legend(loc='best', fontsize='small')
+    for (a, b), label, color in (((run.odom, run.reference), 'odom - reference', 'C0'),
+                                 ((run.truth, run.reference), 'ground_truth - reference', 'C3'),
+                                 ((run.odom, run.truth), 'odom - ground_truth (drift)', 'C2')):
+        right.plot(run.t - run.t[0], 1e3 * np.hypot(*(a[:, :2] - b[:, :2]).T), color,
+                   label=label)
+    right.set_xlabel('t [s]')
+    right.set_ylabel('position error [mm]')
+    right.grid(True)
+    right.legend(loc='best', fontsize='small')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

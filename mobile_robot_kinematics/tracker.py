@@ -69,7 +69,7 @@ class TrackerConfig:
     odom_timeout: float = 0.5
     max_linear_accel: float = 0.0
     max_angular_accel: float = 0.0
-    goal_tolerance: tuple = (0.0, 0.0)
+    goal_tolerance: tuple = (0.05, 0.1)
     goal_timeout: float = 0.0
 
 
@@ -168,6 +168,10 @@ class Tracker:
             out.events.append(self._summary(STOPPED))
         self.state = State.STOPPED
         return out
+
+    def trajectory_time(self, t_ns):
+        """Return the trajectory time (s) of a clock time t_ns, lap-wrapped when looping."""
+        return self._tau(t_ns)
 
     def _tau(self, t_ns):
         """Return the trajectory time of a clock time, lap-wrapped when looping."""

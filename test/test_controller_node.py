@@ -259,6 +259,11 @@ def test_malformed_trajectory_file_fails_start_up(context, tmp_path, text, probl
     ('lookahead', float('nan'), 'must be a finite number (got nan)'),
     ('center', [0.0, float('inf')], 'must be finite'),
     ('trajectory_file', '/nonexistent.csv', '/nonexistent.csv: cannot read'),
+    ('max_linear_accel', -1.0, 'must be in 0 .. 1e+06 (got -1)'),
+    ('max_angular_accel', float('inf'), 'must be a finite number (got inf)'),
+    ('goal_tolerance', [0.05, -0.1], 'must be >= 0'),
+    ('goal_tolerance', [0.05], 'must have 2 values'),
+    ('goal_timeout', float('nan'), 'must be a finite number (got nan)'),
 ])
 def test_bad_parameters_refused(make_node, context, name, value, reason):
     """

@@ -8,7 +8,7 @@ import sys
 from helpers import INSTALL
 
 CORE = ('kinematics', 'integrators', 'simulation', 'trajectories', 'control', 'wheels', 'plant',
-        'tracker', 'sim_clock', 'realism')
+        'tracker', 'sim_clock', 'realism', 'offline')
 
 
 def _modules_after(statements):

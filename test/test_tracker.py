@@ -192,3 +192,43 @@ def test_offline_closed_loop_with_the_plant(lookahead_law):
         t += 20 * MS
     assert tr.summaries[-1]['samples'] == 1000
     assert tr.summaries[-1]['rms'] < 5e-5  # 0.014 mm: the sampled-data loop's own error
+
+
+def test_accel_limits_ramp_the_commands():
+    """The commands' (u, v) change by at most max_linear_accel dt, r by max_angular_accel dt."""
+    line = AnalyticTrajectory('line', 10.0, 10.0)  # 1 m/s from the start
+    config = TrackerConfig(dt=0.1, start_delay=0.0, gains=(0.0, 0.0, 0.0), max_linear_accel=0.5,
+                           max_angular_accel=1.0)
+    tr = Tracker(config, line)
+    commands = []
+    for k in range(40):
+        t = S + k * 100 * MS
+        tr.odometry(tuple(line.sample(0.0)[0]), (0.0, 0.0, 0.0), t, t)
+        commands.append(tr.tick(t, 1).command)
+    speeds = [math.hypot(u, v) for u, v, _ in commands]
+    assert speeds[:3] == pytest.approx([0.05, 0.1, 0.15], abs=1e-12)  # from rest
+    assert max(abs(b - a) for a, b in zip(speeds, speeds[1:])) <= 0.05 + 1e-12
+    assert speeds[-1] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize('final_error, timeout, goal, finished_after', [
+    (0.01, 0.0, 'reached', 0.0),       # within tolerance at the end
+    (0.5, 0.0, 'timed out', 0.0),      # no goal_timeout: the end is the end
+    (0.5, 2.0, 'timed out', 2.0),      # held toward the goal until goal_timeout
+])
+def test_goal_tolerance_and_timeout(final_error, timeout, goal, finished_after):
+    """A run that is not looped ends reached, or timed out goal_timeout after the end."""
+    line = AnalyticTrajectory('line', 1.0, 1.0)
+    tr = started(TrackerConfig(dt=0.1, start_delay=0.0, goal_timeout=timeout), line)
+    end, _ = line.sample(1.0)
+    t, out = S, None
+    while tr.state is not State.FINISHED:
+        t += 100 * MS
+        tr.odometry((end[0] - final_error, end[1], end[2]), (0.0, 0.0, 0.0), t, t)
+        out = tr.tick(t, 1)
+        if tr.state is State.TRACKING and (t - S) * 1e-9 > 1.0:
+            assert out.command[0] > 0.0  # driving on toward the goal, no feedforward
+    assert (t - S) * 1e-9 == pytest.approx(1.0 + finished_after)
+    summary = out.events[-1].value
+    assert summary['goal'] == goal
+    assert summary['goal_error'][0] == pytest.approx(final_error)
