@@ -37,6 +37,12 @@
     wheel_noise: 0.0
     noise_seed: 0
     publish_ground_truth: false
+    robot_count: 1
+    robot_prefix: 'robot_'
+    robot_offset: 0
+    initial_poses: []
+    formation_spacing: 1.0
+    formation_columns: 0
 /**/controller:
   ros__parameters:
     dt: 0.1
@@ -66,6 +72,13 @@
     max_angular_accel: 0.0
     goal_tolerance: [0.05, 0.1]
     goal_timeout: 0.0
+    robot_count: 1
+    robot_prefix: 'robot_'
+    robot_offset: 0
+    initial_poses: []
+    formation_spacing: 1.0
+    formation_columns: 0
+    fleet_feedback: false
     drive: 'body'
     wheel_radius: 0.05
     track_width: 0.3

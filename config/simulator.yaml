@@ -91,3 +91,21 @@
     # Publish ground_truth (the true pose and twist) also without noise; with noise it is
     # always published. Read-only: set it at start-up.
     publish_ground_truth: false
+    # Number of robots; 1 with robot_offset 0 keeps the plain topic and frame names, more scope
+    # them by robot name. Read-only: set it at start-up.
+    robot_count: 1
+    # Robot i is named <robot_prefix><robot_offset + i>: its topics <name>/cmd_vel, <name>/odom
+    # ..., its frames <name>/odom -> <name>/base_link. Read-only: set it at start-up.
+    robot_prefix: 'robot_'
+    # Index of the first robot, so that several processes can share one fleet (e.g. 0 and 500).
+    # Read-only: set it at start-up.
+    robot_offset: 0
+    # Start poses of a fleet, flat [x0, y0, psi0, x1, ...] in m and rad; empty: the grid
+    # (formation_spacing, formation_columns). Read-only: set it at start-up.
+    initial_poses: []
+    # Distance in metres (m) between neighbours of the start grid: robot_0 at (0, 0), columns
+    # along +x, rows along +y, headings 0. Read-only: set it at start-up.
+    formation_spacing: 1.0
+    # Robots per row of the start grid, by global index; 0 = ceil(sqrt(robot_count)). Processes
+    # sharing a fleet set the same value. Read-only: set it at start-up.
+    formation_columns: 0

@@ -1,5 +1,8 @@
 """
-Trajectory tracking through the inverse kinematics zeta = J^-1(psi) eta_dot (plain math).
+Trajectory tracking through the inverse kinematics zeta = J^-1(psi) eta_dot.
+
+Plain math for one robot (floats); the laws also take rows of arrays, one entry per robot of a
+fleet (``_trig`` and ``_wrap`` pick numpy then), so each law is written once.
 
 Holonomic law: zeta = J^-1(psi) (eta_dot_d + K (eta_d - eta)), K = diag(gains), the yaw error
 wrapped to (-pi, pi]. In the inertial frame the error then obeys e_dot = -K e, so each
@@ -12,12 +15,33 @@ applied to P (feedback linearisation) makes P track the reference's point with e
 
 import math
 
-from mobile_robot_kinematics.kinematics import wrap_angle_scalar
+from mobile_robot_kinematics.kinematics import wrap_angle, wrap_angle_scalar
+import numpy as np
+
+
+def _trig(psi):
+    """Return (cos psi, sin psi) of a float, or of an array elementwise."""
+    if isinstance(psi, np.ndarray):
+        return np.cos(psi), np.sin(psi)
+    return math.cos(psi), math.sin(psi)
+
+
+def _wrap(angle):
+    """Wrap a float or an array to (-pi, pi]."""
+    return wrap_angle(angle) if isinstance(angle, np.ndarray) else wrap_angle_scalar(angle)
 
 
 def saturate(zeta, max_linear_speed=0.0, max_angular_speed=0.0):
     """Limit |(u, v)| and |r|; (u, v) is scaled as a vector so its direction is kept. 0 = off."""
     u, v, r = zeta
+    if isinstance(u, np.ndarray):  # rows of a fleet
+        if max_linear_speed > 0.0:
+            speed = np.hypot(u, v)
+            scale = max_linear_speed / np.maximum(speed, max_linear_speed)
+            u, v = u * scale, v * scale
+        if max_angular_speed > 0.0:
+            r = np.clip(r, -max_angular_speed, max_angular_speed)
+        return (u, v, r)
     if max_linear_speed > 0.0:
         speed = math.hypot(u, v)
         if speed > max_linear_speed:
@@ -35,25 +59,21 @@ def rate_limit(previous, zeta, max_linear_accel, max_angular_accel, dt):
     The change of (u, v) is scaled as a vector (its direction kept) to max_linear_accel dt, the
     change of r clamped to max_angular_accel dt: the simulator's acceleration limits, per command.
     """
-    du, dv, dr = (zeta[k] - previous[k] for k in range(3))
-    if max_linear_accel > 0.0:
-        change, most = math.hypot(du, dv), max_linear_accel * dt
-        if change > most:
-            du, dv = du * most / change, dv * most / change
-    if max_angular_accel > 0.0 and abs(dr) > max_angular_accel * dt:
-        dr = math.copysign(max_angular_accel * dt, dr)
+    dt = max(dt, 1e-9)  # a zero limit would mean none
+    du, dv, dr = saturate(tuple(zeta[k] - previous[k] for k in range(3)),
+                          max_linear_accel * dt, max_angular_accel * dt)
     return (previous[0] + du, previous[1] + dv, previous[2] + dr)
 
 
 def pose_error(eta_d, eta):
     """Return eta_d - eta in the inertial frame with the yaw error wrapped to (-pi, pi]."""
-    return (eta_d[0] - eta[0], eta_d[1] - eta[1], wrap_angle_scalar(eta_d[2] - eta[2]))
+    return (eta_d[0] - eta[0], eta_d[1] - eta[1], _wrap(eta_d[2] - eta[2]))
 
 
 def body_error(eta_d, eta):
     """Return the pose error expressed in the robot's body frame: J^-1(psi) (eta_d - eta)."""
     ex, ey, epsi = pose_error(eta_d, eta)
-    c, s = math.cos(eta[2]), math.sin(eta[2])
+    c, s = _trig(eta[2])
     return (c * ex + s * ey, -s * ex + c * ey, epsi)
 
 
@@ -68,13 +88,14 @@ def tracking_command(eta, eta_d, eta_dot_d, gains, psi=None):
     wx = eta_dot_d[0] + gains[0] * ex
     wy = eta_dot_d[1] + gains[1] * ey
     psi = eta[2] if psi is None else psi
-    c, s = math.cos(psi), math.sin(psi)
+    c, s = _trig(psi)
     return (c * wx + s * wy, -s * wx + c * wy, eta_dot_d[2] + gains[2] * epsi)
 
 
 def lookahead_point(eta, lookahead):
     """Return the point ``lookahead`` metres ahead of the pose along its heading."""
-    return (eta[0] + lookahead * math.cos(eta[2]), eta[1] + lookahead * math.sin(eta[2]))
+    c, s = _trig(eta[2])
+    return (eta[0] + lookahead * c, eta[1] + lookahead * s)
 
 
 def lookahead_command(eta, eta_d, eta_ff, eta_dot_ff, gains, lookahead, psi=None):
@@ -86,9 +107,10 @@ def lookahead_command(eta, eta_d, eta_ff, eta_dot_ff, gains, lookahead, psi=None
     """
     px, py = lookahead_point(eta, lookahead)
     qx, qy = lookahead_point(eta_d, lookahead)
-    c_ff, s_ff = math.cos(eta_ff[2]), math.sin(eta_ff[2])
+    c_ff, s_ff = _trig(eta_ff[2])
     wx = eta_dot_ff[0] - lookahead * s_ff * eta_dot_ff[2] + gains[0] * (qx - px)
     wy = eta_dot_ff[1] + lookahead * c_ff * eta_dot_ff[2] + gains[1] * (qy - py)
     psi = eta[2] if psi is None else psi
-    c, s = math.cos(psi), math.sin(psi)
-    return (c * wx + s * wy, 0.0, (-s * wx + c * wy) / lookahead)
+    c, s = _trig(psi)
+    v = np.zeros_like(wx) if isinstance(wx, np.ndarray) else 0.0
+    return (c * wx + s * wy, v, (-s * wx + c * wy) / lookahead)

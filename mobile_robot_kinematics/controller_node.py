@@ -10,12 +10,12 @@ import sys
 
 from geometry_msgs.msg import Vector3Stamped
 from mobile_robot_kinematics import conversions, tracker
+from mobile_robot_kinematics.fleet_control import FleetIO
 from mobile_robot_kinematics.node_common import command_type, QOS, replace_timer
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.node_parameters import (
     CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
-from mobile_robot_kinematics.parameters import ParameterTable
-from mobile_robot_kinematics.trajectories import SampledTrajectory, times_by_arc_length
+from mobile_robot_kinematics.parameters import ParameterError, ParameterTable
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.clock import JumpThreshold
@@ -46,22 +46,30 @@ class ControllerNode(Node):
         super().__init__('controller', **kwargs)
         self._param_table = ParameterTable(self, SPECS, on_change=self._on_parameters_changed)
         cfg = self.config = ControllerConfig(**self._param_table.values())
+        if cfg.check():
+            raise ParameterError(cfg.check())
         self.drive = cfg.make_drive()
-        self.tracker = tracker.Tracker(cfg.tracker_config(self.drive), cfg.make_trajectory())
         self.refused_odometry = self.refused_paths = self.refused_commands = 0
         self._warn_heading(None)
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._path_pub = self.create_publisher(Path, '~/desired_path', latched)
+        self.create_subscription(Path, '~/path', self._on_path, QOS)
+        self.create_service(Trigger, '~/start', self._on_start)
+        self.create_service(Trigger, '~/stop', self._on_stop)
+        self._fleet = None
+        if cfg.fleet:  # per-robot topics and one vectorized tracker: see fleet_control
+            self._fleet = FleetIO(self, cfg, self.drive, self._report, self.get_logger())
+            self.tracker = self._fleet.tracker
+            self._started(cfg)
+            return
+        self.tracker = tracker.Tracker(cfg.tracker_config(self.drive), cfg.make_trajectory())
         self._cmd_pub = self.create_publisher(command_type(cfg.cmd_vel_stamped), 'cmd_vel', QOS)
         self._wheel_pub = None
         if self.drive is not None:
             self._wheel_pub = self.create_publisher(Float64MultiArray, 'wheel_cmd', QOS)
         self._reference_pub = self.create_publisher(Odometry, '~/reference', QOS)
         self._error_pub = self.create_publisher(Vector3Stamped, '~/tracking_error', QOS)
-        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._path_pub = self.create_publisher(Path, '~/desired_path', latched)
         self.create_subscription(Odometry, 'odom', self._on_odom, QOS)
-        self.create_subscription(Path, '~/path', self._on_path, QOS)
-        self.create_service(Trigger, '~/start', self._on_start)
-        self.create_service(Trigger, '~/stop', self._on_stop)
         self._answered = None
         self._timer = None
         if cfg.trigger == 'timer':
@@ -71,10 +79,14 @@ class ControllerNode(Node):
                 JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
                               on_clock_change=False),
                 post_callback=lambda jump: self._timer.reset())
+        self._started(cfg)
+
+    def _started(self, cfg):
         self._publish_desired_path()
+        fleet = f'{cfg.robot_count} robots, ' if cfg.fleet else ''
         self.get_logger().info(  # also the first log line, which costs a few milliseconds
-            f'{cfg.trajectory_file or cfg.trajectory}, {self.tracker.trajectory.duration:g} s, '
-            f'dt {cfg.dt:g} s, trigger {cfg.trigger}: '
+            f'{fleet}{cfg.trajectory_file or cfg.trajectory}, '
+            f'{self.tracker.trajectory.duration:g} s, dt {cfg.dt:g} s, trigger {cfg.trigger}: '
             f"{'starts at the first odometry' if cfg.autostart else 'waiting for ~/start'}")
 
     @property
@@ -101,7 +113,9 @@ class ControllerNode(Node):
         self.tracker.config = cfg.tracker_config(self.drive)
         if names & TRAJECTORY_PARAMETERS:
             self._set_trajectory(cfg.make_trajectory())
-        if cfg.dt != old.dt and self._timer is not None:
+        if self._fleet is not None:
+            self._fleet.configure(cfg, self.drive)
+        elif cfg.dt != old.dt and self._timer is not None:
             self._timer = replace_timer(self, self._timer, cfg.dt, self._on_timer)
         self._warn_heading(old)
 
@@ -118,6 +132,8 @@ class ControllerNode(Node):
     # Output -----------------------------------------------------------------------------------
 
     def _send(self, out, now_ns):
+        if self._fleet is not None:
+            return self._fleet.send(out, now_ns)
         cfg = self.config
         if out.command is not None:  # before the log lines, which can take milliseconds
             stamp = Time(nanoseconds=now_ns).to_msg() if cfg.cmd_vel_stamped else None
@@ -192,24 +208,8 @@ class ControllerNode(Node):
         self._send(self.tracker.tick(now, self._listeners()), now)
 
     def _on_path(self, msg):
-        frames = {msg.header.frame_id} | {p.header.frame_id for p in msg.poses}
-        frames.discard('')
-        reason = None
-        if len(msg.poses) < 2:
-            reason = f'it has {len(msg.poses)} poses (need at least 2)'
-        elif frames != {self.config.odom_frame_id}:
-            reason = (f"its poses are in frame '{', '.join(sorted(frames))}', not "
-                      f"'{self.config.odom_frame_id}'")
-        else:
-            stamps, eta = conversions.path_to_arrays(msg)
-            try:
-                if not conversions.is_finite(eta.ravel()):
-                    raise ValueError('a pose is not finite')
-                if np.all(stamps == 0.0):
-                    stamps, eta = times_by_arc_length(eta, self.config.path_speed)
-                trajectory = SampledTrajectory(stamps, eta)
-            except ValueError as error:
-                reason = str(error)
+        trajectory, reason = conversions.path_to_trajectory(msg, self.config.odom_frame_id,
+                                                            self.config.path_speed)
         if reason:
             self.refused_paths += 1
             self.get_logger().warning(f'refused ~/path: {reason}; the old trajectory stays',

@@ -12,6 +12,7 @@ import math
 
 from geometry_msgs.msg import (
     PoseStamped, Quaternion, TransformStamped, Twist, TwistStamped, Vector3, Vector3Stamped)
+from mobile_robot_kinematics.trajectories import SampledTrajectory, times_by_arc_length
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from sensor_msgs.msg import JointState
@@ -143,6 +144,29 @@ def path_to_arrays(msg):
     stamps = np.array([math.nan if n is None else 1e-9 * n for n in ns], dtype=float)
     eta = np.array([pose_to_eta(p.pose) for p in msg.poses], dtype=float).reshape(-1, 3)
     return stamps, eta
+
+
+def path_to_trajectory(msg, frame_id, path_speed):
+    """
+    Return (trajectory, None) of a nav_msgs/Path in frame_id, or (None, why it is refused).
+
+    Stamps all zero: the poses are timed by arc length at ``path_speed`` (m/s).
+    """
+    frames = {msg.header.frame_id} | {p.header.frame_id for p in msg.poses}
+    frames.discard('')
+    if len(msg.poses) < 2:
+        return None, f'it has {len(msg.poses)} poses (need at least 2)'
+    if frames != {frame_id}:
+        return None, f"its poses are in frame '{', '.join(sorted(frames))}', not '{frame_id}'"
+    stamps, eta = path_to_arrays(msg)
+    try:
+        if not is_finite(eta.ravel()):
+            raise ValueError('a pose is not finite')
+        if np.all(stamps == 0.0):
+            stamps, eta = times_by_arc_length(eta, path_speed)
+        return SampledTrajectory(stamps, eta), None
+    except ValueError as error:
+        return None, str(error)
 
 
 def make_path(eta, stamp, frame_id):

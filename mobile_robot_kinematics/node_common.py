@@ -25,9 +25,10 @@ INFO, WARN = 'info', 'warning'
 class EventLog:
     """Log the core's events by a table {kind: (level, text)}: info once, warnings throttled."""
 
-    def __init__(self, node, messages, throttle=1.0):
-        """Log through ``node``'s logger with the texts of ``messages`` ({value} formatted)."""
+    def __init__(self, node, messages, names=('',), throttle=1.0):
+        """Log through ``node``'s logger the texts of ``messages``, robot i named names[i]."""
         self._logger, self._messages, self._throttle = node.get_logger(), messages, throttle
+        self._names = names
         self._last = {}  # kind: wall time of its last line (rclpy throttles by call site)
 
     def log(self, events):
@@ -40,6 +41,8 @@ class EventLog:
             last = self._last.get(event.kind)
             if last is None or (level == WARN and now - last >= self._throttle):
                 self._last[event.kind] = now
+                if event.robot >= 0 and self._names[event.robot]:
+                    text = f'{self._names[event.robot]}: {text}'
                 if level == INFO:  # one call site per severity, as rclpy requires
                     self._logger.info(text.format(value=event.value))
                 else:

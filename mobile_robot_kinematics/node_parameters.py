@@ -8,7 +8,8 @@ From these rows come the nodes' descriptors and frozen configs (``SimulatorConfi
 from mobile_robot_kinematics import plant, tracker
 from mobile_robot_kinematics.integrators import METHODS
 from mobile_robot_kinematics.parameters import (
-    drive_specs, DriveConfig, frame_specs, make_config, Spec, speed_limit_specs)
+    drive_specs, DriveConfig, fleet_specs, FleetConfig, frame_specs, make_config, Spec,
+    speed_limit_specs)
 from mobile_robot_kinematics.trajectories import (
     AnalyticTrajectory, HEADINGS, load_trajectory_csv, SHAPES)
 
@@ -74,10 +75,10 @@ SIMULATOR_SPECS = (
          0, 2 ** 31 - 1, read_only=True),
     Spec('publish_ground_truth', False, 'Publish ground_truth (the true pose and twist) also '
          'without noise; with noise it is always published.', read_only=True),
-)
+) + fleet_specs()
 
 
-class _SimulatorMethods(DriveConfig):
+class _SimulatorMethods(DriveConfig, FleetConfig):
     """Methods of SimulatorConfig."""
 
     def check(self):
@@ -85,7 +86,7 @@ class _SimulatorMethods(DriveConfig):
         if self.lockstep and not self.publish_clock:
             return ("parameter 'lockstep': needs publish_clock: true (got lockstep: true, "
                     'publish_clock: false)')
-        return None
+        return self.fleet_check()
 
     def plant_config(self):
         """Return the plant's rules from these parameters."""
@@ -164,6 +165,10 @@ CONTROLLER_SPECS = (
     Spec('goal_timeout', 0.0, 'Time in seconds (s) past the end of a trajectory that is not '
          'looped to keep driving to its final pose until within goal_tolerance; 0 = end at '
          'the end.', 0.0, 3600.0),
+) + fleet_specs() + (
+    Spec('fleet_feedback', False, 'With a fleet: also publish ~/<name>/reference and '
+         '~/<name>/tracking_error for every robot (off: two more publishers and messages per '
+         'robot and tick).', read_only=True),
 ) + drive_specs("'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), "
                 'and differential or skid_steer use the lookahead law.')
 
@@ -171,8 +176,15 @@ TRAJECTORY_PARAMETERS = {'trajectory', 'trajectory_file', 'size', 'period', 'cen
                          'heading', 'heading_angle', 'spin_rate'}
 
 
-class _ControllerMethods(DriveConfig):
+class _ControllerMethods(DriveConfig, FleetConfig):
     """Methods of ControllerConfig."""
+
+    def check(self):
+        """Return why these values cannot go together, or None."""
+        if self.fleet and self.trigger != 'timer':
+            return ("parameter 'trigger': a fleet is driven by its timer (got trigger: "
+                    f"'{self.trigger}' with robot_count {self.robot_count})")
+        return self.fleet_check()
 
     def make_trajectory(self):
         """Return the trajectory these parameters describe."""

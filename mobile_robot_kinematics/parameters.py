@@ -10,9 +10,11 @@ through an on-set callback that passes over names it does not own (use_sim_time,
 
 from dataclasses import dataclass, make_dataclass
 import math
+import re
 from typing import Callable, Optional
 
 from mobile_robot_kinematics.wheels import DRIVE_NAMES, make_drive, omni
+import numpy as np
 from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult)
 from rclpy.exceptions import (
@@ -39,10 +41,14 @@ class Spec:
     non_negative: bool = False
     read_only: bool = False
     check: Optional[Callable[[object], Optional[str]]] = None
+    dynamic: bool = False  # a list that may be empty: rclpy cannot type [] (see _list_reason)
+    words: str = ''        # the range or values in words, when the fields above cannot say it
 
     @property
     def constraints(self):
         """Return the range or values in words (the README column, ``ros2 param describe``)."""
+        if self.words:
+            return self.words
         if self.choices:
             return 'one of ' + ', '.join(self.choices)
         if self.low is not None:
@@ -56,7 +62,8 @@ class Spec:
     def descriptor(self, with_range=True):
         """Return the ParameterDescriptor; the range and read-only only ``with_range``."""
         descriptor = ParameterDescriptor(name=self.name, description=self.description,
-                                         additional_constraints=self.constraints)
+                                         additional_constraints=self.constraints,
+                                         dynamic_typing=self.dynamic)
         if with_range:
             descriptor.read_only = self.read_only
             if self.low is not None and isinstance(self.default, float):
@@ -69,6 +76,8 @@ class Spec:
 
     def reason(self, value):
         """Return why ``value`` is refused, or None when it is accepted."""
+        if self.dynamic:
+            return _list_reason(value) or (self.check(value) if self.check else None)
         if value is None:  # rclpy's NOT_SET, e.g. from -p name:=[]
             return f'has no value (an empty list has no type; expected {_kind(self.default)})'
         if isinstance(self.default, (float, int)) and not isinstance(self.default, bool):
@@ -88,6 +97,23 @@ class Spec:
         if self.choices and value not in self.choices:
             return f"must be one of {', '.join(self.choices)} (got {value!r})"
         return self.check(value) if self.check is not None else None
+
+
+def _list_reason(value):
+    """
+    Judge a list parameter that may be empty: [] reaches rclpy typed as bytes, or unset.
+
+    Such a parameter is declared with dynamic typing, so its type is checked here: a list of
+    finite numbers (integers accepted), or nothing.
+    """
+    if value is None or (isinstance(value, (list, tuple, bytes)) and len(value) == 0):
+        return None
+    if isinstance(value, (str, bytes, bool)) or not hasattr(value, '__len__') or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        return f'must be a list of numbers (got {value!r})'
+    if not all(math.isfinite(v) for v in value):
+        return f'must be finite numbers (got {list(value)})'
+    return None
 
 
 def frame_id(value):
@@ -160,6 +186,8 @@ class ParameterTable:
 
 def _plain(value):
     """Return lists as tuples so a frozen config stays hashable and immutable."""
+    if isinstance(value, bytes):  # an empty list, as rclpy types it
+        return tuple(value)
     if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
         return tuple(value.tolist() if hasattr(value, 'tolist') else value)
     return value
@@ -212,6 +240,73 @@ def drive_specs(what):
              'counter-clockwise from the x axis (3 or more).', min_length=3, read_only=True,
              check=_omni_rank),
     )
+
+
+def _name_prefix(value):
+    if not re.fullmatch(r'[A-Za-z][A-Za-z0-9_]*', value):
+        return ('must start with a letter and hold only letters, digits and underscores '
+                f'(a topic name token; got {value!r})')
+    return None
+
+
+def fleet_specs():
+    """Return the fleet parameters shared by the nodes: how many robots, their names, poses."""
+    return (
+        Spec('robot_count', 1, 'Number of robots; 1 with robot_offset 0 keeps the plain topic '
+             'and frame names, more scope them by robot name.', 1, 100000, read_only=True),
+        Spec('robot_prefix', 'robot_', 'Robot i is named <robot_prefix><robot_offset + i>: its '
+             'topics <name>/cmd_vel, <name>/odom ..., its frames <name>/odom -> '
+             '<name>/base_link.', read_only=True, check=_name_prefix),
+        Spec('robot_offset', 0, 'Index of the first robot, so that several processes can share '
+             'one fleet (e.g. 0 and 500).', 0, 1000000, read_only=True),
+        Spec('initial_poses', [], 'Start poses of a fleet, flat [x0, y0, psi0, x1, ...] in m and '
+             'rad; empty: the grid (formation_spacing, formation_columns).', read_only=True,
+             dynamic=True, words='empty, or 3 x robot_count finite numbers'),
+        Spec('formation_spacing', 1.0, 'Distance in metres (m) between neighbours of the start '
+             'grid: robot_0 at (0, 0), columns along +x, rows along +y, headings 0.', 1e-3,
+             1e4, read_only=True),
+        Spec('formation_columns', 0, 'Robots per row of the start grid, by global index; '
+             '0 = ceil(sqrt(robot_count)). Processes sharing a fleet set the same value.',
+             0, 100000, read_only=True),
+    )
+
+
+@dataclass(frozen=True)
+class FleetConfig:
+    """The frozen values of ``fleet_specs``: the robots' names and start poses."""
+
+    @property
+    def fleet(self):
+        """Return True when the topics and frames are scoped by robot name."""
+        return self.robot_count > 1 or self.robot_offset > 0
+
+    def robot_names(self):
+        """Return the robots' names: [''] for the single unscoped robot."""
+        if not self.fleet:
+            return ['']
+        return [f'{self.robot_prefix}{self.robot_offset + i}' for i in range(self.robot_count)]
+
+    def fleet_check(self):
+        """Return why initial_poses does not fit robot_count, or None."""
+        poses = self.initial_poses or ()
+        if poses and len(poses) != 3 * self.robot_count:
+            return (f"parameter 'initial_poses': must have 3 x robot_count = "
+                    f'{3 * self.robot_count} values (got {len(poses)})')
+        return None
+
+    def start_poses(self, single=(0.0, 0.0, 0.0)):
+        """Return the robots' start poses (N, 3): initial_poses, else the grid (or ``single``)."""
+        n = self.robot_count
+        if self.initial_poses:
+            return np.array(self.initial_poses, dtype=float).reshape(n, 3)
+        if not self.fleet:
+            return np.array([single], dtype=float)
+        columns = self.formation_columns or math.ceil(math.sqrt(n))
+        index = self.robot_offset + np.arange(n)
+        poses = np.zeros((n, 3))
+        poses[:, 0] = (index % columns) * self.formation_spacing
+        poses[:, 1] = (index // columns) * self.formation_spacing
+        return poses
 
 
 def _omni_rank(value):

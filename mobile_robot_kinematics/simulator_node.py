@@ -17,7 +17,7 @@ from mobile_robot_kinematics.node_common import (
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.node_parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
 from mobile_robot_kinematics.parameters import ParameterError, ParameterTable
-from mobile_robot_kinematics.simulator_outputs import Outputs
+from mobile_robot_kinematics.simulator_outputs import Outputs, scoped
 from rclpy.clock import JumpThreshold
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -55,27 +55,34 @@ class SimulatorNode(Node):
         cfg = self.config = SimulatorConfig(**self._param_table.values())
         if cfg.check():
             raise ParameterError(cfg.check())
-        self.plant = plant.Plant(cfg.plant_config(), cfg.initial_pose)
+        self.plant = plant.Plant(cfg.plant_config(), cfg.start_poses(cfg.initial_pose))
         self.refused_commands = self.refused_poses = self.timeouts = self.ticks = 0
-        self._log = EventLog(self, MESSAGES)
-        self._command_subs = [self.create_subscription(
-            command_type(cfg.cmd_vel_stamped), 'cmd_vel', self._on_cmd_vel, QOS)]
+        names = self.names = cfg.robot_names()
+        self._log = EventLog(self, MESSAGES, names)
         self._joint_names = []
         if self.plant.drive is not None:
-            self._command_subs.append(self.create_subscription(
-                Float64MultiArray, 'wheel_cmd', self._on_wheel_cmd, QOS))
             self._joint_names = [cfg.wheel_joint_prefix + n for n in self.plant.drive.wheel_names]
-        self._outputs = Outputs(self, [''], self.plant, self._joint_names)
+        self._command_subs = []
+        for i, name in enumerate(names):  # each callback knows its robot by index
+            self._command_subs.append(self.create_subscription(
+                command_type(cfg.cmd_vel_stamped), scoped(name, 'cmd_vel'),
+                lambda msg, i=i: self._on_cmd_vel(msg, i), QOS))
+            if self.plant.drive is not None:
+                self._command_subs.append(self.create_subscription(
+                    Float64MultiArray, scoped(name, 'wheel_cmd'),
+                    lambda msg, i=i: self._on_wheel_cmd(msg, i), QOS))
+            self.create_subscription(PoseWithCovarianceStamped, scoped(name, 'initialpose'),
+                                     lambda msg, i=i: self._on_initial_pose(msg, i), QOS)
+        self._outputs = Outputs(self, names, self.plant, self._joint_names)
         self._outputs.configure(cfg)
-        self.create_subscription(PoseWithCovarianceStamped, 'initialpose', self._on_initial_pose,
-                                 QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(  # also the first log line, which costs a few milliseconds
-            f'drive {cfg.drive}, dt {cfg.dt:g} s, {cfg.integration_method}, time: '
+            (f'{len(names)} robots {names[0]} .. {names[-1]}, ' if cfg.fleet else '')
+            + f'drive {cfg.drive}, dt {cfg.dt:g} s, {cfg.integration_method}, time: '
             + ('publishes /clock' + (' in lock-step' if cfg.lockstep else
                                      f' at speed_factor {cfg.speed_factor:g}')
                if cfg.publish_clock else 'the node clock'))
-        self._driver = self._external_ns = None
+        self._driver = self._external_ns = self._expected = None
         if cfg.publish_clock:  # the simulator owns time: it steps it and publishes /clock
             self._driver = ClockDriver(self, cfg, self._on_clock_tick, self._report)
             return
@@ -111,7 +118,7 @@ class SimulatorNode(Node):
         old, cfg = self.config, SimulatorConfig(**self._param_table.values())
         self.config = cfg
         self.plant.configure(cfg.plant_config())
-        self.plant.set_initial_poses(cfg.initial_pose)
+        self.plant.set_initial_poses(cfg.start_poses(cfg.initial_pose))
         self._outputs.configure(cfg)
         if self._driver is not None:
             self._driver.configure(cfg)
@@ -131,8 +138,9 @@ class SimulatorNode(Node):
     def _answered(self, stamp_ns):
         """In lock-step, count a command as an answer of the tick (see sim_clock)."""
         if self._driver is not None:
-            expected = sum(sub.get_publisher_count() for sub in self._command_subs)
-            self._driver.answer(stamp_ns, expected)
+            if self._expected is None:  # counted once a tick: a fleet has many subscriptions
+                self._expected = sum(sub.get_publisher_count() for sub in self._command_subs)
+            self._driver.answer(stamp_ns, self._expected)
 
     def _report(self, events):
         """Count the plant's events and log them (warnings throttled; some only once)."""
@@ -165,57 +173,66 @@ class SimulatorNode(Node):
         events = self.plant.advance(t_ns)
         if events:
             self._report(events)
+        self._expected = None
         self.ticks += stepped
         self._publish()
 
-    def _on_cmd_vel(self, msg):
+    def _who(self, i):
+        """Return 'name: ' of robot i in a fleet, '' for the single robot (log lines)."""
+        return f'{self.names[i]}: ' if self.names[i] else ''
+
+    def _on_cmd_vel(self, msg, i=0):
         stamp = None
         if isinstance(msg, TwistStamped):
             stamp = conversions.stamp_to_ns(msg.header.stamp)
             if stamp is None:
                 self.refused_commands += 1
-                self.get_logger().warning('refused cmd_vel with a negative stamp: stopping',
-                                          throttle_duration_sec=1.0)
-                self._report(self.plant.command(0, plant.ZETA_ZERO, self._now()))
+                self.get_logger().warning(
+                    f'{self._who(i)}refused cmd_vel with a negative stamp: stopping',
+                    throttle_duration_sec=1.0)
+                self._report(self.plant.command(i, plant.ZETA_ZERO, self._now()))
                 return
             msg = msg.twist
-        events = self.plant.command(0, conversions.twist_to_zeta(msg), self._now(),
+        events = self.plant.command(i, conversions.twist_to_zeta(msg), self._now(),
                                     stamp or None)
         if events:
             self._report(events)
         self._answered(stamp or None)
 
-    def _on_wheel_cmd(self, msg):
-        events = self.plant.command_wheels(0, msg.data, self._now())
+    def _on_wheel_cmd(self, msg, i=0):
+        events = self.plant.command_wheels(i, msg.data, self._now())
         if events and events[-1].kind == plant.REFUSED_WHEELS:
             self.get_logger().warning(
-                f'refused wheel_cmd {list(msg.data)[:8]}: need {len(self._joint_names)} finite '
-                f'wheel speeds ({", ".join(self._joint_names)}): stopping',
+                f'{self._who(i)}refused wheel_cmd {list(msg.data)[:8]}: need '
+                f'{len(self._joint_names)} finite wheel speeds '
+                f'({", ".join(self._joint_names)}): stopping',
                 throttle_duration_sec=1.0)
         self._report(events)
         self._answered(None)
 
-    def _on_initial_pose(self, msg):
-        frame = msg.header.frame_id
-        if frame != self.config.odom_frame_id:
+    def _on_initial_pose(self, msg, i=0):
+        frame, odom = msg.header.frame_id, self._outputs.frames[i][0]
+        if frame != odom:
             self.refused_poses += 1
             self.get_logger().warning(
-                f"refused initialpose in frame '{frame}': poses must be in "
-                f"'{self.config.odom_frame_id}'", throttle_duration_sec=1.0)
+                f"{self._who(i)}refused initialpose in frame '{frame}': poses must be in "
+                f"'{odom}'", throttle_duration_sec=1.0)
             return
-        events = self.plant.set_pose(0, conversions.pose_to_eta(msg.pose.pose), self._now())
+        events = self.plant.set_pose(i, conversions.pose_to_eta(msg.pose.pose), self._now())
         self._report(events)
         if not events or events[-1].kind != plant.REFUSED_POSE:
-            x, y, psi = self.eta
-            self.get_logger().info(f'pose set to x={x:.3g} y={y:.3g} psi={psi:.3f}',
-                                   throttle_duration_sec=1.0)
+            x, y, psi = self.plant.pose(i)
+            self.get_logger().info(f'{self._who(i)}pose set to x={x:.3g} y={y:.3g} '
+                                   f'psi={psi:.3f}', throttle_duration_sec=1.0)
             self._publish()
 
     def _on_reset(self, request, response):
         self.plant.reset(self._now())
         self._publish()
         response.success = True
-        response.message = f'pose reset to {list(self.eta)}, command cleared'
+        response.message = (f'{self.plant.count} robots reset to their initial poses, commands '
+                            'cleared' if self.config.fleet else
+                            f'pose reset to {list(self.eta)}, command cleared')
         return response
 
 

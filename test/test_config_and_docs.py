@@ -94,7 +94,12 @@ def test_installed_yaml_loads_through_rcl(node):
     try:
         instance = node_class(context=context)
         for spec in parameter_docs.NODES[node]:
-            assert instance.get_parameter(spec.name).value == spec.default
+            value = instance.get_parameter(spec.name).value
+            if spec.dynamic and spec.default == []:
+                assert value is None  # rcl reads [] as "not set", which the node takes as empty
+                assert getattr(instance.config, spec.name) is None
+            else:
+                assert value == spec.default
         instance.destroy_node()
     finally:
         context.try_shutdown()
