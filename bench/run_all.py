@@ -8,6 +8,7 @@ import time
 import bench_clock
 import bench_closed_loop
 import bench_core
+import bench_fleet
 import bench_latency
 import bench_nodes
 from common import machine
@@ -41,6 +42,8 @@ def main():
          lambda: bench_nodes.scale_rows(args.duration)),
         ('7. The simulator as the clock: one figure8 lap, real time beside it',
          bench_clock.clock_rows),
+        ('8. Fleet: many robots in one simulator process (EventsExecutor)',
+         bench_fleet.fleet_rows),
     ]
     report = ['# Benchmark results', '',
               f"Measured {facts['date']} on {facts['cpu']} ({facts['cores']} cores); Python "

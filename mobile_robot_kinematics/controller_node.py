@@ -50,6 +50,7 @@ class ControllerNode(Node):
             raise ParameterError(cfg.check())
         self.drive = cfg.make_drive()
         self.refused_odometry = self.refused_paths = self.refused_commands = 0
+        self.executor_name = 'events' if cfg.fleet else 'single_threaded'  # main()'s default
         self._warn_heading(None)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._path_pub = self.create_publisher(Path, '~/desired_path', latched)

@@ -18,6 +18,7 @@ import time
 
 from mobile_robot_kinematics.conversions import odometry_to_state
 from mobile_robot_kinematics.drift_demo import drift_figure
+from mobile_robot_kinematics.fleet_demo import fleet_run
 from mobile_robot_kinematics.simulation import simulate
 from mobile_robot_kinematics.trajectories import AnalyticTrajectory
 import numpy as np
@@ -292,7 +293,9 @@ def main(argv=None):
     parser.add_argument('--dt', type=float, default=0.02, help='node period in seconds')
     parser.add_argument('--differential', action='store_true',
                         help='a differential drive (holonomic: false, lookahead law)')
-    parser.add_argument('--skip-lecture', action='store_true', help='closed loop only')
+    parser.add_argument('--skip-lecture', action='store_true',
+                        help='no lecture run or drift figure')
+    parser.add_argument('--skip-fleet', action='store_true', help='no fleet run')
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.makedirs(args.output, exist_ok=True)
@@ -305,6 +308,8 @@ def main(argv=None):
                            not args.differential)
         code = code or lockstep_lap(args.output, args.dt, args.trajectory, args.period,
                                     not args.differential)
+        if not args.skip_fleet:
+            code = code or fleet_run(args.output, args.gif, executable_path, stop_nodes)
     except (RuntimeError, FileNotFoundError) as error:
         print(f'demo: error: {error}', file=sys.stderr)
         code = 1

@@ -94,10 +94,10 @@ class FleetTracker:
     def stop(self):
         """Hold: zero commands for all and the run's summary, if any."""
         out = FleetOutput(command=np.zeros((self.count, 3)))
+        self._sent = out.command
         if self.running and self._samples.any():
             out.events.append(self._summary(STOPPED))
         self.state = State.STOPPED
-        self._sent[:] = 0.0
         return out
 
     def trajectory_time(self, t_ns):
@@ -106,10 +106,10 @@ class FleetTracker:
         duration = self.trajectory.duration
         return np.mod(tau, duration) if self.config.loop and duration > 0.0 else tau
 
-    def reference(self, tau):
-        """Return the shifted references (N, 3) at trajectory time(s) tau and the rate (3,)."""
+    def reference(self, tau, rows=slice(None)):
+        """Return the shifted references (N, 3) of ``rows`` at trajectory time(s) tau, rates."""
         eta, eta_dot = self.trajectory.sample(tau)
-        return eta + self.shift, eta_dot
+        return eta + self.shift[rows], eta_dot
 
     def summary(self):
         """Return the fleet's statistics: RMS over all samples, max, worst robot, goal."""
@@ -148,11 +148,19 @@ class FleetTracker:
 
     def tick(self, now_ns, listeners_ready):
         """Return the commands for now_ns; ``listeners_ready()``: every command topic heard."""
+        out = self._tick(now_ns, listeners_ready)
+        if out.command is not None:
+            self._sent, self._sent_ns = out.command, now_ns
+        return out
+
+    def _tick(self, now_ns, listeners_ready):
         out = FleetOutput()
         if now_ns is None or not self.running or self.state is State.WAITING_FOR_ODOMETRY:
             return out
-        if self.start_time is None and not self._settled(now_ns, listeners_ready, out):
-            return out
+        if self.start_time is None:
+            if not self._settled(now_ns, listeners_ready, out):
+                return out
+            self._fresh[:] = False  # measured before the start: not part of the run
         self._measure(out)
         if not self.config.loop and (self.stamp.min() - self.start_time) * 1e-9 >= \
                 self.trajectory.duration:
@@ -161,7 +169,6 @@ class FleetTracker:
             out.events.append(self._summary(FINISHED))
             return out
         out.command = self._command(now_ns, out)
-        self._sent, self._sent_ns = out.command, now_ns
         out.reference, _ = self.reference(self.trajectory_time(now_ns))
         return out
 
@@ -198,7 +205,7 @@ class FleetTracker:
         self._fresh[:] = False
         if not new.any():
             return
-        eta_d, _ = self.reference(tau[new])
+        eta_d, _ = self.reference(tau[new], new)
         ex, ey, epsi = pose_error(eta_d.T, self.eta[new].T)
         error = np.hypot(ex, ey)
         self._sum_sq[new] += error * error
@@ -228,9 +235,10 @@ class FleetTracker:
             else:
                 command = tracking_command(eta, eta_d.T, eta_dot_ff, cfg.gains, psi)
             command = saturate(command, cfg.max_linear_speed, cfg.max_angular_speed)
-            if (cfg.max_linear_accel or cfg.max_angular_accel) and self._sent_ns is not None:
+            if cfg.max_linear_accel or cfg.max_angular_accel:
+                held = cfg.dt if self._sent_ns is None else (now_ns - self._sent_ns) * 1e-9
                 command = rate_limit(self._sent.T, command, cfg.max_linear_accel,
-                                     cfg.max_angular_accel, (now_ns - self._sent_ns) * 1e-9)
+                                     cfg.max_angular_accel, held)
         command = np.stack(command, axis=-1)
         bad = ~np.all(np.isfinite(command), axis=1)
         if bad.any():

@@ -21,7 +21,7 @@ def make_executor(name, context=None):
 
 def _executor_choice(argv):
     """Take ``--executor NAME`` out of the non-ROS arguments; return (name, rest)."""
-    rest, name = [], 'single_threaded'
+    rest, name = [], None
     it = iter(argv)
     for arg in it:
         if arg == '--executor':
@@ -107,14 +107,16 @@ def run(node_class, executable, args=None):
         _initialised.append(True)
         user_args = rclpy.utilities.remove_ros_args(argv)[1:]
         executor_name, extra = _executor_choice(user_args)
-        if executor_name not in ('single_threaded', 'events'):
+        if executor_name not in (None, 'single_threaded', 'events'):
             raise ParameterError(f'--executor: must be single_threaded or events '
                                  f'(got {executor_name!r})')
         if extra:
             raise ParameterError(f'unknown argument {extra[0]!r} (parameters go after '
                                  f'--ros-args -p NAME:=VALUE)')
         node = node_class()
-        executor = make_executor(executor_name)
+        # A fleet's many subscriptions make the wait set of the SingleThreadedExecutor costly.
+        executor = make_executor(executor_name or getattr(node, 'executor_name',
+                                                          'single_threaded'))
         executor.add_node(node)
         spin(executor, node.context)
     except ParameterError as error:

@@ -11,7 +11,7 @@ def test_demo_closed_loop_one_short_lap(tmp_path):
     """A 10 s circle lap: exit 0, a summary under 1 cm RMS, the plot, both nodes exit 0."""
     out = tmp_path / 'demo'
     command = (f'source install/setup.bash && exec {installed("demo")} --skip-lecture '
-               f'--trajectory circle --period 10 --output {out}')
+               f'--skip-fleet --trajectory circle --period 10 --output {out}')
     done = subprocess.run(['bash', '-c', command], cwd=REPO, capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
@@ -26,3 +26,16 @@ def test_demo_closed_loop_one_short_lap(tmp_path):
     for pid in pids:
         assert not os.path.exists(f'/proc/{pid}') or open(f'/proc/{pid}/stat').read().split()[2] \
             == 'Z', f'process {pid} left behind'
+
+
+def test_demo_fleet_run(tmp_path):
+    """The demo's fleet part, 9 robots and a 3 s lap: its summary, fleet.png, fleet.gif."""
+    from mobile_robot_kinematics.demo import executable_path, stop_nodes
+    from mobile_robot_kinematics.fleet_demo import fleet_run
+    assert fleet_run(str(tmp_path), True, executable_path, stop_nodes, count=9, period=3.0) == 0
+    log = (tmp_path / 'fleet_controller.log').read_text()
+    assert 'finished: 9 robots' in log and '9 of 9 within goal_tolerance' in log, log
+    with Image.open(tmp_path / 'fleet.png') as image:
+        assert image.format == 'PNG'
+    with Image.open(tmp_path / 'fleet.gif') as image:
+        assert image.n_frames > 10  # 60 drawn; Pillow merges frames that do not change
