@@ -67,11 +67,11 @@ def child(kind, count, dt, seconds):
     elif kind == 'fleet':
         nodes.append(SimulatorNode(parameter_overrides=params + [
             Parameter('robot_count', value=count)]))
-        sampled = f'robot_{count // 2}'
+        sampled = f'/robot_{count // 2}/' if count > 1 else '/'  # one robot: plain names
     else:
         for i in range(count):
             nodes.append(SimulatorNode(namespace=f'/robot_{i}', parameter_overrides=params))
-        sampled = f'robot_{count // 2}'
+        sampled = f'/robot_{count // 2}/'
     for node in nodes:
         for timer in node.timers:
             def counted(inner=timer.callback):
@@ -85,28 +85,30 @@ def child(kind, count, dt, seconds):
     latencies, pending = [], {}
     if sampled:
         probe = rclpy.create_node('probe')
-        cmd = probe.create_publisher(Twist, f'/{sampled}/cmd_vel', 10)
+        cmd = probe.create_publisher(Twist, f'{sampled}cmd_vel', 10)
 
         def on_odom(msg):
             sent = pending.pop(msg.twist.twist.linear.x, None)
             if sent is not None:
                 latencies.append(time.monotonic() - sent)
-        probe.create_subscription(Odometry, f'/{sampled}/odom', on_odom, 10)
+        probe.create_subscription(Odometry, f'{sampled}odom', on_odom, 10)
+
+        def on_probe_timer(k=[0]):
+            k[0] += 1
+            u = 0.001 * k[0]
+            pending.clear()
+            pending[u] = time.monotonic()
+            cmd.publish(Twist(linear=Vector3(x=u)))
+        # A period prime to dt: the commands fall at every phase of the simulator's tick.
+        probe.create_timer(0.2931, on_probe_timer)
         executor.add_node(probe)
     warmup = time.monotonic() + 1.0
     while time.monotonic() < warmup:
         executor.spin_once(timeout_sec=0.05)
     ticks.clear()
     usage0, wall0 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
-    end, next_command, k = wall0 + seconds, wall0, 0
+    end = wall0 + seconds
     while time.monotonic() < end:
-        if sampled and time.monotonic() >= next_command:
-            k += 1
-            u = 0.001 * k
-            pending.clear()
-            pending[u] = time.monotonic()
-            cmd.publish(Twist(linear=Vector3(x=u)))
-            next_command += 0.3
         executor.spin_once(timeout_sec=0.02)
     usage1, wall1 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
     cpu = (usage1.ru_utime - usage0.ru_utime + usage1.ru_stime - usage0.ru_stime) / (
@@ -153,7 +155,7 @@ def floor_rows(seconds=20.0):
                   'CPU [% of a core]', 'CPU ratio to the floor'], rows)
 
 
-def scaling_rows(seconds=5.0, dt=0.05, counts=(1, 10, 100, 1000), today=(1, 10, 100)):
+def scaling_rows(seconds=5.0, dt=0.05, counts=(1, 10, 100, 1000), today=(1, 10, 100, 1000)):
     """N = 1 .. 1000 at 20 Hz: the fleet node, and N simulator nodes in one process."""
     rows = []
     for count in counts:
@@ -187,11 +189,10 @@ def startup_rows(count=1000, repeats=3):
     node = rclpy.create_node('startup_probe', context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    seen = []
-    node.create_subscription(Odometry, f'/robot_{count - 1}/odom', seen.append, 10)
     times = []
     for _ in range(repeats):
-        seen.clear()
+        seen = []  # a new subscription per run: nothing of the last process can arrive late
+        sub = node.create_subscription(Odometry, f'/robot_{count - 1}/odom', seen.append, 10)
         t0 = time.monotonic()
         process = subprocess.Popen(
             [_executable('simulator'), '--ros-args', '-p', f'robot_count:={count}', '-p',
@@ -202,6 +203,7 @@ def startup_rows(count=1000, repeats=3):
         times.append(time.monotonic() - t0 if seen else float('nan'))
         process.terminate()
         process.wait()
+        node.destroy_subscription(sub)
     executor.shutdown()
     context.try_shutdown()
     print(f'  start-up of {count} robots: {times}', file=sys.stderr)

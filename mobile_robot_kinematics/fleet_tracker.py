@@ -21,8 +21,7 @@ from mobile_robot_kinematics.control import (
     lookahead_command, pose_error, rate_limit, saturate, tracking_command)
 from mobile_robot_kinematics.plant import Event
 from mobile_robot_kinematics.tracker import (
-    FINISHED, LAP, OUTAGE, REFUSED_COMMAND, REFUSED_ODOMETRY, RESUMED, STARTED, State,
-    STOPPED, WAITING)
+    FINISHED, LAP, OUTAGE, REFUSED_COMMAND, REFUSED_ODOMETRY, RESUMED, StartUp, State, STOPPED)
 import numpy as np
 
 
@@ -36,8 +35,11 @@ class FleetOutput:
     events: list = field(default_factory=list)
 
 
-class FleetTracker:
+class FleetTracker(StartUp):
     """N robots tracking one trajectory, each shifted to start at its start pose."""
+
+    def _zero_command(self):
+        return np.zeros((self.count, 3))
 
     def __init__(self, config, trajectory, start_poses):
         """Wait for odometry (or stay stopped without autostart); start_poses is (N, 3)."""
@@ -158,7 +160,7 @@ class FleetTracker:
         if now_ns is None or not self.running or self.state is State.WAITING_FOR_ODOMETRY:
             return out
         if self.start_time is None:
-            if not self._settled(now_ns, listeners_ready, out):
+            if not self._settled(now_ns, listeners_ready(), out):
                 return out
             self._fresh[:] = False  # measured before the start: not part of the run
         self._measure(out)
@@ -171,24 +173,6 @@ class FleetTracker:
         out.command = self._command(now_ns, out)
         out.reference, _ = self.reference(self.trajectory_time(now_ns))
         return out
-
-    def _settled(self, now_ns, listeners_ready, out):
-        """Wait for every listener and start_delay; return True once the trajectory started."""
-        if not listeners_ready():
-            self._matched_since = None
-            self.state = State.WAITING_FOR_LISTENER
-            out.events.append(Event(WAITING))
-            return False
-        if self._matched_since is None:
-            self._matched_since = now_ns
-        if (now_ns - self._matched_since) * 1e-9 < self.config.start_delay:
-            self.state = State.SETTLING
-            out.command = np.zeros((self.count, 3))
-            return False
-        self.start_time = now_ns
-        self.state = State.TRACKING
-        out.events.append(Event(STARTED))
-        return True
 
     def _measure(self, out):
         """Count the position errors of the samples that came since the last tick."""

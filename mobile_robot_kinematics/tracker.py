@@ -116,8 +116,33 @@ class Output:
     events: list = field(default_factory=list)
 
 
-class Tracker:
+class StartUp:
+    """The start shared by Tracker and FleetTracker: a listener, then start_delay of zeros."""
+
+    def _settled(self, now_ns, heard, out):
+        """Wait for listeners and start_delay; return True once the trajectory started."""
+        if not heard:
+            self._matched_since = None
+            self.state = State.WAITING_FOR_LISTENER
+            out.events.append(Event(WAITING))
+            return False
+        if self._matched_since is None:
+            self._matched_since = now_ns
+        if (now_ns - self._matched_since) * 1e-9 < self.config.start_delay:
+            self.state = State.SETTLING
+            out.command = self._zero_command()
+            return False
+        self.start_time = now_ns
+        self.state = State.TRACKING
+        out.events.append(Event(STARTED))
+        return True
+
+
+class Tracker(StartUp):
     """Tracks a trajectory (``trajectories.Trajectory``) with the law of ``control``."""
+
+    def _zero_command(self):
+        return ZETA_ZERO
 
     def __init__(self, config, trajectory):
         """Start waiting for odometry (or stopped, without autostart)."""
@@ -244,7 +269,7 @@ class Tracker:
             self.state = self._waiting_state()
             out.events.append(Event(RESUMED))
         eta, zeta, stamp = self._odom
-        if self.start_time is None and not self._settled(now_ns, listeners, out):
+        if self.start_time is None and not self._settled(now_ns, listeners > 0, out):
             return out
         past_end = (stamp - self.start_time) * 1e-9 - self.trajectory.duration
         if not cfg.loop and past_end >= 0.0 and self._goal_done(eta, past_end):
@@ -268,24 +293,6 @@ class Tracker:
         elif past_end >= self.config.goal_timeout:
             self.stats.goal = 'timed out'
         return self.stats.goal is not None
-
-    def _settled(self, now_ns, listeners, out):
-        """Wait for a listener and start_delay; return True once the trajectory started."""
-        if listeners == 0:
-            self._matched_since = None
-            self.state = State.WAITING_FOR_LISTENER
-            out.events.append(Event(WAITING))
-            return False
-        if self._matched_since is None:
-            self._matched_since = now_ns
-        if (now_ns - self._matched_since) * 1e-9 < self.config.start_delay:
-            self.state = State.SETTLING
-            out.command = ZETA_ZERO
-            return False
-        self.start_time = now_ns
-        self.state = State.TRACKING
-        out.events.append(Event(STARTED))
-        return True
 
     def _command(self, eta, zeta, stamp, now_ns, out, hold=False):
         """Return the law's command (limited); ``hold``: toward the final pose, no feedforward."""
