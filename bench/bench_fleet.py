@@ -18,12 +18,11 @@ installed executables as processes.
 import json
 import os
 import re
-import resource
 import subprocess
 import sys
 import time
 
-from common import percentile, ros_environment, table
+from common import percentile, ros_environment, spin_measured, table
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -102,21 +101,11 @@ def child(kind, count, dt, seconds):
         # A period prime to dt: the commands fall at every phase of the simulator's tick.
         probe.create_timer(0.2931, on_probe_timer)
         executor.add_node(probe)
-    warmup = time.monotonic() + 1.0
-    while time.monotonic() < warmup:
-        executor.spin_once(timeout_sec=0.05)
-    ticks.clear()
-    usage0, wall0 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
-    end = wall0 + seconds
-    while time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.02)
-    usage1, wall1 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
-    cpu = (usage1.ru_utime - usage0.ru_utime + usage1.ru_stime - usage0.ru_stime) / (
-        wall1 - wall0)
+    cpu, wall = spin_measured(executor, 1.0, seconds, ticks.clear, step=0.02)
     timers = len(nodes)
     print(json.dumps({
         'kind': kind, 'count': count, 'dt': dt, 'built_s': built, 'cpu_percent': 100 * cpu,
-        'achieved': len(ticks), 'expected': timers * (wall1 - wall0) / dt,
+        'achieved': len(ticks), 'expected': timers * wall / dt,
         'latency_p99_ms': 1e3 * percentile(latencies, 99) if latencies else float('nan'),
         'latency_p50_ms': 1e3 * percentile(latencies, 50) if latencies else float('nan'),
         'latency_samples': len(latencies)}))
@@ -155,9 +144,9 @@ def floor_rows(seconds=20.0):
                   'CPU [% of a core]', 'CPU ratio to the floor'], rows)
 
 
-def scaling_rows(seconds=5.0, dt=0.05, counts=(1, 10, 100, 1000), today=(1, 10, 100, 1000)):
+def scaling_rows(seconds=5.0, dt=0.05, counts=(1, 10, 100, 1000), today=None):
     """N = 1 .. 1000 at 20 Hz: the fleet node, and N simulator nodes in one process."""
-    rows = []
+    rows, today = [], counts if today is None else today
     for count in counts:
         runs = [('one fleet node', measure('fleet', count, dt, seconds))]
         if count in today:

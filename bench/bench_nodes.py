@@ -9,12 +9,10 @@ with the floor: a bare rclpy node whose timer builds and publishes an Odometry a
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
-import time
 
-from common import percentile, ros_environment, table
+from common import percentile, ros_environment, spin_measured, table
 
 
 def _rss_mb():
@@ -85,18 +83,8 @@ def child(kind, dt, duration, executor_name, count):
     executor = make_executor(executor_name)
     for node in nodes:
         executor.add_node(node)
-    warmup = time.monotonic() + (3.0 if kind == 'controller' else 0.5)
-    while time.monotonic() < warmup:
-        executor.spin_once(timeout_sec=0.05)
-    for series in ticks:
-        series.clear()
-    usage0, wall0 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
-    end = wall0 + duration
-    while time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.05)
-    usage1, wall1 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
-    cpu = (usage1.ru_utime - usage0.ru_utime + usage1.ru_stime - usage0.ru_stime) / (
-        wall1 - wall0)
+    cpu, wall = spin_measured(executor, 3.0 if kind == 'controller' else 0.5, duration,
+                              lambda: [series.clear() for series in ticks])
     jitter = []
     achieved = 0
     for series in ticks:
@@ -104,7 +92,7 @@ def child(kind, dt, duration, executor_name, count):
         jitter += [abs((b - a) * 1e-9 - dt) for a, b in zip(series, series[1:])]
     print(json.dumps({
         'kind': kind, 'dt': dt, 'executor': executor_name, 'count': count,
-        'achieved': achieved, 'expected': count * (wall1 - wall0) / dt,
+        'achieved': achieved, 'expected': count * wall / dt,
         'jitter_p50_ms': 1e3 * percentile(jitter, 50),
         'jitter_p99_ms': 1e3 * percentile(jitter, 99),
         'jitter_max_ms': 1e3 * max(jitter) if jitter else float('nan'),

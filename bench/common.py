@@ -3,6 +3,7 @@
 import datetime
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -74,3 +75,18 @@ def ros_environment():
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
     return env
+
+
+def spin_measured(executor, warmup, seconds, reset, step=0.05):
+    """Spin ``warmup`` s, call reset(), spin ``seconds`` s; return (CPU fraction, wall s)."""
+    end = time.monotonic() + warmup
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=step)
+    reset()
+    usage0, wall0 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
+    end = wall0 + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=step)
+    usage1, wall1 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
+    cpu = usage1.ru_utime - usage0.ru_utime + usage1.ru_stime - usage0.ru_stime
+    return cpu / (wall1 - wall0), wall1 - wall0
