@@ -5,7 +5,8 @@ Robot i tracks the trajectory shifted (translated) so that it starts at the robo
 The fleet moves together through the states of ``tracker.State``: it waits until every robot
 has odometry and every command topic a subscriber, settles for ``start_delay``, tracks, and
 finishes at the end of a trajectory that is not looped. A robot whose odometry is older than
-``odom_timeout`` gets zero commands until its odometry returns; the others go on.
+``odom_timeout`` gets zero commands until its odometry returns; the others go on. Odometry far
+older than the last (a restarted simulator) starts the run again.
 
 Odometry is only stored when it arrives (one call per message); each tick evaluates the
 tracking errors of the new samples and the commands of every robot with one numpy expression
@@ -21,7 +22,8 @@ from mobile_robot_kinematics.control import (
     lookahead_command, pose_error, rate_limit, saturate, tracking_command)
 from mobile_robot_kinematics.plant import Event
 from mobile_robot_kinematics.tracker import (
-    FINISHED, LAP, OUTAGE, REFUSED_COMMAND, REFUSED_ODOMETRY, RESUMED, StartUp, State, STOPPED)
+    CLOCK_BACK, FINISHED, LAP, OUTAGE, REFUSED_COMMAND, REFUSED_ODOMETRY, RESUMED, StartUp,
+    State, STOPPED)
 import numpy as np
 
 
@@ -139,14 +141,23 @@ class FleetTracker(StartUp):
         """Store robot i's odometry sample (stamped stamp_ns, received at now_ns); events."""
         if stamp_ns is None or not all(math.isfinite(c) for c in (*eta, *zeta)):
             return [Event(REFUSED_ODOMETRY, i, (eta, zeta))]
+        events = []
         if stamp_ns < self.stamp[i]:
-            return []  # older than what we have
+            if self.stamp[i] - stamp_ns <= self.config.odom_timeout * 1e9:
+                return events  # older than what we have
+            # Far older: a new time base (a restarted simulator): the run starts again once
+            # every robot has odometry of it.
+            events.append(Event(CLOCK_BACK, i, (int(self.stamp[i]) - stamp_ns) * 1e-9))
+            self.stamp[:] = self.received[:] = -1
+            self._restart()
+            if self.running:
+                self.state = State.WAITING_FOR_ODOMETRY
         self.eta[i], self.zeta[i] = eta, zeta
         self.stamp[i], self.received[i] = stamp_ns, now_ns
         self._fresh[i] = True
         if self.state is State.WAITING_FOR_ODOMETRY and self.stamp.min() >= 0:
             self.state = State.WAITING_FOR_LISTENER
-        return []
+        return events
 
     def tick(self, now_ns, listeners_ready):
         """Return the commands for now_ns; ``listeners_ready()``: every command topic heard."""

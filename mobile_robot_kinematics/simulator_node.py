@@ -1,6 +1,8 @@
 """
 The ``simulator`` node: cmd_vel (u, v, r) in, nav_msgs/Odometry out, integrated every dt.
 
+One robot, or with ``robot_count`` a fleet whose topics and frames are scoped by robot name.
+
 An adapter: parameters -> ``SimulatorConfig`` -> ``plant.Plant`` -> messages. The plant owns the
 time rules (a command applies from when it arrives, catch-up, cmd_timeout, clock jumps, gaps);
 this node gives it the node clock's time (sim time aware; 0 means no clock yet) and turns the

@@ -92,6 +92,23 @@ def test_one_robot_in_outage_gets_zeros_the_others_go_on():
     assert kinds(out.events) == [tracker.RESUMED] and out.command[1].any()
 
 
+def test_a_restarted_simulator_restarts_the_run():
+    """Odometry far older than the last (a new time base): the run waits for every robot."""
+    config = TrackerConfig(dt=0.1, start_delay=0.0, odom_timeout=0.5)
+    fleet = FleetTracker(config, FIGURE8, grid(2))
+    for i in range(2):
+        fleet.odometry(i, tuple(grid(2)[i]), (0.0, 0.0, 0.0), 100 * S, 100 * S)
+    fleet.tick(100 * S, lambda: True)
+    assert fleet.state is State.TRACKING
+    assert fleet.odometry(0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 100 * S - 400 * MS, 0) == []
+    events = fleet.odometry(0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1 * S, 1 * S)
+    assert kinds(events) == [tracker.CLOCK_BACK] and events[0].robot == 0
+    assert fleet.state is State.WAITING_FOR_ODOMETRY and fleet.start_time is None
+    fleet.odometry(1, tuple(grid(2)[1]), (0.0, 0.0, 0.0), 1 * S, 1 * S)
+    fleet.tick(1 * S, lambda: True)
+    assert fleet.state is State.TRACKING and fleet.start_time == 1 * S
+
+
 def test_refused_odometry_names_its_robot():
     """A NaN pose from robot 2 is refused and counted against robot 2 only."""
     fleet = FleetTracker(TrackerConfig(), FIGURE8, grid(3))

@@ -181,6 +181,10 @@ def bad_values(spec):
         if spec.low is not None:
             values += [spec.low - 1.0, spec.high * 10.0 + 1.0]
         return values
+    if isinstance(d, int):
+        return ['many', 1.5, True, [1], spec.low - 1, spec.high + 1]
+    if spec.dynamic:  # a list that may be empty (initial_poses): any type reaches our check
+        return ['abc', 1.0, [True] * 3, [math.nan] * 3, [math.inf] * 3]
     if isinstance(d, str):
         values = [5, 1.5, True]
         if spec.reason('#invalid#') is not None:
