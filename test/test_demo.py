@@ -35,8 +35,10 @@ def test_demo_fleet_run(tmp_path):
     assert fleet_run(str(tmp_path), True, executable_path, stop_nodes, count=9, period=5.0) == 0
     log = (tmp_path / 'fleet_controller.log').read_text()
     summary = next(line for line in log.splitlines() if 'finished: 9 robots' in line)
-    # Real time at 1.3 m/s: a loaded machine's late ticks cost millimetres, not centimetres.
-    assert float(summary.split('RMS ')[1].split(' mm')[0]) < 30.0, summary
+    # Real time at 1.3 m/s on a shared machine: 3 mm when quiet, up to 4 cm measured while
+    # other processes start and stop; robots that did not track would be 0.5 m off. Precision is
+    # tested in lock-step and offline (test_fleet_nodes, test_fleet_tracker).
+    assert float(summary.split('RMS ')[1].split(' mm')[0]) < 100.0, summary
     with Image.open(tmp_path / 'fleet.png') as image:
         assert image.format == 'PNG'
     with Image.open(tmp_path / 'fleet.gif') as image:
