@@ -3,8 +3,9 @@ The controller node's side of a fleet: per-robot odometry in, per-robot commands
 
 Robot i (named as the simulator names it) is heard on ``<name>/odom`` and driven on
 ``<name>/cmd_vel`` (and ``<name>/wheel_cmd``); with ``fleet_feedback`` it also gets
-``~/<name>/reference`` and ``~/<name>/tracking_error``. One timer ticks the ``FleetTracker``;
-the command messages are made once and refilled.
+``~/<name>/reference`` and ``~/<name>/tracking_error``. One timer ticks the ``FleetTracker``
+(or, with ``trigger: odometry``, every robot's odometry of one stamp: lock-step); the command
+messages are made once and refilled.
 """
 
 from geometry_msgs.msg import Vector3Stamped
@@ -17,6 +18,8 @@ from mobile_robot_kinematics.tracker import (
     FINISHED, LAP, OUTAGE, REFUSED_COMMAND, REFUSED_ODOMETRY, RESUMED, STOPPED)
 from nav_msgs.msg import Odometry
 import numpy as np
+from rclpy.clock import JumpThreshold
+from rclpy.duration import Duration
 from rclpy.time import Time
 from std_msgs.msg import Float64MultiArray
 
@@ -47,13 +50,20 @@ class FleetIO:
         for i, name in enumerate(names):
             node.create_subscription(Odometry, scoped(name, 'odom'),
                                      lambda msg, i=i: self._on_odom(msg, i), QOS)
-        self.timer = replace_timer(node, None, cfg.dt, self.on_timer)
+        self.timer = self._answered = None
+        if cfg.trigger == 'timer':
+            self.timer = replace_timer(node, None, cfg.dt, self.on_timer)
+            # Sim time going back (a restarted simulator) would leave the timer waiting.
+            self._jump_handle = node.get_clock().create_jump_callback(
+                JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
+                              on_clock_change=False),
+                post_callback=lambda jump: self.timer.reset())
 
     def configure(self, cfg, drive):
         """Take new live parameters (the law's settings, dt)."""
         old, self._cfg, self._drive = self._cfg, cfg, drive
         self.tracker.config = cfg.tracker_config(drive)
-        if cfg.dt != old.dt:
+        if cfg.dt != old.dt and self.timer is not None:
             self.timer = replace_timer(self._node, self.timer, cfg.dt, self.on_timer)
 
     def listeners_ready(self):
@@ -64,10 +74,18 @@ class FleetIO:
     def _on_odom(self, msg, i):
         eta, zeta = conversions.odometry_to_state(msg)
         stamp = conversions.stamp_to_ns(msg.header.stamp)
-        events = self.tracker.odometry(i, eta, zeta, stamp,
-                                       self._node.get_clock().now().nanoseconds)
-        for event in events:
+        by_odometry = self.timer is None
+        # Answering odometry, its stamp is the time: the run does not depend on /clock's arrival.
+        now = stamp if by_odometry and stamp else self._node.get_clock().now().nanoseconds
+        for event in self.tracker.odometry(i, eta, zeta, stamp, now):
             self._report(event)
+        # Lock-step: once every robot's odometry of this stamp is in, answer it, once.
+        if by_odometry and stamp and stamp != self._answered and \
+                (self.tracker.stamp == stamp).all():
+            out = self.tracker.tick(stamp, self.listeners_ready)
+            self.send(out, stamp)
+            if out.command is not None:
+                self._answered = stamp
 
     def on_timer(self):
         """Tick the fleet and send what it says."""

@@ -181,9 +181,6 @@ class _ControllerMethods(DriveConfig, FleetConfig):
 
     def check(self):
         """Return why these values cannot go together, or None."""
-        if self.fleet and self.trigger != 'timer':
-            return ("parameter 'trigger': a fleet is driven by its timer (got trigger: "
-                    f"'{self.trigger}' with robot_count {self.robot_count})")
         return self.fleet_check()
 
     def make_trajectory(self):

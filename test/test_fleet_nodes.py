@@ -116,13 +116,6 @@ def test_bad_fleet_parameters_refused_at_start(context, values, reason):
         assert reason in str(error.value) and '\n' not in str(error.value)
 
 
-def test_the_controller_refuses_odometry_trigger_for_a_fleet(context):
-    """A fleet is driven by the controller's timer: trigger odometry is refused by name."""
-    with pytest.raises(ParameterError, match="parameter 'trigger': a fleet is driven"):
-        ControllerNode(context=context, parameter_overrides=[
-            Parameter('robot_count', value=4), Parameter('trigger', value='odometry')])
-
-
 def test_one_controller_tracks_the_fleet(sim):
     """Nine robots on the grid, each tracking its shifted figure-eight: RMS < 1 mm each."""
     fleet = sim.add_robot(robot_count=9, dt=0.02, integration_method='exact',

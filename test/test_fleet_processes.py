@@ -54,3 +54,25 @@ def test_two_simulators_and_one_controller_track_every_robot(probe, executor):
                                    path[:, None, 1] - shifted[None, :, 1]), axis=1)
         assert distance.max() < 0.01, (i, distance.max())  # every robot on its own figure8
         assert np.ptp(path[:, 0]) > 0.5  # and around it: the figure8 is 0.6 m wide
+
+
+def test_a_fleet_in_lock_step(probe, executor):
+    """A lock-step simulator of 4 robots and a controller answering odometry: a whole lap."""
+    laps = []
+    probe.create_subscription(Odometry, '/lockfleet/robot_3/odom',
+                              lambda msg: laps.append(msg.header.stamp.sec), 1000)
+    namespace = ['--ros-args', '-r', '__ns:=/lockfleet', '-p', 'robot_count:=4', '-p',
+                 'dt:=0.02', '-p', 'formation_spacing:=3.0']
+    processes = [start('simulator', *namespace, '-p', 'publish_clock:=true', '-p',
+                       'lockstep:=true', '-p', 'integration_method:=exact'),
+                 start('controller', *namespace, '-p', 'use_sim_time:=true', '-p',
+                       'trigger:=odometry', '-p', 'size:=0.5', '-p', 'period:=4.0')]
+    try:
+        # 100 s is clock_start: 4 s of lap and more in lock-step, far faster than real time.
+        assert spin_until(executor, lambda: laps and laps[-1] >= 106, timeout=60.0), laps[-1:]
+    finally:
+        results = [stop(process) for process in reversed(processes)]
+    assert [code for code, _ in results] == [0, 0], results
+    summary = next(line for line in results[0][1].splitlines() if 'finished: 4 robots' in line)
+    assert '4 of 4 within goal_tolerance' in summary, summary
+    assert float(summary.split('RMS ')[1].split(' mm')[0]) < 0.5, summary  # no late commands
