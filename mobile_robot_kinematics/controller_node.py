@@ -11,15 +11,14 @@ import sys
 from geometry_msgs.msg import Vector3Stamped
 from mobile_robot_kinematics import conversions, tracker
 from mobile_robot_kinematics.fleet_control import FleetIO
-from mobile_robot_kinematics.node_common import command_type, QOS, replace_timer
+from mobile_robot_kinematics.node_common import (
+    command_type, on_clock_jump_back, QOS, replace_timer)
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.node_parameters import (
     CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
 from mobile_robot_kinematics.parameters import ParameterError, ParameterTable
 from nav_msgs.msg import Odometry, Path
 import numpy as np
-from rclpy.clock import JumpThreshold
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
@@ -75,11 +74,7 @@ class ControllerNode(Node):
         self._timer = None
         if cfg.trigger == 'timer':
             self._timer = replace_timer(self, None, cfg.dt, self._on_timer)
-            # Sim time going back (a restarted simulator) would leave the timer waiting.
-            self._jump_handle = self.get_clock().create_jump_callback(
-                JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
-                              on_clock_change=False),
-                post_callback=lambda jump: self._timer.reset())
+            self._jump_handle = on_clock_jump_back(self, lambda jump: self._timer.reset())
         self._started(cfg)
 
     def _started(self, cfg):

@@ -12,14 +12,13 @@ from geometry_msgs.msg import Vector3Stamped
 from mobile_robot_kinematics import conversions
 from mobile_robot_kinematics.control import body_error
 from mobile_robot_kinematics.fleet_tracker import FleetTracker
-from mobile_robot_kinematics.node_common import command_type, QOS, replace_timer
+from mobile_robot_kinematics.node_common import (
+    command_type, on_clock_jump_back, QOS, replace_timer)
 from mobile_robot_kinematics.simulator_outputs import scoped
 from mobile_robot_kinematics.tracker import (
     FINISHED, LAP, OUTAGE, REFUSED_COMMAND, REFUSED_ODOMETRY, RESUMED, STOPPED)
 from nav_msgs.msg import Odometry
 import numpy as np
-from rclpy.clock import JumpThreshold
-from rclpy.duration import Duration
 from rclpy.time import Time
 from std_msgs.msg import Float64MultiArray
 
@@ -53,11 +52,7 @@ class FleetIO:
         self.timer = self._answered = None
         if cfg.trigger == 'timer':
             self.timer = replace_timer(node, None, cfg.dt, self.on_timer)
-            # Sim time going back (a restarted simulator) would leave the timer waiting.
-            self._jump_handle = node.get_clock().create_jump_callback(
-                JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
-                              on_clock_change=False),
-                post_callback=lambda jump: self.timer.reset())
+            self._jump_handle = on_clock_jump_back(node, lambda jump: self.timer.reset())
 
     def configure(self, cfg, drive):
         """Take new live parameters (the law's settings, dt)."""

@@ -3,6 +3,8 @@
 import time
 
 from geometry_msgs.msg import Twist, TwistStamped
+from rclpy.clock import JumpThreshold
+from rclpy.duration import Duration
 from rclpy.qos import QoSProfile
 
 try:
@@ -62,3 +64,15 @@ def replace_timer(node, timer, period, callback):
     if timer is not None:
         node.destroy_timer(timer)
     return node.create_timer(period, callback)
+
+
+def on_clock_jump_back(node, callback):
+    """
+    Call ``callback(jump)`` after the node's clock jumps back; return the handle to keep.
+
+    Sim time going back (a restarted simulator) would leave a timer waiting for the old time:
+    the nodes re-arm their timers here.
+    """
+    return node.get_clock().create_jump_callback(
+        JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
+                      on_clock_change=False), post_callback=callback)

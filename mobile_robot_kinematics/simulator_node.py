@@ -15,13 +15,11 @@ from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
 from mobile_robot_kinematics import conversions, plant, sim_clock
 from mobile_robot_kinematics.clock_driver import ClockDriver
 from mobile_robot_kinematics.node_common import (
-    command_type, EventLog, INFO, QOS, replace_timer, WARN)
+    command_type, EventLog, INFO, on_clock_jump_back, QOS, replace_timer, WARN)
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.node_parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
 from mobile_robot_kinematics.parameters import ParameterError, ParameterTable
 from mobile_robot_kinematics.simulator_outputs import Outputs, scoped
-from rclpy.clock import JumpThreshold
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.time import Time
 from std_msgs.msg import Float64MultiArray
@@ -90,12 +88,7 @@ class SimulatorNode(Node):
             self._driver = ClockDriver(self, cfg, self._on_clock_tick, self._report)
             return
         self._timer = replace_timer(self, None, cfg.dt, self._on_timer)
-        # A backwards jump of sim time (a simulator restart) would leave the timer waiting for
-        # the old time: re-arm it and restart the time base.
-        self._jump_handle = self.get_clock().create_jump_callback(
-            JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
-                          on_clock_change=False),
-            post_callback=self._on_clock_jump)
+        self._jump_handle = on_clock_jump_back(self, self._on_clock_jump)  # re-arm, new base
 
     # State ------------------------------------------------------------------------------------
 
