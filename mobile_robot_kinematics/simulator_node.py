@@ -155,8 +155,8 @@ class SimulatorNode(Node):
             self._report(self.plant.advance(now))
         self._timer.reset()
 
-    def _publish(self):
-        self._outputs.publish(Time(nanoseconds=self.plant.time_ns or 0).to_msg())
+    def _publish(self, robots=None):
+        self._outputs.publish(Time(nanoseconds=self.plant.time_ns or 0).to_msg(), robots)
 
     # Callbacks --------------------------------------------------------------------------------
 
@@ -220,7 +220,7 @@ class SimulatorNode(Node):
             x, y, psi = self.plant.pose(i)
             self.get_logger().info(f'{self._who(i)}pose set to x={x:.3g} y={y:.3g} '
                                    f'psi={psi:.3f}', throttle_duration_sec=1.0)
-            self._publish()
+            self._publish([i])
 
     def _on_reset(self, request, response):
         self.plant.reset(self._now())
