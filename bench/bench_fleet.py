@@ -23,8 +23,8 @@ import sys
 import time
 
 from common import percentile, ros_environment, spin_measured, table
+from mobile_robot_kinematics.demo import executable_path
 
-HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def child(kind, count, dt, seconds):
@@ -162,11 +162,6 @@ def scaling_rows(seconds=5.0, dt=0.05, counts=(1, 10, 100, 1000), today=None):
                   'ticks lost', 'cmd_vel -> odom p50 [ms]', 'p99 [ms]'], rows)
 
 
-def _executable(name):
-    return os.path.join(HERE, '..', 'install', 'mobile_robot_kinematics', 'lib',
-                        'mobile_robot_kinematics', name)
-
-
 def startup_rows(count=1000, repeats=3):
     """Wall time from starting the installed simulator to robot_<N-1>'s first odometry."""
     import rclpy
@@ -184,7 +179,7 @@ def startup_rows(count=1000, repeats=3):
         sub = node.create_subscription(Odometry, f'/robot_{count - 1}/odom', seen.append, 10)
         t0 = time.monotonic()
         process = subprocess.Popen(
-            [_executable('simulator'), '--ros-args', '-p', f'robot_count:={count}', '-p',
+            [executable_path('simulator'), '--ros-args', '-p', f'robot_count:={count}', '-p',
              'publish_tf:=false'], env=ros_environment(), stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL)
         while not seen and time.monotonic() < t0 + 60:
@@ -205,10 +200,10 @@ def closed_loop_rows(count=100, dt=0.05):
     """100 robots at 20 Hz, simulator and controller processes: the controller's summary."""
     common = ['--ros-args', '-p', f'robot_count:={count}', '-p', f'dt:={dt!r}', '-p',
               'formation_spacing:=3.0']
-    sim = subprocess.Popen([_executable('simulator'), *common, '-p', 'publish_tf:=false', '-p',
+    sim = subprocess.Popen([executable_path('simulator'), *common, '-p', 'publish_tf:=false', '-p',
                             'integration_method:=exact'], env=ros_environment(),
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ctl = subprocess.Popen([_executable('controller'), *common], env=ros_environment(),
+    ctl = subprocess.Popen([executable_path('controller'), *common], env=ros_environment(),
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     line, deadline = '', time.monotonic() + 90
     while time.monotonic() < deadline:

@@ -71,14 +71,9 @@ def make_odometry(eta, zeta, stamp, frame_id, child_frame_id,
     The covariances are 36-element row-major arrays (see ``diagonal_covariance``).
     """
     msg = Odometry()
-    if stamp is not None:
-        msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     msg.child_frame_id = child_frame_id
-    msg.pose.pose.position.x = float(eta[0])
-    msg.pose.pose.position.y = float(eta[1])
-    msg.pose.pose.orientation = yaw_to_quaternion(eta[2])
-    zeta_to_twist(zeta, msg.twist.twist)
+    fill_odometry(msg, eta, zeta, stamp)
     if pose_covariance is not None:
         msg.pose.covariance = pose_covariance
     if twist_covariance is not None:
@@ -87,8 +82,9 @@ def make_odometry(eta, zeta, stamp, frame_id, child_frame_id,
 
 
 def fill_odometry(msg, eta, zeta, stamp):
-    """Write eta, zeta and the stamp into an Odometry from ``make_odometry`` (per tick)."""
-    msg.header.stamp = stamp
+    """Write eta, zeta and the stamp (unless None) into an Odometry: the per-tick refill."""
+    if stamp is not None:
+        msg.header.stamp = stamp
     pose, twist = msg.pose.pose, msg.twist.twist
     pose.position.x, pose.position.y = float(eta[0]), float(eta[1])
     pose.orientation.z, pose.orientation.w = math.sin(0.5 * eta[2]), math.cos(0.5 * eta[2])

@@ -10,6 +10,7 @@ import os
 import subprocess
 import time
 
+from mobile_robot_kinematics.parameters import grid_poses
 from mobile_robot_kinematics.trajectories import AnalyticTrajectory
 import numpy as np
 
@@ -78,9 +79,7 @@ def fleet_run(output, gif, executable_path, stop_nodes, count=COUNT, period=PERI
 
 def _references(count, period):
     curve, _ = AnalyticTrajectory('figure8', 1.0, period).sample(np.linspace(0, period, 400))
-    columns = int(np.ceil(np.sqrt(count)))
-    starts = np.array([[SPACING * (k % columns), SPACING * (k // columns)] for k in range(count)])
-    return [curve[:, :2] - curve[0, :2] + start for start in starts]
+    return [curve[:, :2] - curve[0, :2] + start[:2] for start in grid_poses(count, SPACING)]
 
 
 def plot_fleet(paths, summary, path, period=PERIOD):

@@ -75,9 +75,7 @@ class FleetTracker(StartUp):
         self.start_time = None
         self._matched_since = None
         self._lap = 0
-        n = self.count
-        self._sum_sq, self._samples = np.zeros(n), np.zeros(n, dtype=np.int64)
-        self._max, self._final = np.zeros(n), np.full(n, math.nan)
+        self._restart_stats()
         self._tau = 0.0
 
     def _waiting_state(self):

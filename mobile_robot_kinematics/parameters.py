@@ -301,12 +301,21 @@ class FleetConfig:
             return np.array(self.initial_poses, dtype=float).reshape(n, 3)
         if not self.fleet:
             return np.array([single], dtype=float)
-        columns = self.formation_columns or math.ceil(math.sqrt(n))
-        index = self.robot_offset + np.arange(n)
-        poses = np.zeros((n, 3))
-        poses[:, 0] = (index % columns) * self.formation_spacing
-        poses[:, 1] = (index // columns) * self.formation_spacing
-        return poses
+        return grid_poses(n, self.formation_spacing, self.formation_columns, self.robot_offset)
+
+
+def grid_poses(count, spacing, columns=0, offset=0):
+    """
+    Return the start grid (count, 3): global index g at column g mod c, row g div c.
+
+    c = columns, or ceil(sqrt(count)) when 0; robot_0 at (0, 0), ``spacing`` metres apart.
+    """
+    columns = columns or math.ceil(math.sqrt(count))
+    index = offset + np.arange(count)
+    poses = np.zeros((count, 3))
+    poses[:, 0] = (index % columns) * spacing
+    poses[:, 1] = (index // columns) * spacing
+    return poses
 
 
 def _omni_rank(value):

@@ -435,8 +435,7 @@ class Plant:
         self._arrive(i, t_ns, None, events)
         self.eta[i] = (eta[0], eta[1], wrap_angle_scalar(eta[2]))
         if self._real is not None:
-            self._real.eta[i] = self.eta[i]
-            self._real.covariance[i] = 0.0
+            self._real.place(i, self.eta[i])
         return events
 
     def reset(self, t_ns=None):
@@ -446,8 +445,7 @@ class Plant:
         self.omega[:] = 0.0
         self.wheel_angles[:] = 0.0
         if self._real is not None:
-            self._real.reset(slice(None), self._eta0)
-            self._real.wheel_angles[:] = 0.0
+            self._real.reset(self._eta0)
         self._cmd_time[:] = NO_COMMAND
         self._deadline_bound = FOREVER
         self._t = t_ns

@@ -51,12 +51,16 @@ class Realism:
             self._seed = config.noise_seed
             self._rng = np.random.default_rng(config.noise_seed)
 
-    def reset(self, rows, eta):
-        """Put rows' odometry on the pose eta (rows, 3), their covariance to zero, stopped."""
+    def place(self, rows, eta):
+        """Put rows' odometry on the (true) pose eta, their covariance to zero: no drift yet."""
         self.eta[rows] = eta
         self.covariance[rows] = 0.0
-        self.target_zeta[rows] = self.zeta[rows] = 0.0
-        self.target_omega[rows] = self.omega[rows] = 0.0
+
+    def reset(self, eta):
+        """Every robot on eta (N, 3) without drift, stopped, wheel angles at zero."""
+        self.place(slice(None), eta)
+        self.target_zeta[:] = self.zeta[:] = 0.0
+        self.target_omega[:] = self.omega[:] = self.wheel_angles[:] = 0.0
 
     def _reach_times(self, zeta, omega, rows):
         """Return the times (rows,) at which the linear and the angular ramps reach targets."""

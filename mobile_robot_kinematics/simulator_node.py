@@ -74,7 +74,7 @@ class SimulatorNode(Node):
                     lambda msg, i=i: self._on_wheel_cmd(msg, i), QOS))
             self.create_subscription(PoseWithCovarianceStamped, scoped(name, 'initialpose'),
                                      lambda msg, i=i: self._on_initial_pose(msg, i), QOS)
-        self._outputs = Outputs(self, names, self.plant, self._joint_names)
+        self._outputs = Outputs(self, names, self.plant, self._joint_names, cfg)
         self._outputs.configure(cfg)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(  # also the first log line, which costs a few milliseconds

@@ -23,10 +23,16 @@ def scoped(name, item):
 class Outputs:
     """The publishers of the robots of a plant, named by ``names``."""
 
-    def __init__(self, node, names, plant, joint_names):
+    def __init__(self, node, names, plant, joint_names, cfg):
         """Create odom (and joint_states for a wheeled drive) publishers for every robot."""
         self._node, self.names, self._plant = node, names, plant
         self._odom = [node.create_publisher(Odometry, scoped(n, 'odom'), QOS) for n in names]
+        # The frames are read-only: each robot's messages are made once, with them.
+        self.frames = [(scoped(n, cfg.odom_frame_id), scoped(n, cfg.base_frame_id))
+                       for n in names]
+        self._msgs = [conversions.make_odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), None, *f)
+                      for f in self.frames]
+        self._truth_msgs = None
         self._joints = self._truth = self._tf = None
         self._joint_names = joint_names
         if plant.drive is not None:
@@ -35,19 +41,16 @@ class Outputs:
         self._tf_on = None
 
     def configure(self, cfg):
-        """Take covariances and frames from the config; create ground_truth and TF if now on."""
-        self._cfg = cfg
+        """Take the covariances from the config; create ground_truth and TF once they are on."""
         self._pose_cov = conversions.diagonal_covariance(cfg.pose_covariance_diagonal)
         self._twist_cov = conversions.diagonal_covariance(cfg.twist_covariance_diagonal)
-        frames = [(scoped(n, cfg.odom_frame_id), scoped(n, cfg.base_frame_id)) for n in self.names]
-        self.frames = frames
-        self._msgs = [conversions.make_odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), None, *f,
-                                                self._pose_cov, self._twist_cov) for f in frames]
-        self._truth_msgs = [conversions.make_odometry(
-            (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), None, *f) for f in frames]
+        for msg in self._msgs:
+            msg.pose.covariance, msg.twist.covariance = self._pose_cov, self._twist_cov
         if self._truth is None and (cfg.publish_ground_truth or self._plant.noisy):
             self._truth = [self._node.create_publisher(
                 Odometry, scoped(n, 'ground_truth'), QOS) for n in self.names]
+            self._truth_msgs = [conversions.make_odometry(
+                (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), None, *f) for f in self.frames]
         if cfg.publish_tf != self._tf_on:
             self._tf_on = cfg.publish_tf
             self._tf = tf_broadcaster(self._node, cfg.publish_tf)
