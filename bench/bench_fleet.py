@@ -26,7 +26,6 @@ from common import percentile, ros_environment, spin_measured, table
 from mobile_robot_kinematics.demo import executable_path
 
 
-
 def child(kind, count, dt, seconds):
     """Run one measurement and print its JSON line."""
     import rclpy
