@@ -79,8 +79,9 @@
     # Limit on every wheel acceleration in rad/s^2, all wheels ramping together so the motion
     # keeps its direction; 0 = no limit.
     max_wheel_accel: 0.0
-    # Standard deviations of the odometry velocity error on (u, v, r) in (m/s, m/s, rad/s),
-    # drawn each integration step: odom drifts from ground_truth.
+    # Standard deviations of the odometry velocity error on (u, v, r) in (m/s, m/s, rad/s), one
+    # draw per dt of time held over it: odom drifts from ground_truth by a variance of sigma^2
+    # dt per second.
     odom_noise: [0.0, 0.0, 0.0]
     # Standard deviation of each measured wheel speed in rad/s (slip), applied before W;
     # joint_states report the measured wheels.

@@ -128,6 +128,37 @@ def increments(method, psi, zeta, dt):
     return np.stack(body_to_world_cs(c, s, bx, by, dt * r * np.ones_like(c)), axis=-1)
 
 
+def twist_jacobian(method, psi, zeta, dt):
+    """
+    Return d increment / d zeta (N, 3, 3) of one held-twist step: G of the noise propagation.
+
+    Exact for ``euler`` (dt J(psi)) and ``exact`` (the derivative of the SE(2) exponential, so
+    that the linearization of a step cut in two is the product of its pieces'); ``rk4`` takes
+    the exact one, which it approximates to fourth order.
+    """
+    psi, dt = np.asarray(psi, dtype=float), np.asarray(dt, dtype=float)
+    zeta = np.asarray(zeta, dtype=float)
+    c, s = np.cos(psi), np.sin(psi)
+    g = np.zeros(psi.shape + (3, 3))
+    g[..., 2, 2] = dt
+    if method == 'euler':
+        g[..., 0, 0], g[..., 0, 1], g[..., 1, 0], g[..., 1, 1] = dt * c, -dt * s, dt * s, dt * c
+        return g
+    u, v, theta = zeta[..., 0], zeta[..., 1], zeta[..., 2] * dt
+    sinc, cosc = sinc_cosc(theta)
+    small = np.abs(theta) < _SERIES_LIMIT
+    safe = np.where(small, 1.0, theta)
+    t2 = theta * theta
+    d_sinc = np.where(small, theta * (t2 / 30.0 - 1.0 / 3.0), (np.cos(safe) - sinc) / safe)
+    d_cosc = np.where(small, 0.5 - t2 / 8.0, sinc - cosc / safe)
+    body = np.stack((dt * sinc, dt * cosc, -dt * cosc, dt * sinc,  # d b / d u, d b / d v
+                     dt * dt * (d_sinc * u - d_cosc * v), dt * dt * (d_cosc * u + d_sinc * v)),
+                    axis=-1).reshape(psi.shape + (3, 2))
+    g[..., 0, :] = c[..., None] * body[..., 0] - s[..., None] * body[..., 1]
+    g[..., 1, :] = s[..., None] * body[..., 0] + c[..., None] * body[..., 1]
+    return g
+
+
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 
 

@@ -67,8 +67,8 @@ SIMULATOR_SPECS = (
     Spec('max_wheel_accel', 0.0, 'Limit on every wheel acceleration in rad/s^2, all wheels '
          'ramping together so the motion keeps its direction; 0 = no limit.', 0.0, 1e6),
     Spec('odom_noise', [0.0, 0.0, 0.0], 'Standard deviations of the odometry velocity error on '
-         '(u, v, r) in (m/s, m/s, rad/s), drawn each integration step: odom drifts from '
-         'ground_truth.', length=3, non_negative=True),
+         '(u, v, r) in (m/s, m/s, rad/s), one draw per dt of time held over it: odom drifts '
+         'from ground_truth by a variance of sigma^2 dt per second.', length=3, non_negative=True),
     Spec('wheel_noise', 0.0, 'Standard deviation of each measured wheel speed in rad/s (slip), '
          'applied before W; joint_states report the measured wheels.', 0.0, 1e3),
     Spec('noise_seed', 0, 'Seed of the odometry noise: the same seed gives the same run.',

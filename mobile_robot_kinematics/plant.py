@@ -318,13 +318,11 @@ class Plant:
         real = self._real
         if not (self.zeta[rows].any() or real.target_zeta[rows].any()):
             return
-        duration = elapsed * 1e-9
-        steps = np.maximum(1, np.ceil(duration / self.config.dt - 1e-9)).astype(np.int64)
-        h = duration / steps
         before = self.eta[rows], real.eta[rows]
+        method = self.config.integration_method
         with np.errstate(over='ignore', invalid='ignore'):
-            for k in range(int(steps.max())):
-                real.step(self, rows, np.where(k < steps, h, 0.0), self.config.integration_method)
+            for h, cell in self._pieces(t_ns - elapsed, t_ns):
+                real.step(self, rows, h, method, cell)
         bad = ~(np.all(np.isfinite(self.eta[rows]), axis=1)
                 & np.all(np.isfinite(real.eta[rows]), axis=1))
         for k in np.flatnonzero(bad).tolist():
@@ -336,6 +334,25 @@ class Plant:
             outside = (eta[rows, 2] <= -PI) | (eta[rows, 2] > PI)
             if outside.any():
                 eta[rows[outside], 2] = wrap_angle(eta[rows[outside], 2])
+
+    def _pieces(self, start, t_ns):
+        """
+        Yield (h (rows,) in s, noise cell) covering each row's [start, t_ns], h = 0 holding.
+
+        With noise on, time is cut on the fixed grid of dt (the noise cells); else each row's
+        interval is cut into equal steps of at most dt, as the plain path does.
+        """
+        dt = self._dt_ns
+        if not self._real.noisy:
+            duration = (t_ns - start) * 1e-9
+            steps = np.maximum(1, np.ceil(duration / self.config.dt - 1e-9)).astype(np.int64)
+            h = duration / steps
+            for k in range(int(steps.max())):
+                yield np.where(k < steps, h, 0.0), None
+            return
+        for cell in range(int(start.min()) // dt, (t_ns - 1) // dt + 1):
+            low = np.maximum(start, cell * dt)
+            yield np.maximum(min(t_ns, (cell + 1) * dt) - low, 0) * 1e-9, cell
 
     def _arrive(self, i, t_ns, stamp_ns, events):
         """Bring robot i to the time its command applies from; return that time (or None)."""

@@ -8,13 +8,19 @@ motion keeps its direction) at the slowest of ``max_wheel_accel`` and the two bo
 Within a step the twist is piecewise linear in time (it bends where a ramp reaches its target),
 and each linear piece is integrated as such (``integrators.ramp_increments``).
 
-Odometry: each integration step of a moving robot draws a velocity error n ~ N(0, Q), where
-Q = diag(odom_noise^2) + wheel_noise^2 W W^T (wheel slip seen through W); the odometry pose
-integrates the twist plus n, the truth the twist. The pose covariance P follows the usual
-first-order propagation P <- F P F^T + G Q G^T, F = d eta+ / d eta, G = dt J(psi).
+Odometry: time is cut into cells of dt on a fixed grid (cell k is [k dt, (k + 1) dt) of the
+plant's clock); in each cell every robot has one velocity error n ~ N(0, Q), Q = diag(odom_noise^2)
++ wheel_noise^2 W W^T (wheel slip seen through W), held over the whole cell, and a function of
+(noise_seed, k, robot) only. The odometry pose integrates the twist plus n while the robot moves,
+the truth the twist. However command arrivals, catch-up or timer jitter cut time into pieces, the
+drift over T seconds of motion has variance sigma^2 dt T. The pose covariance P follows the
+first-order propagation of that model: P <- F P F^T + F C G^T + G C^T F^T + G Q G^T and
+C <- F C + G Q per piece, with C = Cov(error, n) of the current cell (0 when a new cell begins),
+F = d eta+ / d eta and G = d eta+ / d zeta of the piece (``integrators.twist_jacobian``), so
+that with the exact integrator P too is the same however time is cut.
 """
 
-from mobile_robot_kinematics.integrators import ramp_increments
+from mobile_robot_kinematics.integrators import increments, ramp_increments, twist_jacobian
 import numpy as np
 
 
@@ -30,7 +36,9 @@ class Realism:
         self.omega = plant.omega.copy()
         self.wheel_angles = plant.wheel_angles.copy()
         self.covariance = np.zeros((plant.count, 3, 3))
-        self._seed = None
+        self._cross = np.zeros((plant.count, 3, 3))  # C: Cov(pose error, the cell's n)
+        self._cross_cell = np.full(plant.count, -1, dtype=np.int64)
+        self._cells = {}
         self.configure(plant.config)
 
     def configure(self, config):
@@ -47,14 +55,40 @@ class Realism:
             w = config.drive.W
             q = q + self._wheel_sigma ** 2 * (w @ w.T)
         self.twist_covariance = q
-        if config.noise_seed != self._seed:
-            self._seed = config.noise_seed
-            self._rng = np.random.default_rng(config.noise_seed)
+        self._cells = {}
+        self._cross_cell[:] = -1  # a new dt is a new grid
+
+    def cell_noise(self, cell, count, wheels):
+        """
+        Return the twist error (count, 3) and wheel speed error (count, wheels) of one cell.
+
+        Counter-based (Philox keyed by the seed, the cell in the counter): a cell's draws do
+        not depend on which cells were drawn before, nor row i's on the number of rows.
+        """
+        found = self._cells.get(cell)
+        if found is not None and found[0].shape[0] == count:
+            return found
+        key = self.config.noise_seed
+
+        def normal(stream, shape):
+            bits = np.random.Philox(key=key, counter=[0, cell, stream, 0])
+            return np.random.Generator(bits).standard_normal(shape)
+
+        wheel_noise = 0.0
+        noise = self._sigma * normal(0, (count, 3))
+        if self._wheel_sigma and wheels:
+            wheel_noise = self._wheel_sigma * normal(1, (count, wheels))
+            noise = noise + wheel_noise @ self.config.drive.W.T
+        if len(self._cells) >= 4:
+            self._cells.pop(min(self._cells))
+        self._cells[cell] = noise, wheel_noise
+        return noise, wheel_noise
 
     def place(self, rows, eta):
         """Put rows' odometry on the (true) pose eta, their covariance to zero: no drift yet."""
         self.eta[rows] = eta
         self.covariance[rows] = 0.0
+        self._cross[rows] = 0.0
 
     def reset(self, eta):
         """Every robot on eta (N, 3) without drift, stopped, wheel angles at zero."""
@@ -77,8 +111,8 @@ class Realism:
             both = np.maximum(both, np.abs(wheels).max(axis=1) / cfg.max_wheel_accel)
         return change, wheels, both, both
 
-    def step(self, plant, rows, h, method):
-        """Integrate rows (index array) over one step of h (rows,) seconds, h = 0 holding."""
+    def step(self, plant, rows, h, method, cell=None):
+        """Integrate rows (index array) over one step of h (rows,) seconds within noise cell."""
         zeta, omega = plant.zeta[rows], plant.omega[rows]
         change, wheels, t_lin, t_ang = self._reach_times(zeta, omega, rows)
 
@@ -92,20 +126,27 @@ class Realism:
                   np.minimum(np.maximum(t_lin, t_ang), h), h)
         points = [at(t) for t in bounds]
         moving = (h > 0.0) & np.any([np.any(z != 0.0, axis=1) for z, _ in points], axis=0)
-        noise, wheel_noise = self._draw(len(rows), moving, plant)
+        noise, wheel_noise = self._draw(rows, moving, plant, cell)
         truth, odom = plant.eta[rows], self.eta[rows]
         odom_start = odom.copy()
         angles, measured = plant.wheel_angles[rows], self.wheel_angles[rows]
         for (za, wa), (zb, wb), t0, t1 in zip(points, points[1:], bounds, bounds[1:]):
             length = t1 - t0
-            truth += ramp_increments(method, truth[:, 2], za, zb, length)
-            odom += ramp_increments(method, odom[:, 2], za + noise, zb + noise, length)
+            if not length.any():
+                continue
+            if np.array_equal(za, zb):  # a held twist: the plain step
+                truth += increments(method, truth[:, 2], za, length)
+                odom += increments(method, odom[:, 2], za + noise, length)
+            else:
+                truth += ramp_increments(method, truth[:, 2], za, zb, length)
+                odom += ramp_increments(method, odom[:, 2], za + noise, zb + noise, length)
             if wa is not None:
                 angles += 0.5 * (wa + wb) * length[:, None]
                 measured += (0.5 * (wa + wb) + wheel_noise) * length[:, None]
         if self.noisy:
-            change = odom - odom_start
-            self._propagate(rows, moving, change, odom_start[:, 2] + 0.5 * change[:, 2], h)
+            mean = 0.5 * (points[0][0] + points[-1][0]) + noise  # the held twist, without ramps
+            g = twist_jacobian(method, odom_start[:, 2], mean, h)
+            self._propagate(rows, moving, odom - odom_start, g, cell)
         plant.eta[rows], self.eta[rows] = truth, odom
         z_end, w_end = points[-1]
         plant.zeta[rows] = z_end
@@ -116,29 +157,27 @@ class Realism:
             plant.wheel_angles[rows], self.wheel_angles[rows] = angles, measured
             self.omega[rows] = np.where(still[:, None], 0.0, w_end + wheel_noise)
 
-    def _draw(self, n, moving, plant):
-        """Return the body twist error (n, 3) and the wheel speed error of one step."""
+    def _draw(self, rows, moving, plant, cell):
+        """Return the body twist error (rows, 3) and wheel speed error of cell, where moving."""
         if not self.noisy:
             return 0.0, 0.0
-        wheels = plant.omega.shape[1]
-        noise = self._sigma * self._rng.standard_normal((n, 3))
-        wheel_noise = 0.0
-        if self._wheel_sigma and wheels:
-            wheel_noise = self._wheel_sigma * self._rng.standard_normal((n, wheels))
-            wheel_noise = wheel_noise * moving[:, None]
-            noise = noise + wheel_noise @ self.config.drive.W.T
-        return noise * moving[:, None], wheel_noise
+        noise, wheel_noise = self.cell_noise(cell, plant.count, plant.omega.shape[1])
+        if np.ndim(wheel_noise):
+            wheel_noise = wheel_noise[rows] * moving[:, None]
+        return noise[rows] * moving[:, None], wheel_noise
 
-    def _propagate(self, rows, moving, change, psi_mid, h):
-        """P <- F P F^T + G Q G^T for the moving rows over their step of odometry ``change``."""
-        rows, h, change, psi_mid = rows[moving], h[moving], change[moving], psi_mid[moving]
+    def _propagate(self, rows, moving, change, g, cell):
+        """Propagate P and C of the moving rows over their piece: odometry ``change``, G ``g``."""
+        rows, change, g = rows[moving], change[moving], g[moving]
         if not rows.size:
             return
-        c, s = np.cos(psi_mid), np.sin(psi_mid)
         f = np.repeat(np.eye(3)[None], rows.size, axis=0)
         f[:, 0, 2], f[:, 1, 2] = -change[:, 1], change[:, 0]
-        g = np.zeros((rows.size, 3, 3))
-        g[:, 0, 0], g[:, 0, 1], g[:, 1, 0], g[:, 1, 1], g[:, 2, 2] = h * c, -h * s, h * s, h * c, h
-        p = self.covariance[rows]
-        self.covariance[rows] = (f @ p @ f.transpose(0, 2, 1)
-                                 + g @ self.twist_covariance @ g.transpose(0, 2, 1))
+        cross = self._cross[rows]
+        cross[self._cross_cell[rows] != cell] = 0.0  # a new cell: a new, independent n
+        p, q = self.covariance[rows], self.twist_covariance
+        fc_gt = f @ cross @ g.transpose(0, 2, 1)
+        self.covariance[rows] = (f @ p @ f.transpose(0, 2, 1) + fc_gt + fc_gt.transpose(0, 2, 1)
+                                 + g @ q @ g.transpose(0, 2, 1))
+        self._cross[rows] = f @ cross + g @ q
+        self._cross_cell[rows] = cell

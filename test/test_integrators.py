@@ -4,7 +4,7 @@ import math
 
 from closed_form import constant_twist_pose
 from mobile_robot_kinematics.integrators import (
-    euler_step, exact_step, increments, METHODS, rk4_step, step_function)
+    euler_step, exact_step, increments, METHODS, rk4_step, step_function, twist_jacobian)
 from mobile_robot_kinematics.simulation import simulate, simulate_loop
 import numpy as np
 import pytest
@@ -104,3 +104,17 @@ def test_unknown_method_named():
     """An unknown method is refused with its name and the choices."""
     with pytest.raises(ValueError, match=r"unknown integration method 'heun'.*euler, rk4, exact"):
         step_function('heun')
+
+
+@pytest.mark.parametrize('method', ('euler', 'exact'))
+@pytest.mark.parametrize('r', (0.8, 1e-6, 0.0))
+def test_twist_jacobian_is_the_derivative_of_the_step(method, r):
+    """G = d increment / d zeta equals central differences of the step (series near r = 0)."""
+    psi, zeta, dt, h = np.array([0.7]), np.array([[0.5, -0.2, r]]), np.array([0.3]), 1e-6
+    g = twist_jacobian(method, psi, zeta, dt)[0]
+    for k in range(3):
+        plus, minus = zeta.copy(), zeta.copy()
+        plus[0, k] += h
+        minus[0, k] -= h
+        column = (increments(method, psi, plus, dt) - increments(method, psi, minus, dt)) / (2 * h)
+        assert np.allclose(g[:, k], column[0], rtol=0.0, atol=1e-8), (k, g[:, k], column[0])

@@ -259,6 +259,113 @@ def test_reset_and_set_pose_put_odometry_on_the_truth():
     assert not (p.odom_eta - p.eta).any() and not p.odom_covariance(1)[0].any()
 
 
+# Noise is a property of time, not of how time is cut ----------------------------------------
+
+CUT_DT = 20_000_000  # ns: the noise cells are 0.02 s long
+CUT_NOISE = (0.05, 0.05, 0.02)
+CUT_ZETA = (0.4, 0.1, 0.3)
+
+
+def _cut_run(pattern, seconds=5, n=1, noise=CUT_NOISE, zeta=CUT_ZETA, eta0=(0.0, 0.0, 0.0)):
+    """
+    Drive n robots by one constant command, time cut as ``pattern`` says; return each second.
+
+    Each second: (odometry poses (n, 3), pose covariances (n, 3, 3)).
+
+    Patterns: 'once' (one command, ticks of dt), 'hz10' / 'hz25' / 'hz50' (the command again
+    at that rate, arriving between ticks), 'stamped' (50 Hz, each applying from a stamp 5 ms
+    before it arrives) and 'catchup' (ticks a nanosecond late, 2.5 dt late, or early).
+    """
+    p = Plant(PlantConfig(dt=CUT_DT * 1e-9, cmd_timeout=0.0, integration_method='exact',
+                          odom_noise=noise, noise_seed=7), np.tile(eta0, (n, 1)))
+    p.advance(0)
+    for i in range(n):
+        p.command(i, zeta, 0)
+    period = {'hz10': 100_000_000, 'hz25': 40_000_000, 'hz50': CUT_DT, 'stamped': CUT_DT}
+    times = []
+    if pattern in period:
+        arrivals = range(3_700_000, seconds * S, period[pattern])
+        times = [(t, 'command') for t in arrivals]
+    ticks = range(CUT_DT, seconds * S + 1, CUT_DT)
+    if pattern == 'catchup':  # late by 1 ns, by 2.5 dt (a missed tick), or early: never on grid
+        ticks = [t + (1, 2 * CUT_DT + CUT_DT // 2, -CUT_DT // 3)[k % 3] if t % S else t
+                 for k, t in enumerate(ticks)]
+    times = sorted(times + [(t, 'tick') for t in ticks])
+    out = []
+    for t, what in times:
+        if what == 'tick':
+            p.advance(t)
+            if t % S == 0:
+                out.append((p.odom_eta.copy(), np.array([p.odom_covariance(i)[0]
+                                                         for i in range(n)])))
+        else:
+            for i in range(n):
+                p.command(i, zeta, t, t - 5_000_000 if pattern == 'stamped' else None)
+    return out
+
+
+CUT_PATTERNS = ('once', 'hz10', 'hz25', 'hz50', 'stamped', 'catchup')
+
+
+def test_covariance_growth_does_not_depend_on_how_time_is_cut():
+    """Yaw variance grows by s_r^2 dt a second (to 1e-9) for every command rate and catch-up."""
+    expected = CUT_NOISE[2] ** 2 * CUT_DT * 1e-9
+    first = None
+    for pattern in CUT_PATTERNS:
+        seconds = _cut_run(pattern, seconds=3)
+        yaw = np.array([cov[0, 2, 2] for _, cov in seconds])
+        growth = np.diff(yaw)
+        assert np.allclose(growth, expected, rtol=1e-9, atol=0.0), (pattern, growth / expected)
+        assert abs(yaw[0] / expected - 1.0) < 1e-9, pattern
+        if first is None:
+            first = seconds
+        for (eta, cov), (eta0, cov0) in zip(seconds, first):  # the same drift and P each second
+            assert np.allclose(eta, eta0, rtol=0.0, atol=1e-9), pattern
+            assert np.allclose(cov, cov0, rtol=1e-9, atol=1e-18), pattern
+
+
+def test_position_covariance_growth_of_a_straight_run_is_exact():
+    """No heading noise, heading held: var(x) grows by (c^2 s_u^2 + s^2 s_v^2) dt a second."""
+    psi, noise = 0.3, (0.05, 0.03, 0.0)
+    c, s = math.cos(psi), math.sin(psi)
+    rate = np.array([c * c * noise[0] ** 2 + s * s * noise[1] ** 2,
+                     s * s * noise[0] ** 2 + c * c * noise[1] ** 2]) * CUT_DT * 1e-9
+    for pattern in ('once', 'hz25', 'catchup'):
+        seconds = _cut_run(pattern, noise=noise, zeta=(0.4, 0.0, 0.0), eta0=(0.0, 0.0, psi))
+        for k, (_, cov) in enumerate(seconds, start=1):
+            assert np.allclose([cov[0, 0, 0], cov[0, 1, 1]], k * rate, rtol=1e-9, atol=0.0)
+
+
+def test_wheel_noise_growth_does_not_depend_on_how_time_is_cut():
+    """wheel_noise is held per cell too: yaw variance grows by s_w^2 (W W^T)_rr dt a second."""
+    drive = differential(0.05, 0.3)
+    rate = 0.5 ** 2 * (drive.W @ drive.W.T)[2, 2] * CUT_DT * 1e-9
+    for pattern in ('once', 'hz25', 'catchup'):
+        p = Plant(PlantConfig(dt=CUT_DT * 1e-9, cmd_timeout=0.0, integration_method='exact',
+                              drive=drive, wheel_noise=0.5), np.zeros((1, 3)))
+        p.advance(0)
+        p.command_wheels(0, (6.0, 8.0), 0)
+        ticks = [k * CUT_DT + (7 if pattern == 'catchup' and k % 50 else 0)
+                 for k in range(1, 101)]
+        arrivals = range(1_100_000, 2 * S, 40_000_000) if pattern == 'hz25' else ()
+        for t, what in sorted([(t, 'tick') for t in ticks] + [(t, 'cmd') for t in arrivals]):
+            if what == 'tick':
+                p.advance(t)
+            else:
+                p.command_wheels(0, (6.0, 8.0), t)
+        assert p.odom_covariance(0)[0][2, 2] == pytest.approx(2.0 * rate, rel=1e-9), pattern
+
+
+def test_drift_of_a_cut_run_is_within_its_computed_bound():
+    """2200 robots under catch-up ticks: var(yaw drift) = s_r^2 dt t within 10 % (99.9 %)."""
+    seconds = _cut_run('catchup', seconds=3, n=RUNS)
+    for k, (eta, cov) in enumerate(seconds, start=1):
+        drift = np.angle(np.exp(1j * eta[:, 2] - 1j * (CUT_ZETA[2] * k)))
+        expected = CUT_NOISE[2] ** 2 * CUT_DT * 1e-9 * k
+        assert abs(drift.var(ddof=1) / expected - 1.0) < Z * math.sqrt(2 / (RUNS - 1)), k
+        assert np.allclose(cov[:, 2, 2], expected, rtol=1e-9, atol=0.0)
+
+
 # The closed loop -----------------------------------------------------------------------------
 
 def test_figure8_with_limits_and_noise_still_tracks(tmp_path):
