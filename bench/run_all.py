@@ -7,6 +7,7 @@ import time
 
 import bench_clock
 import bench_closed_loop
+import bench_commands
 import bench_core
 import bench_fleet
 import bench_latency
@@ -34,6 +35,8 @@ def main():
          bench_core.tick_rows),
         (f'3. Simulator node vs a bare Odometry-publishing node ({args.duration:g} s per run)',
          lambda: bench_nodes.node_rows(args.duration)),
+        ('3b. One command beside one tick: the simulator callbacks, called directly',
+         bench_commands.command_rows),
         ('4. Command-to-odometry latency', bench_latency.latency_rows),
         (f'5a. Controller node CPU at dt = 0.01 ({args.duration:g} s)',
          lambda: bench_nodes.controller_rows(args.duration)),

@@ -43,6 +43,7 @@ MESSAGES = {  # event kind: (level, text); info lines are said once
     sim_clock.RESUMED: (WARN, 'lock-step: answers are back, the clock waits for them again'),
 }
 REFUSED = (plant.REFUSED_COMMAND, plant.REFUSED_OVERFLOW, plant.REFUSED_WHEELS)
+LATE_TICKS = 10  # at most this many overdue ticks are published at once; older ones are skipped
 
 
 class SimulatorNode(Node):
@@ -87,6 +88,7 @@ class SimulatorNode(Node):
         if cfg.publish_clock:  # the simulator owns time: it steps it and publishes /clock
             self._driver = ClockDriver(self, cfg, self._on_clock_tick, self._report)
             return
+        self._next_tick = None  # on the timer's schedule: t0 + k dt (see _catch_up)
         self._timer = replace_timer(self, None, cfg.dt, self._on_timer)
         self._jump_handle = on_clock_jump_back(self, self._on_clock_jump)  # re-arm, new base
 
@@ -120,6 +122,7 @@ class SimulatorNode(Node):
             self._driver.configure(cfg)
         elif cfg.dt != old.dt:
             self._timer = replace_timer(self, self._timer, cfg.dt, self._on_timer)
+            self._next_tick = None
 
     # Time -------------------------------------------------------------------------------------
 
@@ -130,6 +133,36 @@ class SimulatorNode(Node):
         if self._external_ns is not None:
             return self._external_ns
         return self.get_clock().now().nanoseconds or None
+
+    _dt_ns = property(lambda self: int(round(self.config.dt * 1e9)))
+
+    def _time(self):
+        """Return the time in ns (or None), after running every tick due by then."""
+        now = self._now()
+        if now is not None and self._driver is None and self._external_ns is None:
+            self._catch_up(now)
+        return now
+
+    def _catch_up(self, now):
+        """
+        Run the ticks due by ``now`` on the timer's grid, each at its own time.
+
+        Ticks are stamped t0 + k dt. A tick comes from the timer, or first from a callback
+        that needs the time (a command): so a late timer (a flood of commands, a busy machine)
+        delays ticks but loses none, and a command never moves the plant past a due tick.
+        """
+        tick = self._next_tick
+        if tick is None or now < tick:
+            return
+        dt = self._dt_ns
+        due = (now - tick) // dt + 1
+        if due > LATE_TICKS:  # a long stall: only the latest tick, the plant integrates the gap
+            tick += (due - 1) * dt
+            due = 1
+        for _ in range(due):
+            self._on_clock_tick(tick, True)
+            tick += dt
+        self._next_tick = tick
 
     def _answered(self, stamp_ns):
         """In lock-step, count a command as an answer of the tick (see sim_clock)."""
@@ -153,6 +186,7 @@ class SimulatorNode(Node):
         now = self._now()
         if now is not None:
             self._report(self.plant.advance(now))
+        self._next_tick = None
         self._timer.reset()
 
     def _publish(self, robots=None):
@@ -162,8 +196,12 @@ class SimulatorNode(Node):
 
     def _on_timer(self):
         now = self._now()
-        if now is not None:
-            self._on_clock_tick(now, True)
+        if now is None:
+            return
+        if self._next_tick is None:  # the time this call was due: the grid's origin
+            until = self._timer.time_until_next_call()
+            self._next_tick = now if until is None else min(now, now + until - self._dt_ns)
+        self._catch_up(now)
 
     def _on_clock_tick(self, t_ns, stepped):
         events = self.plant.advance(t_ns)
@@ -186,17 +224,17 @@ class SimulatorNode(Node):
                 self.get_logger().warning(
                     f'{self._who(i)}refused cmd_vel with a negative stamp: stopping',
                     throttle_duration_sec=1.0)
-                self._report(self.plant.command(i, plant.ZETA_ZERO, self._now()))
+                self._report(self.plant.command(i, plant.ZETA_ZERO, self._time()))
                 return
             msg = msg.twist
-        events = self.plant.command(i, conversions.twist_to_zeta(msg), self._now(),
+        events = self.plant.command(i, conversions.twist_to_zeta(msg), self._time(),
                                     stamp or None)
         if events:
             self._report(events)
         self._answered(stamp or None)
 
     def _on_wheel_cmd(self, msg, i=0):
-        events = self.plant.command_wheels(i, msg.data, self._now())
+        events = self.plant.command_wheels(i, msg.data, self._time())
         if events and events[-1].kind == plant.REFUSED_WHEELS:
             self.get_logger().warning(
                 f'{self._who(i)}refused wheel_cmd {list(msg.data)[:8]}: need '
@@ -214,7 +252,7 @@ class SimulatorNode(Node):
                 f"{self._who(i)}refused initialpose in frame '{frame}': poses must be in "
                 f"'{odom}'", throttle_duration_sec=1.0)
             return
-        events = self.plant.set_pose(i, conversions.pose_to_eta(msg.pose.pose), self._now())
+        events = self.plant.set_pose(i, conversions.pose_to_eta(msg.pose.pose), self._time())
         self._report(events)
         if not events or events[-1].kind != plant.REFUSED_POSE:
             x, y, psi = self.plant.pose(i)
@@ -223,7 +261,7 @@ class SimulatorNode(Node):
             self._publish([i])
 
     def _on_reset(self, request, response):
-        self.plant.reset(self._now())
+        self.plant.reset(self._time())
         self._publish()
         response.success = True
         response.message = (f'{self.plant.count} robots reset to their initial poses, commands '

@@ -5,7 +5,7 @@ import signal
 import time
 
 from geometry_msgs.msg import Twist, Vector3
-from helpers import spin_for, spin_until, start, stop
+from helpers import spin_until, start, stop
 from nav_msgs.msg import Odometry
 import pytest
 from rcl_interfaces.srv import GetParameters, SetParameters
@@ -82,11 +82,10 @@ def test_installed_simulator_on_each_executor(probe, executor, executor_name):
         probe.create_subscription(Odometry, f'{ns}/odom', odom.append, 100)
         assert spin_until(executor, lambda: len(odom) >= 5, timeout=30.0), 'no odometry'
         first = len(odom)
-        spin_for(executor, 1.0)
+        assert spin_until(executor, lambda: len(odom) - first >= 50, timeout=30.0)
         stamps = [Time.from_msg(m.header.stamp).nanoseconds for m in odom[first - 1:]]
-        assert 40 <= len(stamps) - 1 <= 60  # 50 Hz for one second
-        mean_period = (stamps[-1] - stamps[0]) * 1e-9 / (len(stamps) - 1)
-        assert mean_period == pytest.approx(0.02, rel=0.05)
+        # Every tick on the timer's grid, each once: 50 Hz, whatever the scheduling jitter.
+        assert {b - a for a, b in zip(stamps, stamps[1:])} == {20_000_000}
         got = call(probe, executor, GetParameters, f'{ns}/simulator/get_parameters',
                    GetParameters.Request(names=['dt']))
         assert got.values[0].double_value == 0.02

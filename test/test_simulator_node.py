@@ -5,6 +5,7 @@ import time
 
 from geometry_msgs.msg import PoseWithCovarianceStamped, Twist, TwistStamped, Vector3
 from helpers import SimClock, spin_for, spin_until
+from mobile_robot_kinematics import conversions
 from mobile_robot_kinematics.conversions import quaternion_to_yaw
 from mobile_robot_kinematics.parameters import ParameterError
 from mobile_robot_kinematics.simulator_node import SimulatorNode
@@ -227,20 +228,34 @@ def test_clock_jumps(make_node, probe, executor):
     assert sim.eta[0] == pytest.approx(x + 0.3, abs=1e-9)
 
 
-def test_late_ticks_are_caught_up_in_steps_of_at_most_dt(make_node, probe, executor):
-    """A 0.35 s gap at dt 0.1 is integrated in 4 steps of 0.0875 s, not lost."""
+def stamp_ns(msg):
+    """Return a message's header stamp in ns."""
+    return conversions.stamp_to_ns(msg.header.stamp)
+
+
+def test_late_ticks_are_each_run_at_their_own_time(make_node, probe, executor):
+    """A 0.35 s gap at dt 0.1: every tick of the grid inside it is run and published, in order."""
     sim = make_node(SimulatorNode, use_sim_time=True, cmd_timeout=0.0, dt=0.1,
                     integration_method='euler')
     io = Probe(probe)
     clock = SimClock(probe, executor, [sim])
     clock.advance(3.0)
     send_until(executor, io, sim, twist(1.0, 0.0, 1.0), (1.0, 0.0, 1.0))
+    assert spin_until(executor, lambda: io.odom)
+    before = len(io.odom)
+    last = stamp_ns(io.odom[-1])
     clock.advance(3.35)
-    eta = (0.0, 0.0, 0.0)
-    for _ in range(4):
+    ticks = (3_350_000_000 - last) // 100_000_000
+    assert spin_until(executor, lambda: len(io.odom) - before >= ticks)
+    stamps = [stamp_ns(m) for m in io.odom[before:]]
+    assert stamps == [last + k * 100_000_000 for k in range(1, ticks + 1)]
+    eta, t = (0.0, 0.0, 0.0), 3_000_000_000  # the command applies from its arrival at 3 s
+    for tick, msg in zip(stamps, io.odom[before:]):
+        h, t = (tick - t) * 1e-9, tick
         c, s = math.cos(eta[2]), math.sin(eta[2])
-        eta = (eta[0] + 0.0875 * c, eta[1] + 0.0875 * s, eta[2] + 0.0875)
-    assert sim.eta == pytest.approx(eta, abs=1e-12)
+        eta = (eta[0] + h * c, eta[1] + h * s, eta[2] + h)
+        assert conversions.odometry_to_state(msg)[0] == pytest.approx(eta, abs=1e-12)
+    assert sim.plant.time_ns == stamps[-1]
 
 
 def call_set_parameters(probe, executor, node_name, *parameters):
