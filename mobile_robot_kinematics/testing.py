@@ -10,12 +10,13 @@ ROS domain of its own (two runs at once do not see each other), and fails a test
 rclpy's default context. Fixtures: ``ros_context`` (a private, initialised Context) and ``sim``
 (a ``SimWorld`` on it). ``--mrk-executor events`` runs the world on rclpy's EventsExecutor.
 
-The world owns simulated time. Each tick it publishes /clock and, once every message that
-caused is delivered (it counts what each publisher sends to the world's subscriptions on its
-topic, and what each subscription receives), it ticks the robots, then again delivers
-everything their odometry causes. So a node that
-commands on each odometry, and one that commands from a timer whose period is a multiple of
-dt, see the same inputs at the same simulated times on every run.
+The world owns simulated time. Each tick it sets the clock of every node in the world (in
+process: their /clock subscriptions are not needed and are dropped; /clock is still published
+when something outside the world listens) and, once every message that caused is delivered (it
+counts what each publisher sends to the world's subscriptions on its topic, and what each
+subscription receives), it ticks the robots, then again delivers everything their odometry
+causes. So a node that commands on each odometry, and one that commands from a timer whose
+period is a multiple of dt, see the same inputs at the same simulated times on every run.
 """
 
 import fcntl
@@ -139,12 +140,17 @@ class SimWorld:
         from rosgraph_msgs.msg import Clock
         self._context = context
         self._executor = make_executor(executor, context=context)
-        self._node = rclpy.create_node(f'sim_world_{id(self):x}', context=context)
+        self._node = rclpy.create_node(f'sim_world_{id(self):x}', context=context,
+                                       start_parameter_services=False)
         self._executor.add_node(self._node)
         self._clock_type, self._time_type = Clock, Time
         self._clock_pub = self._node.create_publisher(Clock, '/clock', 10)
         self._publishers = {}
         self._nodes = [self._node]
+        self._clocks = []  # every world node's clock, set each tick
+        self._stale = True  # an endpoint or timer was made or dropped since _instrument
+        self._timers = []
+        self._watch(self._node)
         self._robots = []
         self._pending = 0
         self._receivers = {}
@@ -164,14 +170,21 @@ class SimWorld:
     def add_robot(self, name=None, **simulator_parameters):
         """Add a SimulatorNode (namespaced by ``name``) with use_sim_time; return its Robot."""
         from mobile_robot_kinematics.simulator_node import SimulatorNode
-        node = self._construct(SimulatorNode, name, simulator_parameters)
-        for timer in list(node.timers):  # the world ticks it, in a fixed order
-            node.destroy_timer(timer)
+
+        def without_timers(node):  # the world ticks it, in a fixed order
+            for timer in list(node.timers):
+                node.destroy_timer(timer)
+            node.set_clock(self._t_ns)
+        node = self._construct(SimulatorNode, name, simulator_parameters, without_timers)
         dt = node.config.dt
         if self.dt is None:
             self.dt = dt
         elif not math.isclose(dt, self.dt, rel_tol=0.0, abs_tol=1e-12):
+            self._executor.remove_node(node)
+            self._nodes.remove(node)
+            self._clocks.pop()
             node.destroy_node()
+            self._stale = True
             raise ValueError(f'add_robot: dt {dt:g} s differs from the world dt {self.dt:g} s '
                              '(every robot of a world ticks together)')
         robot = Robot(name or node.get_name(), node)
@@ -186,15 +199,30 @@ class SimWorld:
                             'whose __init__ passes **kwargs on to Node)')
         return self._construct(node_class, namespace, parameters)
 
-    def _construct(self, node_class, namespace, parameters):
+    def _construct(self, node_class, namespace, parameters, prepare=None):
         from rclpy.parameter import Parameter
+        from rclpy.time import Time
+        from rclpy.time_source import TimeSource
         overrides = [Parameter('use_sim_time', value=True)]
         overrides += [Parameter(key, value=value) for key, value in parameters.items()]
         node = node_class(context=self._context, namespace=namespace,
                           parameter_overrides=overrides)
+        # The world sets this node's clock itself: its TimeSource's /clock subscription would
+        # only wake the executor a second time each tick.
+        for subscription in list(node.subscriptions):
+            if isinstance(getattr(subscription.callback, '__self__', None), TimeSource):
+                node.destroy_subscription(subscription)
+        clock = node.get_clock()
+        if self._started:
+            clock.set_ros_time_override(Time(nanoseconds=self._t_ns))
+        self._clocks.append(clock)
+        if prepare is not None:
+            prepare(node)
+        self._watch(node)
         self._executor.add_node(node)
         self._nodes.append(node)
         self._settled = False
+        self._stale = True
         return node
 
     def record(self, topic, msg_type, depth=1000):
@@ -256,9 +284,12 @@ class SimWorld:
         self._started = True
         for robot in self._robots:  # a command from a timer due now applies now
             robot.node.set_clock(self._t_ns)
-        stamp = self._time_type(nanoseconds=self._t_ns).to_msg()
-        self._clock_pub.publish(self._clock_type(clock=stamp))
-        self._deliver()   # /clock to every node; the timers due now fire
+        now = self._time_type(nanoseconds=self._t_ns)
+        for clock in self._clocks:
+            clock.set_ros_time_override(now)
+        if self._clock_pub.get_subscription_count():  # a listener outside the world
+            self._clock_pub.publish(self._clock_type(clock=now.to_msg()))
+        self._deliver()   # the timers due now fire, and all they cause
         for robot in self._robots:
             robot.node.tick(self._t_ns)
             robot._record(self.time)
@@ -266,8 +297,21 @@ class SimWorld:
 
     # Delivery ---------------------------------------------------------------------------------
 
+    def _watch(self, node):
+        """Mark the counts stale whenever ``node`` makes or drops an endpoint or a timer."""
+        for name in ('create_publisher', 'create_subscription', 'create_timer',
+                     'destroy_publisher', 'destroy_subscription', 'destroy_timer'):
+            def watched(*args, _method=getattr(node, name), **kwargs):
+                self._stale = True
+                return _method(*args, **kwargs)
+            setattr(node, name, watched)
+
     def _instrument(self):
         """Count sends and receipts of every publisher and subscription of the world's nodes."""
+        if not self._stale:
+            return
+        self._stale = False
+        self._timers = [timer for node in self._nodes for timer in node.timers]
         self._receivers = {}
         for node in self._nodes:
             for subscription in node.subscriptions:
@@ -286,9 +330,11 @@ class SimWorld:
     def _counted_publish(self, publisher, publish):
         # The world's own subscriptions on the topic will each receive it; a subscriber
         # elsewhere in the domain (another process, a test's leftover node) is not waited for.
+        topic = publisher.topic_name
+
         def counted(msg):
             publish(msg)
-            self._pending += self._receivers.get(publisher.topic_name, 0)
+            self._pending += self._receivers.get(topic, 0)
         return counted
 
     def _counted_callback(self, callback):
@@ -302,7 +348,7 @@ class SimWorld:
         self._instrument()
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            due = any(timer.is_ready() for node in self._nodes for timer in node.timers)
+            due = any(timer.is_ready() for timer in self._timers)
             if self._pending <= 0 and not due:
                 self._pending = 0
                 return
@@ -326,8 +372,8 @@ class SimWorld:
         self._settled = True
 
     def close(self):
-        """Destroy the nodes and the executor."""
-        for node in self._nodes:
-            self._executor.remove_node(node)
-            node.destroy_node()
+        """Shut the executor down, then destroy the nodes: no callback runs during teardown."""
         self._executor.shutdown()
+        for node in self._nodes:
+            node.destroy_node()
+        self._nodes = []
