@@ -72,5 +72,6 @@ class ClockDriver:
 
     def _publish_and_tick(self, stepped):
         t_ns = self._clock.time_ns
-        self._publisher.publish(ClockMessage(clock=Time(nanoseconds=t_ns).to_msg()))
+        if self._publisher.get_subscription_count():  # nobody listening: nothing to tell
+            self._publisher.publish(ClockMessage(clock=Time(nanoseconds=t_ns).to_msg()))
         self._on_tick(t_ns, stepped)

@@ -12,7 +12,7 @@ from geometry_msgs.msg import Vector3Stamped
 from mobile_robot_kinematics import conversions, tracker
 from mobile_robot_kinematics.fleet_control import FleetIO
 from mobile_robot_kinematics.node_common import (
-    command_type, on_clock_jump_back, QOS, replace_timer)
+    command_type, drop_clock_subscription, on_clock_jump_back, QOS, replace_timer)
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.node_parameters import (
     CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
@@ -72,6 +72,9 @@ class ControllerNode(Node):
         self.create_subscription(Odometry, 'odom', self._on_odom, QOS)
         self._answered = None
         self._timer = None
+        # Answering odometry, its stamp is the time: with sim time the clock follows the stamps
+        # (set on each odometry) rather than waking for /clock as well each tick.
+        self._clock_from_odometry = cfg.trigger == 'odometry' and drop_clock_subscription(self)
         if cfg.trigger == 'timer':
             self._timer = replace_timer(self, None, cfg.dt, self._on_timer)
             self._jump_handle = on_clock_jump_back(self, lambda jump: self._timer.reset())
@@ -138,7 +141,7 @@ class ControllerNode(Node):
             if self._wheel_pub is not None:
                 self._wheel_pub.publish(conversions.make_wheel_command(
                     self.drive.to_wheels(out.command)))
-        if out.reference is not None:
+        if out.reference is not None and self._reference_pub.get_subscription_count():
             eta_d, zeta_d = out.reference
             self._reference_pub.publish(conversions.make_odometry(
                 eta_d, zeta_d, Time(nanoseconds=now_ns).to_msg(), cfg.odom_frame_id,
@@ -179,12 +182,14 @@ class ControllerNode(Node):
         eta, zeta = conversions.odometry_to_state(msg)
         stamp = conversions.stamp_to_ns(msg.header.stamp)
         by_odometry = self.config.trigger == 'odometry'
+        if self._clock_from_odometry and stamp:
+            self.get_clock().set_ros_time_override(Time(nanoseconds=stamp))
         # Answering odometry, its stamp is the time: the run does not depend on /clock's arrival.
         now = stamp if by_odometry and stamp else self.get_clock().now().nanoseconds
         out = self.tracker.odometry(eta, zeta, stamp, now)
         for event in out.events:
             self._report(event)
-        if out.error is not None:
+        if out.error is not None and self._error_pub.get_subscription_count():
             self._error_pub.publish(conversions.make_vector3_stamped(
                 out.error, msg.header.stamp, self.config.base_frame_id))
         if by_odometry and stamp and stamp != self._answered:  # each stamp answered once

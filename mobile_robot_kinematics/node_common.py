@@ -66,6 +66,22 @@ def replace_timer(node, timer, period, callback):
     return node.create_timer(period, callback)
 
 
+def drop_clock_subscription(node):
+    """
+    Destroy the /clock subscription of ``node``'s TimeSource: its clock is set by the caller.
+
+    For a node whose time is given to it in process (the test kit), or is the stamp of what it
+    answers (a lock-step controller): the subscription would only wake its executor again each
+    tick. Return True when there was one.
+    """
+    from rclpy.time_source import TimeSource
+    dropped = False
+    for subscription in list(node.subscriptions):
+        if isinstance(getattr(subscription.callback, '__self__', None), TimeSource):
+            dropped = node.destroy_subscription(subscription) or dropped
+    return dropped
+
+
 def on_clock_jump_back(node, callback):
     """
     Call ``callback(jump)`` after the node's clock jumps back; return the handle to keep.

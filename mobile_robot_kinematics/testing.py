@@ -200,18 +200,14 @@ class SimWorld:
         return self._construct(node_class, namespace, parameters)
 
     def _construct(self, node_class, namespace, parameters, prepare=None):
+        from mobile_robot_kinematics.node_common import drop_clock_subscription
         from rclpy.parameter import Parameter
         from rclpy.time import Time
-        from rclpy.time_source import TimeSource
         overrides = [Parameter('use_sim_time', value=True)]
         overrides += [Parameter(key, value=value) for key, value in parameters.items()]
         node = node_class(context=self._context, namespace=namespace,
                           parameter_overrides=overrides)
-        # The world sets this node's clock itself: its TimeSource's /clock subscription would
-        # only wake the executor a second time each tick.
-        for subscription in list(node.subscriptions):
-            if isinstance(getattr(subscription.callback, '__self__', None), TimeSource):
-                node.destroy_subscription(subscription)
+        drop_clock_subscription(node)  # the world sets this node's clock itself, each tick
         clock = node.get_clock()
         if self._started:
             clock.set_ros_time_override(Time(nanoseconds=self._t_ns))

@@ -24,9 +24,8 @@ from typing import Optional
 
 from mobile_robot_kinematics.control import (
     body_error, lookahead_command, pose_error, rate_limit, saturate, tracking_command)
-from mobile_robot_kinematics.kinematics import world_to_body, ZETA_ZERO
+from mobile_robot_kinematics.kinematics import body_to_world_cs, ZETA_ZERO
 from mobile_robot_kinematics.plant import Event
-import numpy as np
 
 # Event kinds.
 STARTED = 'started'
@@ -242,7 +241,7 @@ class Tracker(StartUp):
         tau = self._tau(stamp_ns)
         if tau > duration + 1e-9:
             return out  # past the end, before the tick finishes: not part of the run
-        eta_d, _ = self.trajectory.sample(tau)
+        eta_d, _ = self.trajectory.sample_one(tau)
         out.error = body_error(eta_d, eta)
         self.stats.add(math.hypot(out.error[0], out.error[1]), tau)
         return out
@@ -279,13 +278,14 @@ class Tracker(StartUp):
             return out
         out.command = self._command(eta, zeta, stamp, now_ns, out,
                                     hold=not cfg.loop and past_end >= 0.0)
-        eta_now, eta_dot_now = self.trajectory.sample(self._tau(now_ns))
-        out.reference = (eta_now, world_to_body(eta_now[2], eta_dot_now))
+        eta_now, (x_dot, y_dot, psi_dot) = self.trajectory.sample_one(self._tau(now_ns))
+        c, s = math.cos(eta_now[2]), math.sin(eta_now[2])
+        out.reference = (eta_now, body_to_world_cs(c, -s, x_dot, y_dot, psi_dot))  # J^T eta_dot
         return out
 
     def _goal_done(self, eta, past_end):
         """Past the end: record the goal error; return True once within tolerance or too late."""
-        ex, ey, epsi = pose_error(self.trajectory.sample(self.trajectory.duration)[0], eta)
+        ex, ey, epsi = pose_error(self.trajectory.sample_one(self.trajectory.duration)[0], eta)
         self.stats.goal_error = (math.hypot(ex, ey), abs(epsi))
         tolerance = self.config.goal_tolerance
         if self.stats.goal_error[0] <= tolerance[0] and self.stats.goal_error[1] <= tolerance[1]:
@@ -300,21 +300,20 @@ class Tracker(StartUp):
         # The command is held over [now, now + dt]: aim the feedforward at its middle.
         t_mid = now_ns + int(0.5 * cfg.dt * 1e9)
         if hold:
-            eta_d = eta_ff = self.trajectory.sample(self.trajectory.duration)[0]
-            eta_dot_ff = np.zeros(3)
+            eta_d = eta_ff = self.trajectory.sample_one(self.trajectory.duration)[0]
+            eta_dot_ff = ZETA_ZERO
         else:
-            eta_d, _ = self.trajectory.sample(self._tau(stamp))
-            eta_ff, eta_dot_ff = self.trajectory.sample(self._tau(t_mid))
+            eta_d, _ = self.trajectory.sample_one(self._tau(stamp))
+            eta_ff, eta_dot_ff = self.trajectory.sample_one(self._tau(t_mid))
         psi = eta[2] + zeta[2] * (t_mid - stamp) * 1e-9
         if not math.isfinite(psi):
             psi = eta[2]  # an absurd yaw rate in the odometry: do not extrapolate
-        with np.errstate(over='ignore', invalid='ignore'):
-            if cfg.lookahead_law:
-                command = lookahead_command(eta, eta_d, eta_ff, eta_dot_ff, cfg.gains,
-                                            cfg.lookahead, psi)
-            else:
-                command = tracking_command(eta, eta_d, eta_dot_ff, cfg.gains, psi)
-            command = saturate(command, cfg.max_linear_speed, cfg.max_angular_speed)
+        if cfg.lookahead_law:  # plain floats: an overflow is an inf, refused below
+            command = lookahead_command(eta, eta_d, eta_ff, eta_dot_ff, cfg.gains,
+                                        cfg.lookahead, psi)
+        else:
+            command = tracking_command(eta, eta_d, eta_dot_ff, cfg.gains, psi)
+        command = saturate(command, cfg.max_linear_speed, cfg.max_angular_speed)
         if not all(math.isfinite(c) for c in command):
             out.events.append(Event(REFUSED_COMMAND))
             return ZETA_ZERO

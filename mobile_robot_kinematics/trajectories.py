@@ -17,6 +17,7 @@ holonomic robot can while moving sideways), ``spin`` (``heading_angle + spin_rat
 ``SampledTrajectory`` interpolates samples (a CSV file, a nav_msgs/Path) linearly.
 """
 
+import bisect
 import csv
 import math
 
@@ -41,6 +42,9 @@ class Trajectory:
 
     def sample(self, t):
         """Return (eta_d, eta_dot_d), each (3,) for a scalar t or (N, 3) for t of shape (N,)."""
+        if isinstance(t, (float, int)):  # one time, as a controller asks each tick: plain math
+            eta, eta_dot = self.sample_one(float(t))
+            return np.array(eta), np.array(eta_dot)
         t = np.asarray(t, dtype=float)
         eta, eta_dot = self._sample(np.atleast_1d(t))
         if t.ndim == 0:
@@ -49,6 +53,11 @@ class Trajectory:
 
     def _sample(self, t):
         raise NotImplementedError
+
+    def sample_one(self, t):
+        """Return (eta_d, eta_dot_d) as 3-tuples of floats for one time t (plain math)."""
+        eta, eta_dot = self._sample(np.array([t]))
+        return tuple(eta[0].tolist()), tuple(eta_dot[0].tolist())
 
 
 class AnalyticTrajectory(Trajectory):
@@ -120,6 +129,46 @@ class AnalyticTrajectory(Trajectory):
         psi_dot = np.where(turning, 0.5 * math.pi * turn_ds / t_turn, 0.0)
         return p, dp, ddp, (psi, psi_dot)
 
+    def _position_one(self, t):
+        """Return p, dp, ddp (2-tuples) and the square's own heading, for one time t."""
+        a, period = self.size, self.period
+        if self.shape == 'line':
+            speed = a / period
+            return (speed * t, 0.0), (speed, 0.0), (0.0, 0.0), None
+        w = 2.0 * math.pi / period
+        if self.shape == 'circle':
+            s, c = math.sin(w * t), math.cos(w * t)
+            return ((a * s, -a * c), (a * w * c, a * w * s),
+                    (-w * w * (a * s), -w * w * (-a * c)), None)
+        if self.shape == 'figure8':
+            s1, s2 = math.sin(w * t), math.sin(2.0 * w * t)
+            return ((a * s1, 0.5 * a * s2), (a * w * math.cos(w * t), a * w * math.cos(2.0 * w * t)),
+                    (-a * w * w * s1, -2.0 * a * w * w * s2), None)
+        p, dp, ddp, (psi, psi_dot) = self._square(np.array([t]))
+        return (tuple(p[0].tolist()), tuple(dp[0].tolist()), tuple(ddp[0].tolist()),
+                (float(psi[0]), float(psi_dot[0])))
+
+    def sample_one(self, t):
+        """Return (eta_d, eta_dot_d) as 3-tuples of floats for one time t (plain math)."""
+        past = t > self.duration or t < 0.0
+        t = min(max(t, 0.0), self.duration)
+        p, dp, ddp, tangent = self._position_one(t)
+        x, y = p[0] + self.center[0], p[1] + self.center[1]
+        if self.heading == 'tangent':
+            if tangent is None:
+                speed2 = dp[0] ** 2 + dp[1] ** 2
+                psi = math.atan2(dp[1], dp[0])
+                psi_dot = (dp[0] * ddp[1] - dp[1] * ddp[0]) / speed2 if speed2 > 0.0 else 0.0
+            else:
+                psi, psi_dot = tangent
+        elif self.heading == 'fixed':
+            psi, psi_dot = self.heading_angle, 0.0
+        else:
+            psi, psi_dot = self.heading_angle + self.spin_rate * t, self.spin_rate
+        if past:
+            return (x, y, psi), (0.0, 0.0, 0.0)
+        return (x, y, psi), (dp[0], dp[1], psi_dot)
+
     def _sample(self, t):
         past = (t > self.duration) | (t < 0.0)
         t = np.clip(t, 0.0, self.duration)
@@ -169,6 +218,18 @@ class SampledTrajectory(Trajectory):
             raise ValueError('the samples are too far apart for their times '
                              '(the rates overflow)')
         self.duration = float(self.t[-1])
+        self._times = self.t.tolist()  # plain lists for the one-time path
+        self._rows, self._rate_rows = self.eta.tolist(), [tuple(r) for r in self.rates.tolist()]
+
+    def sample_one(self, t):
+        """Return (eta_d, eta_dot_d) as 3-tuples of floats for one time t (plain math)."""
+        times = self._times
+        i = min(max(bisect.bisect_right(times, t) - 1, 0), len(times) - 2)
+        tc = min(max(t, 0.0), self.duration)
+        eta, rate = self._rows[i], self._rate_rows[i]
+        dt = tc - times[i]
+        position = (eta[0] + rate[0] * dt, eta[1] + rate[1] * dt, eta[2] + rate[2] * dt)
+        return position, (rate if 0.0 <= t < self.duration else (0.0, 0.0, 0.0))
 
     def _sample(self, t):
         i = np.clip(np.searchsorted(self.t, t, side='right') - 1, 0, self.t.size - 2)

@@ -139,3 +139,27 @@ def test_malformed_trajectory_csv(tmp_path, text, message):
     with pytest.raises(ValueError, match=message) as error:
         load_trajectory_csv(path)
     assert str(error.value).startswith(path)
+
+
+@pytest.mark.parametrize('shape', ['line', 'circle', 'figure8', 'square'])
+@pytest.mark.parametrize('heading', ['tangent', 'fixed', 'spin'])
+def test_one_time_path_equals_the_array_path(shape, heading):
+    """sample(t) for one float (plain math, per tick) equals the array path to 1e-15."""
+    trajectory = AnalyticTrajectory(shape, 1.3, 17.0, (0.2, -0.4), heading, 0.3, 0.7)
+    times = np.linspace(-1.0, 19.0, 401)
+    eta, eta_dot = trajectory.sample(times)
+    for k, t in enumerate(times.tolist()):
+        one, one_dot = trajectory.sample(t)
+        assert np.allclose(one, eta[k], rtol=0.0, atol=1e-15)
+        assert np.allclose(one_dot, eta_dot[k], rtol=0.0, atol=1e-15)
+
+
+def test_one_time_path_of_samples_equals_the_array_path():
+    """SampledTrajectory: the one-time path interpolates as the array path does."""
+    trajectory = SampledTrajectory([0.0, 1.0, 2.5, 4.0], [[0, 0, 0], [1, 0, 0.5], [1, 1, 3.0],
+                                                          [0, 1, -3.0]])
+    times = np.linspace(-1.0, 5.0, 301)
+    eta, eta_dot = trajectory.sample(times)
+    for k, t in enumerate(times.tolist()):
+        one, one_dot = trajectory.sample(t)
+        assert np.array_equal(one, eta[k]) and np.array_equal(one_dot, eta_dot[k])
