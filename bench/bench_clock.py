@@ -1,16 +1,20 @@
 """
-Benchmark 7: the simulator as the clock, one figure8 lap against the real-time lap.
+Benchmark 7: the simulator as the clock, one figure8 lap against the real-time lap and the floor.
 
 One lap (20 s at dt 0.02, 1000 ticks) as two processes in lock-step, at speed_factor 10, and in
-real time, measured in the same run; and both nodes in one process on one executor.
+real time, measured in the same run; and both nodes in one process on one executor. A lock-step
+tick is measured beside its floor (``bench_floor``: a bare Odometry-out, Twist-back round trip
+on the same executor, two processes or one), alternately; 7b does the same for the pytest kit.
 """
 
 import re
+import statistics
 import subprocess
 import sys
 import threading
 import time
 
+from bench_floor import round_trip
 from common import ros_environment, table
 from mobile_robot_kinematics.demo import executable_path
 from mobile_robot_kinematics.trajectories import AnalyticTrajectory
@@ -33,11 +37,12 @@ def _lines(stream, out):
         out.append((time.monotonic(), line))
 
 
-def process_lap(simulator_args, controller_args, namespace, timeout=90.0):
+def process_lap(simulator_args, controller_args, namespace, timeout=90.0, executor=None):
     """Run the two installed nodes for one lap; return (wall s from start to finish, RMS m)."""
     env = ros_environment()
     env['RCUTILS_LOGGING_BUFFERED_STREAM'] = '0'
-    remap = ['--ros-args', '-r', f'__ns:={namespace}']
+    remap = (['--executor', executor] if executor else []) + ['--ros-args', '-r',
+                                                              f'__ns:={namespace}']
     sim = subprocess.Popen([executable_path('simulator'), *remap, *SIMULATOR, *simulator_args],
                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ctl = subprocess.Popen([executable_path('controller'), *remap, *COMMON, *controller_args],
@@ -115,5 +120,80 @@ def clock_rows():
                   'speed vs the real-time run', 'RMS [mm]', 'RMS / real-time RMS'], rows)
 
 
+TICKS = 1000  # one lap of 20 s at dt 0.02
+
+
+def _ratio_row(what, executor_name, tick, floor):
+    return [what, executor_name, f'{1e3 * tick:.3f}', f'{1e3 * floor:.3f}',
+            f'**{tick / floor:.2f}**']
+
+
+FLOOR_HEADER = ['what', 'executor', 'per tick [ms]', 'floor: bare round trip [ms]',
+                'tick / floor']
+
+
+def floor_rows(repeats=3):
+    """Measure a lock-step tick beside the bare round trip: two processes, one; both executors."""
+    rows = []
+    lockstep = MODES['lock-step (odometry trigger)']
+    for executor_name in ('single_threaded', 'events'):
+        ticks, floors = [], []
+        for k in range(repeats):  # alternately, so both see the same moments of the machine
+            floors.append(round_trip(executor_name, processes=True))
+            wall, _ = process_lap(*lockstep, f'/bench_floor_lap_{executor_name}_{k}',
+                                  executor=executor_name)
+            ticks.append(wall / TICKS)
+        rows.append(_ratio_row('lock-step lap, two processes', executor_name,
+                               statistics.median(ticks), statistics.median(floors)))
+        print(f'  {rows[-1]}', file=sys.stderr)
+        ticks, floors = [], []
+        for _ in range(repeats):
+            floors.append(round_trip(executor_name, processes=False))
+            ticks.append(one_process_lap(executor_name)[0] / TICKS)
+        rows.append(_ratio_row('lock-step lap, one process', executor_name,
+                               statistics.median(ticks), statistics.median(floors)))
+        print(f'  {rows[-1]}', file=sys.stderr)
+    return table(FLOOR_HEADER, rows)
+
+
+def kit_tick(executor_name, ticks=TICKS):
+    """Return the wall seconds of one tick of the pytest kit: one robot at dt 0.1, a user node."""
+    import os
+    import rclpy
+    from mobile_robot_kinematics.testing import SimWorld
+    from rclpy.context import Context
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(__file__)), 'examples'))
+    from go_to_goal import GoToGoal  # five parameters, odom in, cmd_vel out on each odometry
+    context = Context()
+    rclpy.init(context=context)
+    world = SimWorld(context, executor_name)
+    try:
+        world.add_robot(dt=0.1)
+        world.add_node(GoToGoal, goal=[1000.0, 0.5])  # never reached: it answers every tick
+        world.advance(1.0)
+        start = time.perf_counter()
+        world.advance(ticks * 0.1)
+        return (time.perf_counter() - start) / ticks
+    finally:
+        world.close()
+        context.try_shutdown()
+
+
+def kit_rows(repeats=5):
+    """Measure the kit's tick beside the one-process floor, alternately, on both executors."""
+    rows = []
+    for executor_name in ('single_threaded', 'events'):
+        ticks, floors = [], []
+        for _ in range(repeats):
+            floors.append(round_trip(executor_name, processes=False))
+            ticks.append(kit_tick(executor_name))
+        rows.append(_ratio_row('kit tick (one robot, the go_to_goal example)', executor_name,
+                               statistics.median(ticks), statistics.median(floors)))
+        print(f'  {rows[-1]}', file=sys.stderr)
+    return table(FLOOR_HEADER, rows)
+
+
 if __name__ == '__main__':
     print(clock_rows())
+    print(floor_rows())
+    print(kit_rows())

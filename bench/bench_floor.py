@@ -25,6 +25,7 @@ def _nodes(context, namespace):
     from rclpy.node import Node
 
     class Ping(Node):
+
         def __init__(self):
             super().__init__('floor_ping', namespace=namespace, context=context)
             self.pub = self.create_publisher(Odometry, 'odom', 10)
@@ -43,6 +44,7 @@ def _nodes(context, namespace):
                 self.send()
 
     class Echo(Node):
+
         def __init__(self):
             super().__init__('floor_echo', namespace=namespace, context=context)
             self.pub = self.create_publisher(Twist, 'cmd_vel', 10)

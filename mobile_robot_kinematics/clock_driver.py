@@ -7,10 +7,13 @@ the stamp the odometry carries. The wall timer runs every dt / speed_factor on t
 in lock-step the commands (``answer``) step the clock as soon as every controller answered.
 """
 
+import time
+
+from mobile_robot_kinematics.conversions import ns_to_stamp
+from mobile_robot_kinematics.node_common import publisher
 from mobile_robot_kinematics.sim_clock import SimulatedClock
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import QoSProfile
-from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMessage
 
 
@@ -24,7 +27,7 @@ class ClockDriver:
         self._clock = SimulatedClock(int(round(config.clock_start * 1e9)),
                                      int(round(config.dt * 1e9)), config.lockstep,
                                      int(round(config.lockstep_timeout * 1e9)))
-        self._publisher = node.create_publisher(ClockMessage, '/clock', QoSProfile(depth=10))
+        self._publisher = publisher(node, ClockMessage, '/clock', QoSProfile(depth=10))
         self._timer = None
         self._first = True
         self.configure(config)
@@ -52,7 +55,7 @@ class ClockDriver:
             self._step()
 
     def _wall_ns(self):
-        return self._steady.now().nanoseconds
+        return time.monotonic_ns()  # the steady clock of the timer (CLOCK_MONOTONIC)
 
     def _on_wall_tick(self):
         if self._first:  # the start itself: publish time clock_start and its odometry
@@ -73,5 +76,5 @@ class ClockDriver:
     def _publish_and_tick(self, stepped):
         t_ns = self._clock.time_ns
         if self._publisher.get_subscription_count():  # nobody listening: nothing to tell
-            self._publisher.publish(ClockMessage(clock=Time(nanoseconds=t_ns).to_msg()))
+            self._publisher.publish(ClockMessage(clock=ns_to_stamp(t_ns)))
         self._on_tick(t_ns, stepped)

@@ -11,8 +11,9 @@ import sys
 from geometry_msgs.msg import Vector3Stamped
 from mobile_robot_kinematics import conversions, tracker
 from mobile_robot_kinematics.fleet_control import FleetIO
+from mobile_robot_kinematics.kinematics import ZETA_ZERO
 from mobile_robot_kinematics.node_common import (
-    command_type, drop_clock_subscription, on_clock_jump_back, QOS, replace_timer)
+    command_type, drop_clock_subscription, on_clock_jump_back, publisher, QOS, replace_timer)
 from mobile_robot_kinematics.node_main import run
 from mobile_robot_kinematics.node_parameters import (
     CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
@@ -52,7 +53,7 @@ class ControllerNode(Node):
         self.executor_name = 'events' if cfg.fleet else 'single_threaded'  # main()'s default
         self._warn_heading(None)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._path_pub = self.create_publisher(Path, '~/desired_path', latched)
+        self._path_pub = publisher(self, Path, '~/desired_path', latched)
         self.create_subscription(Path, '~/path', self._on_path, QOS)
         self.create_service(Trigger, '~/start', self._on_start)
         self.create_service(Trigger, '~/stop', self._on_stop)
@@ -63,12 +64,14 @@ class ControllerNode(Node):
             self._started(cfg)
             return
         self.tracker = tracker.Tracker(cfg.tracker_config(self.drive), cfg.make_trajectory())
-        self._cmd_pub = self.create_publisher(command_type(cfg.cmd_vel_stamped), 'cmd_vel', QOS)
+        self._cmd_pub = publisher(self, command_type(cfg.cmd_vel_stamped), 'cmd_vel')
+        self._cmd_msg = conversions.make_command(ZETA_ZERO, cfg.cmd_vel_stamped, None,
+                                                 cfg.base_frame_id)  # refilled each tick
         self._wheel_pub = None
         if self.drive is not None:
-            self._wheel_pub = self.create_publisher(Float64MultiArray, 'wheel_cmd', QOS)
-        self._reference_pub = self.create_publisher(Odometry, '~/reference', QOS)
-        self._error_pub = self.create_publisher(Vector3Stamped, '~/tracking_error', QOS)
+            self._wheel_pub = publisher(self, Float64MultiArray, 'wheel_cmd')
+        self._reference_pub = publisher(self, Odometry, '~/reference')
+        self._error_pub = publisher(self, Vector3Stamped, '~/tracking_error')
         self.create_subscription(Odometry, 'odom', self._on_odom, QOS)
         self._answered = None
         self._timer = None
@@ -135,9 +138,13 @@ class ControllerNode(Node):
             return self._fleet.send(out, now_ns)
         cfg = self.config
         if out.command is not None:  # before the log lines, which can take milliseconds
-            stamp = Time(nanoseconds=now_ns).to_msg() if cfg.cmd_vel_stamped else None
-            self._cmd_pub.publish(conversions.make_command(out.command, cfg.cmd_vel_stamped,
-                                                           stamp, cfg.base_frame_id))
+            msg = self._cmd_msg
+            if cfg.cmd_vel_stamped:
+                conversions.ns_to_stamp(now_ns or 0, msg.header.stamp)
+                conversions.zeta_to_twist(out.command, msg.twist)
+            else:
+                conversions.zeta_to_twist(out.command, msg)
+            self._cmd_pub.publish(msg)
             if self._wheel_pub is not None:
                 self._wheel_pub.publish(conversions.make_wheel_command(
                     self.drive.to_wheels(out.command)))

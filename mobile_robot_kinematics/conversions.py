@@ -10,6 +10,7 @@ the quaternion (0, 0, sin(psi / 2), cos(psi / 2)).
 
 import math
 
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import (
     PoseStamped, Quaternion, TransformStamped, Twist, TwistStamped, Vector3, Vector3Stamped)
 from mobile_robot_kinematics.trajectories import SampledTrajectory, times_by_arc_length
@@ -125,6 +126,13 @@ def make_transform(eta, stamp, frame_id, child_frame_id):
     msg.transform.translation.y = float(eta[1])
     msg.transform.rotation = yaw_to_quaternion(eta[2])
     return msg
+
+
+def ns_to_stamp(ns, stamp=None):
+    """Fill (or make) a builtin_interfaces/Time with ``ns`` nanoseconds (>= 0)."""
+    stamp = Time() if stamp is None else stamp
+    stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
+    return stamp
 
 
 def stamp_to_ns(stamp):

@@ -13,7 +13,7 @@ from mobile_robot_kinematics import conversions
 from mobile_robot_kinematics.control import body_error
 from mobile_robot_kinematics.fleet_tracker import FleetTracker
 from mobile_robot_kinematics.node_common import (
-    command_type, on_clock_jump_back, QOS, replace_timer)
+    command_type, on_clock_jump_back, publisher, QOS, replace_timer)
 from mobile_robot_kinematics.simulator_outputs import scoped
 from mobile_robot_kinematics.tracker import (
     FINISHED, LAP, OUTAGE, REFUSED_COMMAND, REFUSED_ODOMETRY, RESUMED, STOPPED)
@@ -34,18 +34,18 @@ class FleetIO:
         self.tracker = FleetTracker(cfg.tracker_config(drive), cfg.make_trajectory(),
                                     cfg.start_poses())
         kind = command_type(cfg.cmd_vel_stamped)
-        self._cmd = [node.create_publisher(kind, scoped(n, 'cmd_vel'), QOS) for n in names]
+        self._cmd = [publisher(node, kind, scoped(n, 'cmd_vel')) for n in names]
         self._msgs = [conversions.make_command((0.0, 0.0, 0.0), cfg.cmd_vel_stamped, None,
                                                scoped(n, cfg.base_frame_id)) for n in names]
         self._wheels = None
         if drive is not None:
-            self._wheels = [node.create_publisher(Float64MultiArray, scoped(n, 'wheel_cmd'), QOS)
+            self._wheels = [publisher(node, Float64MultiArray, scoped(n, 'wheel_cmd'))
                             for n in names]
         self._feedback = None
         if cfg.fleet_feedback:
-            self._feedback = [(node.create_publisher(Odometry, f'~/{n}/reference', QOS),
-                               node.create_publisher(Vector3Stamped, f'~/{n}/tracking_error',
-                                                     QOS)) for n in names]
+            self._feedback = [(publisher(node, Odometry, f'~/{n}/reference'),
+                               publisher(node, Vector3Stamped, f'~/{n}/tracking_error'))
+                              for n in names]
         for i, name in enumerate(names):
             node.create_subscription(Odometry, scoped(name, 'odom'),
                                      lambda msg, i=i: self._on_odom(msg, i), QOS)

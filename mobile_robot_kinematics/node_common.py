@@ -5,6 +5,7 @@ import time
 from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.clock import JumpThreshold
 from rclpy.duration import Duration
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.qos import QoSProfile
 
 try:
@@ -14,6 +15,20 @@ except ImportError:
 
 # cmd_vel, odom, wheel_cmd, joint_states: reliable, volatile, depth 10 (what teleop sends).
 QOS = QoSProfile(depth=10)
+
+
+_NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
+
+
+def publisher(node, msg_type, topic, qos=QOS):
+    """
+    Return a publisher of ``node`` without rclpy's default QoS-event handlers.
+
+    Each such handler is a waitable that rclpy's SingleThreadedExecutor visits on every wake
+    (about 20 us a publisher a wake here); a subscriber with an incompatible QoS still says so
+    on its own side, as rclcpp's, rclpy's and RViz's subscriptions do by default.
+    """
+    return node.create_publisher(msg_type, topic, qos, event_callbacks=_NO_EVENTS)
 
 
 def command_type(stamped):

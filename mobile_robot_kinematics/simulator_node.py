@@ -21,7 +21,6 @@ from mobile_robot_kinematics.node_parameters import SIMULATOR_SPECS as SPECS, Si
 from mobile_robot_kinematics.parameters import ParameterError, ParameterTable
 from mobile_robot_kinematics.simulator_outputs import Outputs, scoped
 from rclpy.node import Node
-from rclpy.time import Time
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
@@ -190,7 +189,7 @@ class SimulatorNode(Node):
         self._timer.reset()
 
     def _publish(self, robots=None):
-        self._outputs.publish(Time(nanoseconds=self.plant.time_ns or 0).to_msg(), robots)
+        self._outputs.publish(conversions.ns_to_stamp(self.plant.time_ns or 0), robots)
 
     # Callbacks --------------------------------------------------------------------------------
 

@@ -10,7 +10,7 @@ publishing.
 """
 
 from mobile_robot_kinematics import conversions
-from mobile_robot_kinematics.node_common import QOS, tf_broadcaster
+from mobile_robot_kinematics.node_common import publisher, tf_broadcaster
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
@@ -26,7 +26,7 @@ class Outputs:
     def __init__(self, node, names, plant, joint_names, cfg):
         """Create odom (and joint_states for a wheeled drive) publishers for every robot."""
         self._node, self.names, self._plant = node, names, plant
-        self._odom = [node.create_publisher(Odometry, scoped(n, 'odom'), QOS) for n in names]
+        self._odom = [publisher(node, Odometry, scoped(n, 'odom')) for n in names]
         # The frames are read-only: each robot's messages are made once, with them.
         self.frames = [(scoped(n, cfg.odom_frame_id), scoped(n, cfg.base_frame_id))
                        for n in names]
@@ -36,7 +36,7 @@ class Outputs:
         self._joints = self._truth = self._tf = None
         self._joint_names = joint_names
         if plant.drive is not None:
-            self._joints = [node.create_publisher(JointState, scoped(n, 'joint_states'), QOS)
+            self._joints = [publisher(node, JointState, scoped(n, 'joint_states'))
                             for n in names]
         self._tf_on = None
 
@@ -47,8 +47,8 @@ class Outputs:
         for msg in self._msgs:
             msg.pose.covariance, msg.twist.covariance = self._pose_cov, self._twist_cov
         if self._truth is None and (cfg.publish_ground_truth or self._plant.noisy):
-            self._truth = [self._node.create_publisher(
-                Odometry, scoped(n, 'ground_truth'), QOS) for n in self.names]
+            self._truth = [publisher(self._node, Odometry, scoped(n, 'ground_truth'))
+                           for n in self.names]
             self._truth_msgs = [conversions.make_odometry(
                 (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), None, *f) for f in self.frames]
         if cfg.publish_tf != self._tf_on:

@@ -135,6 +135,7 @@ class SimWorld:
     def __init__(self, context, executor='single_threaded', dt=None):
         """Create the executor and the world's own node (its clock, records and publishers)."""
         import rclpy
+        from mobile_robot_kinematics.node_common import publisher
         from mobile_robot_kinematics.node_main import make_executor
         from rclpy.time import Time
         from rosgraph_msgs.msg import Clock
@@ -144,7 +145,7 @@ class SimWorld:
                                        start_parameter_services=False)
         self._executor.add_node(self._node)
         self._clock_type, self._time_type = Clock, Time
-        self._clock_pub = self._node.create_publisher(Clock, '/clock', 10)
+        self._clock_pub = publisher(self._node, Clock, '/clock', 10)
         self._publishers = {}
         self._nodes = [self._node]
         self._clocks = []  # every world node's clock, set each tick
@@ -231,7 +232,8 @@ class SimWorld:
     def publish(self, topic, msg):
         """Publish ``msg`` on ``topic`` now, and deliver what it causes at the current time."""
         if topic not in self._publishers:
-            self._publishers[topic] = self._node.create_publisher(type(msg), topic, 10)
+            from mobile_robot_kinematics.node_common import publisher
+            self._publishers[topic] = publisher(self._node, type(msg), topic, 10)
             self._settled = False
         self._settle()
         self._publishers[topic].publish(msg)
@@ -369,7 +371,10 @@ class SimWorld:
 
     def close(self):
         """Shut the executor down, then destroy the nodes: no callback runs during teardown."""
+        if self._executor is None:
+            return
         self._executor.shutdown()
+        self._executor = None
         for node in self._nodes:
             node.destroy_node()
-        self._nodes = []
+        self._nodes, self._clocks, self._timers = [], [], []

@@ -142,8 +142,8 @@ class AnalyticTrajectory(Trajectory):
                     (-w * w * (a * s), -w * w * (-a * c)), None)
         if self.shape == 'figure8':
             s1, s2 = math.sin(w * t), math.sin(2.0 * w * t)
-            return ((a * s1, 0.5 * a * s2), (a * w * math.cos(w * t), a * w * math.cos(2.0 * w * t)),
-                    (-a * w * w * s1, -2.0 * a * w * w * s2), None)
+            dp = (a * w * math.cos(w * t), a * w * math.cos(2.0 * w * t))
+            return (a * s1, 0.5 * a * s2), dp, (-a * w * w * s1, -2.0 * a * w * w * s2), None
         p, dp, ddp, (psi, psi_dot) = self._square(np.array([t]))
         return (tuple(p[0].tolist()), tuple(dp[0].tolist()), tuple(ddp[0].tolist()),
                 (float(psi[0]), float(psi_dot[0])))

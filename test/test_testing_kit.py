@@ -2,7 +2,6 @@
 
 import math
 import sys
-import time
 
 from geometry_msgs.msg import Twist, Vector3
 from mobile_robot_kinematics.controller_node import ControllerNode
@@ -140,17 +139,12 @@ def test_run_until_fails_saying_what_and_where(sim):
     assert sim.time - start == pytest.approx(1.5, abs=0.11)
 
 
-def test_sixty_simulated_seconds_in_at_most_three_wall_seconds(sim):
-    """One robot (dt 0.1) and one user node for 60 s of simulated time: <= 3 s of wall time."""
+def test_sixty_simulated_seconds_reach_a_far_goal(sim):
+    """One robot (dt 0.1) and one user node for 60 s of simulated time (its speed: make bench)."""
     robot = sim.add_robot()
     sim.add_node(GoToGoal, goal=[3.0, -2.0])
-    sim.advance(0.1)
-    start = time.monotonic()
-    sim.advance(60.0)
-    wall = time.monotonic() - start
-    print(f'60 s simulated in {wall:.2f} s of wall time')
+    sim.advance(60.1)
     assert math.hypot(robot.pose[0] - 3.0, robot.pose[1] + 2.0) < 0.02
-    assert wall <= 3.0
 
 
 @pytest.mark.parametrize('call, error, message', [
@@ -188,3 +182,23 @@ def test_a_user_node_that_raises_fails_the_test(ros_context, executor_name):
             world.advance(1.0)
     finally:
         world.close()
+
+
+@pytest.mark.parametrize('executor_name', ['single_threaded', 'events'])
+def test_teardown_runs_no_callback_on_a_destroyed_entity(executor_name):
+    """Worlds torn down mid-run, a timer due at every tick: close() never raises InvalidHandle."""
+    import rclpy
+    from rclpy.context import Context
+    for k in range(20):
+        context = Context()
+        rclpy.init(context=context)
+        world = SimWorld(context, executor_name)
+        try:
+            world.add_robot(dt=0.05)
+            world.add_node(TimerDriver)
+            world.add_node(GoToGoal)
+            world.advance(0.05 * (k % 4))
+        finally:
+            world.close()
+            world.close()  # twice: harmless
+            context.try_shutdown()
