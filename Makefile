@@ -55,7 +55,7 @@ clean:
 	rm -rf build install log demo_output
 
 docs: build
-	$(INSTALLED) $(BIN)python3 -m mobile_robot_kinematics.parameter_docs .
+	$(INSTALLED) $(BIN)python3 -m mobile_robot_kinematics.tools.parameter_docs .
 
 bench: build
 	$(INSTALLED) ROS_DOMAIN_ID=$(RUN_DOMAIN) $(BIN)python3 bench/run_all.py $(BENCH_ARGS)

@@ -27,11 +27,11 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'simulate = mobile_robot_kinematics.entry_points:simulate',
-            'simulator = mobile_robot_kinematics.entry_points:simulator',
-            'controller = mobile_robot_kinematics.entry_points:controller',
-            'demo = mobile_robot_kinematics.entry_points:demo',
-            'robot_description = mobile_robot_kinematics.entry_points:robot_description',
+            'simulate = mobile_robot_kinematics.tools.entry_points:simulate',
+            'simulator = mobile_robot_kinematics.tools.entry_points:simulator',
+            'controller = mobile_robot_kinematics.tools.entry_points:controller',
+            'demo = mobile_robot_kinematics.tools.entry_points:demo',
+            'robot_description = mobile_robot_kinematics.tools.entry_points:robot_description',
         ],
     },
 )

@@ -16,8 +16,8 @@ import time
 
 from bench_floor import round_trip
 from common import ros_environment, table
-from mobile_robot_kinematics.demo import executable_path
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.ros.node_common import executable_path
 
 FIG8_START = [float(c) for c in AnalyticTrajectory('figure8', 1.0, 20.0).sample(0.0)[0]]
 COMMON = ['-p', 'dt:=0.02']
@@ -67,10 +67,10 @@ def process_lap(simulator_args, controller_args, namespace, timeout=90.0, execut
 def one_process_lap(executor_name):
     """Both nodes in this process on one executor, in lock-step; return (wall s, RMS m)."""
     import rclpy
-    from mobile_robot_kinematics.controller_node import ControllerNode
-    from mobile_robot_kinematics.node_main import make_executor
-    from mobile_robot_kinematics.simulator_node import SimulatorNode
-    from mobile_robot_kinematics.tracker import State
+    from mobile_robot_kinematics.ros.controller_node import ControllerNode
+    from mobile_robot_kinematics.ros.node_main import make_executor
+    from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
+    from mobile_robot_kinematics.core.tracker import State
     from rclpy.context import Context
     from rclpy.parameter import Parameter
     context = Context()

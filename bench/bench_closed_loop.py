@@ -10,10 +10,10 @@ import sys
 import time
 
 from common import table
-from mobile_robot_kinematics.integrators import METHODS
-from mobile_robot_kinematics.plant import Plant, PlantConfig
-from mobile_robot_kinematics.tracker import Tracker, TrackerConfig
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core.integrators import METHODS
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig
+from mobile_robot_kinematics.core.tracker import Tracker, TrackerConfig
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
 
 FIG8 = AnalyticTrajectory('figure8', size=1.0, period=20.0)
 
@@ -40,8 +40,8 @@ def core_loop(dt, method, seconds):
 def node_loop(dt, method, seconds):
     """Return the RMS error of the real nodes over ``seconds`` of the figure8 (in-process)."""
     import rclpy
-    from mobile_robot_kinematics.controller_node import ControllerNode
-    from mobile_robot_kinematics.simulator_node import SimulatorNode
+    from mobile_robot_kinematics.ros.controller_node import ControllerNode
+    from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter

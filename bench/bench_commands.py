@@ -17,7 +17,7 @@ def command_rows(rounds=15, calls=2000):
     """Return the table of per-call costs (median over rounds), the tick as the baseline."""
     import rclpy
     from geometry_msgs.msg import Twist, Vector3
-    from mobile_robot_kinematics.simulator_node import SimulatorNode
+    from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
     from rclpy.context import Context
     from rclpy.parameter import Parameter
     context = Context()

@@ -10,10 +10,10 @@ import timeit
 import tracemalloc
 
 from common import alternate, table
-from mobile_robot_kinematics.integrators import METHODS, step_function
-from mobile_robot_kinematics.kinematics import wrap_angle_scalar
-from mobile_robot_kinematics.plant import Plant, PlantConfig
-from mobile_robot_kinematics.simulation import simulate, time_grid
+from mobile_robot_kinematics.core.integrators import METHODS, step_function
+from mobile_robot_kinematics.core.kinematics import wrap_angle_scalar
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig
+from mobile_robot_kinematics.core.simulation import simulate, time_grid
 import numpy as np
 
 ETA0 = (0.0, 0.0, math.pi / 4)

@@ -23,16 +23,16 @@ import sys
 import time
 
 from common import percentile, ros_environment, spin_measured, table
-from mobile_robot_kinematics.demo import executable_path
+from mobile_robot_kinematics.ros.node_common import executable_path
 
 
 def child(kind, count, dt, seconds):
     """Run one measurement and print its JSON line."""
     import rclpy
     from geometry_msgs.msg import Twist, Vector3
-    from mobile_robot_kinematics.conversions import make_odometry
-    from mobile_robot_kinematics.node_main import make_executor
-    from mobile_robot_kinematics.simulator_node import SimulatorNode
+    from mobile_robot_kinematics.ros.conversions import make_odometry
+    from mobile_robot_kinematics.ros.node_main import make_executor
+    from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
     from rclpy.parameter import Parameter
@@ -229,7 +229,7 @@ def tf_rows(count=1000, repeats=20):
     """Measure what one TFMessage of N transforms per tick would add: build, publish a proxy."""
     import rclpy
     from geometry_msgs.msg import Pose, PoseArray
-    from mobile_robot_kinematics.conversions import make_transform
+    from mobile_robot_kinematics.ros.conversions import make_transform
     from rclpy.context import Context
     from rclpy.time import Time
     context = Context()

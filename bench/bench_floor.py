@@ -20,7 +20,7 @@ from common import ros_environment
 def _nodes(context, namespace):
     """Return (ping, echo): ping sends Odometry and counts Twists back; echo answers each."""
     from geometry_msgs.msg import Twist
-    from mobile_robot_kinematics.conversions import make_odometry
+    from mobile_robot_kinematics.ros.conversions import make_odometry
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
 
@@ -82,7 +82,7 @@ def _run(executor, ping, count, timeout=60.0):
 def child(role, executor_name, count, namespace):
     """One process of the two-process floor; ping prints its seconds per round trip."""
     import rclpy
-    from mobile_robot_kinematics.node_main import make_executor
+    from mobile_robot_kinematics.ros.node_main import make_executor
     from rclpy.context import Context
     context = Context()
     rclpy.init(context=context)
@@ -114,7 +114,7 @@ def round_trip(executor_name, count=1000, processes=True):
             echo.wait(timeout=20)
         return json.loads(out.strip().splitlines()[-1])['round_trip']
     import rclpy
-    from mobile_robot_kinematics.node_main import make_executor
+    from mobile_robot_kinematics.ros.node_main import make_executor
     from rclpy.context import Context
     context = Context()
     rclpy.init(context=context)

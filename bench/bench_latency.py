@@ -19,7 +19,7 @@ def echo():
     """Answer every cmd_vel with an Odometry carrying it (the transport floor)."""
     import rclpy
     from geometry_msgs.msg import Twist
-    from mobile_robot_kinematics.conversions import make_odometry, twist_to_zeta
+    from mobile_robot_kinematics.ros.conversions import make_odometry, twist_to_zeta
     from nav_msgs.msg import Odometry
     rclpy.init()
     node = rclpy.create_node('echo')
@@ -84,7 +84,7 @@ def measure(command, samples, gap):
 
 def latency_rows(samples=60):
     """Latency p50 / p99 at dt = 0.01 and 0.1, beside the echo floor."""
-    from mobile_robot_kinematics.demo import executable_path
+    from mobile_robot_kinematics.ros.node_common import executable_path
     floor = measure([sys.executable, os.path.abspath(__file__), 'echo'], samples, (0.02, 0.05))
     rows = [['echo (floor)', '-', len(floor), f'{1e3 * percentile(floor, 50):.2f}',
              f'{1e3 * percentile(floor, 99):.2f}', '-', '-']]

@@ -26,11 +26,11 @@ def _rss_mb():
 def child(kind, dt, duration, executor_name, count):
     """Run ``count`` nodes of ``kind`` for ``duration`` s; print a JSON line of figures."""
     import rclpy
-    from mobile_robot_kinematics.controller_node import ControllerNode
-    from mobile_robot_kinematics.conversions import make_odometry
-    from mobile_robot_kinematics.demo import executable_path
-    from mobile_robot_kinematics.node_main import make_executor
-    from mobile_robot_kinematics.simulator_node import SimulatorNode
+    from mobile_robot_kinematics.ros.controller_node import ControllerNode
+    from mobile_robot_kinematics.ros.conversions import make_odometry
+    from mobile_robot_kinematics.ros.node_common import executable_path
+    from mobile_robot_kinematics.ros.node_main import make_executor
+    from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
     from rclpy.parameter import Parameter

@@ -4,7 +4,7 @@ Start the simulator, the controller, robot_state_publisher and rviz2 for one rob
     ros2 launch mobile_robot_kinematics simulation.launch.py drive:=mecanum rviz:=true
 
 ``ros2 launch mobile_robot_kinematics simulation.launch.py --show-args`` lists the arguments;
-what starts with which parameters is decided by ``mobile_robot_kinematics.launch_plan``.
+what starts with which parameters is decided by ``mobile_robot_kinematics.ros.launch_plan``.
 """
 
 from launch import LaunchDescription
@@ -13,7 +13,7 @@ from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
-from mobile_robot_kinematics.launch_plan import ARGUMENTS, PACKAGE, plan
+from mobile_robot_kinematics.ros.launch_plan import ARGUMENTS, PACKAGE, plan
 
 
 def _as_parameters(entries):

@@ -135,8 +135,8 @@ class SimWorld:
     def __init__(self, context, executor='single_threaded', dt=None):
         """Create the executor and the world's own node (its clock, records and publishers)."""
         import rclpy
-        from mobile_robot_kinematics.node_common import publisher
-        from mobile_robot_kinematics.node_main import make_executor
+        from mobile_robot_kinematics.ros.node_common import publisher
+        from mobile_robot_kinematics.ros.node_main import make_executor
         from rclpy.time import Time
         from rosgraph_msgs.msg import Clock
         self._context = context
@@ -170,7 +170,7 @@ class SimWorld:
 
     def add_robot(self, name=None, **simulator_parameters):
         """Add a SimulatorNode (namespaced by ``name``) with use_sim_time; return its Robot."""
-        from mobile_robot_kinematics.simulator_node import SimulatorNode
+        from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 
         def without_timers(node):  # the world ticks it, in a fixed order
             for timer in list(node.timers):
@@ -201,7 +201,7 @@ class SimWorld:
         return self._construct(node_class, namespace, parameters)
 
     def _construct(self, node_class, namespace, parameters, prepare=None):
-        from mobile_robot_kinematics.node_common import drop_clock_subscription
+        from mobile_robot_kinematics.ros.node_common import drop_clock_subscription
         from rclpy.parameter import Parameter
         from rclpy.time import Time
         overrides = [Parameter('use_sim_time', value=True)]
@@ -232,7 +232,7 @@ class SimWorld:
     def publish(self, topic, msg):
         """Publish ``msg`` on ``topic`` now, and deliver what it causes at the current time."""
         if topic not in self._publishers:
-            from mobile_robot_kinematics.node_common import publisher
+            from mobile_robot_kinematics.ros.node_common import publisher
             self._publishers[topic] = publisher(self._node, type(msg), topic, 10)
             self._settled = False
         self._settle()

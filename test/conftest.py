@@ -17,7 +17,7 @@ def context(ros_context):
 @pytest.fixture
 def executor(context, request):
     """Return the executor chosen by --mrk-executor on the private context, emptied after."""
-    from mobile_robot_kinematics.node_main import make_executor
+    from mobile_robot_kinematics.ros.node_main import make_executor
     ex = make_executor(request.config.getoption('--mrk-executor'), context=context)
     yield ex
     for node in list(ex.get_nodes()):

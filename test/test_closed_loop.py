@@ -8,11 +8,11 @@ the clock, the controller answers each odometry), the same loop many times faste
 import math
 import time
 
-from mobile_robot_kinematics.controller_node import ControllerNode
-from mobile_robot_kinematics.conversions import make_path, odometry_to_state
-from mobile_robot_kinematics.simulator_node import SimulatorNode
-from mobile_robot_kinematics.tracker import State
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core.tracker import State
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.ros.controller_node import ControllerNode
+from mobile_robot_kinematics.ros.conversions import make_path, odometry_to_state
+from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 import pytest

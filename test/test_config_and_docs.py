@@ -5,9 +5,9 @@ import math
 import os
 
 from helpers import INSTALL, REPO
-from mobile_robot_kinematics import parameter_docs
-from mobile_robot_kinematics.controller_node import ControllerConfig, ControllerNode
-from mobile_robot_kinematics.simulator_node import SimulatorConfig, SimulatorNode
+from mobile_robot_kinematics.ros.controller_node import ControllerConfig, ControllerNode
+from mobile_robot_kinematics.ros.simulator_node import SimulatorConfig, SimulatorNode
+from mobile_robot_kinematics.tools import parameter_docs
 import pytest
 import yaml
 

@@ -2,10 +2,10 @@
 
 import math
 
-from mobile_robot_kinematics.control import (
+from mobile_robot_kinematics.core.control import (
     body_error, lookahead_command, pose_error, saturate, tracking_command)
-from mobile_robot_kinematics.simulation import simulate
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core.simulation import simulate
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
 import numpy as np
 import pytest
 

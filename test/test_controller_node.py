@@ -4,12 +4,12 @@ import math
 
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
 from helpers import spin_for, spin_until
-from mobile_robot_kinematics.controller_node import ControllerNode
-from mobile_robot_kinematics.conversions import make_odometry, make_path
-from mobile_robot_kinematics.kinematics import world_to_body
-from mobile_robot_kinematics.parameters import ParameterError
-from mobile_robot_kinematics.tracker import State
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core.kinematics import world_to_body
+from mobile_robot_kinematics.core.tracker import State
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.ros.controller_node import ControllerNode
+from mobile_robot_kinematics.ros.conversions import make_odometry, make_path
+from mobile_robot_kinematics.ros.parameters import ParameterError
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 import pytest

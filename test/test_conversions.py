@@ -3,7 +3,7 @@
 import math
 
 from builtin_interfaces.msg import Time as TimeMsg
-from mobile_robot_kinematics.conversions import (
+from mobile_robot_kinematics.ros.conversions import (
     diagonal_covariance, make_command, make_joint_state, make_odometry, make_path,
     make_transform, odometry_to_state, path_to_arrays, quaternion_to_yaw, stamp_to_ns,
     yaw_to_quaternion)

@@ -7,8 +7,13 @@ import sys
 
 from helpers import INSTALL
 
-CORE = ('kinematics', 'integrators', 'simulation', 'trajectories', 'control', 'wheels', 'plant',
-        'tracker', 'sim_clock', 'realism', 'offline')
+
+def core_modules():
+    """Return every module under mobile_robot_kinematics.core, found by walking the package."""
+    import pkgutil
+    import mobile_robot_kinematics.core as core
+    return sorted(f'{core.__name__}.{info.name}'
+                  for info in pkgutil.walk_packages(core.__path__) if not info.ispkg)
 
 
 def _modules_after(statements):
@@ -21,7 +26,9 @@ def _modules_after(statements):
 def test_core_never_loads_rclpy_or_messages():
     """Import every core module in a fresh interpreter; only stdlib and numpy get added."""
     baseline = _modules_after('pass')
-    roots = _modules_after('\n'.join(f'import mobile_robot_kinematics.{name}' for name in CORE))
+    modules = core_modules()
+    assert len(modules) >= 12 and 'mobile_robot_kinematics.core.tracker' in modules
+    roots = _modules_after('\n'.join(f'import {name}' for name in modules))
     added = roots - baseline
     forbidden = {'rclpy', 'geometry_msgs', 'nav_msgs', 'std_msgs', 'std_srvs', 'rosidl_parser',
                  'matplotlib', 'rcl_interfaces', 'builtin_interfaces'}

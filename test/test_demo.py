@@ -30,8 +30,9 @@ def test_demo_closed_loop_one_short_lap(tmp_path):
 
 def test_demo_fleet_run(tmp_path):
     """The demo's fleet part, 9 robots and a 5 s lap: its summary, fleet.png, fleet.gif."""
-    from mobile_robot_kinematics.demo import executable_path, stop_nodes
-    from mobile_robot_kinematics.fleet_demo import fleet_run
+    from mobile_robot_kinematics.ros.node_common import executable_path
+    from mobile_robot_kinematics.tools.demo import stop_nodes
+    from mobile_robot_kinematics.tools.fleet_demo import fleet_run
     assert fleet_run(str(tmp_path), True, executable_path, stop_nodes, count=9, period=5.0) == 0
     log = (tmp_path / 'fleet_controller.log').read_text()
     summary = next(line for line in log.splitlines() if 'finished: 9 robots' in line)

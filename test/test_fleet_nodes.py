@@ -4,10 +4,10 @@ import math
 
 from geometry_msgs.msg import PoseWithCovarianceStamped, Twist, Vector3
 from helpers import spin_until
-from mobile_robot_kinematics.controller_node import ControllerNode
-from mobile_robot_kinematics.parameters import ParameterError
-from mobile_robot_kinematics.simulator_node import SimulatorNode
-from mobile_robot_kinematics.tracker import State
+from mobile_robot_kinematics.core.tracker import State
+from mobile_robot_kinematics.ros.controller_node import ControllerNode
+from mobile_robot_kinematics.ros.parameters import ParameterError
+from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest

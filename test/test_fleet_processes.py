@@ -1,7 +1,7 @@
 """One fleet split over two simulator processes, driven by one controller process, over DDS."""
 
 from helpers import spin_until, start, stop
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
 from nav_msgs.msg import Odometry
 import numpy as np
 

@@ -2,13 +2,13 @@
 
 import math
 
-from mobile_robot_kinematics import tracker
-from mobile_robot_kinematics.fleet_tracker import FleetTracker
-from mobile_robot_kinematics.node_parameters import SIMULATOR_SPECS, SimulatorConfig
-from mobile_robot_kinematics.offline import closed_loop
-from mobile_robot_kinematics.plant import Plant, PlantConfig
-from mobile_robot_kinematics.tracker import State, Tracker, TrackerConfig
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core import tracker
+from mobile_robot_kinematics.core.fleet_tracker import FleetTracker
+from mobile_robot_kinematics.core.offline import closed_loop
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig
+from mobile_robot_kinematics.core.tracker import State, Tracker, TrackerConfig
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.ros.node_parameters import SIMULATOR_SPECS, SimulatorConfig
 import numpy as np
 import pytest
 

@@ -3,9 +3,9 @@
 import math
 
 from closed_form import constant_twist_pose
-from mobile_robot_kinematics.integrators import (
+from mobile_robot_kinematics.core.integrators import (
     euler_step, exact_step, increments, METHODS, rk4_step, step_function, twist_jacobian)
-from mobile_robot_kinematics.simulation import simulate, simulate_loop
+from mobile_robot_kinematics.core.simulation import simulate, simulate_loop
 import numpy as np
 import pytest
 

@@ -2,7 +2,7 @@
 
 import math
 
-from mobile_robot_kinematics.kinematics import (
+from mobile_robot_kinematics.core.kinematics import (
     body_to_world, jacobian, jacobian_inv, world_to_body, wrap_angle, wrap_angle_scalar)
 import numpy as np
 import pytest

@@ -11,8 +11,8 @@ import os
 from xml.etree import ElementTree
 
 from helpers import INSTALL, installed, REPO
-from mobile_robot_kinematics import launch_plan
-from mobile_robot_kinematics.robot_description import urdf
+from mobile_robot_kinematics.core.robot_description import urdf
+from mobile_robot_kinematics.ros import launch_plan
 import pytest
 import yaml
 

@@ -3,10 +3,10 @@
 import signal
 
 from helpers import spin_for, spin_until, start, stop
-from mobile_robot_kinematics.controller_node import ControllerNode
-from mobile_robot_kinematics.simulator_node import SimulatorNode
-from mobile_robot_kinematics.tracker import State
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core.tracker import State
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.ros.controller_node import ControllerNode
+from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import Log
 from rclpy.time import Time

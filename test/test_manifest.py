@@ -11,7 +11,7 @@ from helpers import REPO
 # rosdep keys of the Python packages that are not ROS packages (their import name differs).
 ROSDEP = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',
           'yaml': 'python3-yaml', 'hypothesis': 'python3-hypothesis', 'pytest': 'python3-pytest'}
-SHIPPED = ['mobile_robot_kinematics/*.py', 'launch/*.py']
+SHIPPED = ['mobile_robot_kinematics/*.py', 'mobile_robot_kinematics/*/*.py', 'launch/*.py']
 CHECKED = ['test/*.py', 'test/robustness/*.py', 'bench/*.py', 'examples/*.py']
 
 

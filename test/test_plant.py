@@ -3,9 +3,9 @@
 import math
 
 from closed_form import constant_twist_pose
-from mobile_robot_kinematics import plant
-from mobile_robot_kinematics.plant import Plant, PlantConfig
-from mobile_robot_kinematics.wheels import differential, mecanum
+from mobile_robot_kinematics.core import plant
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig
+from mobile_robot_kinematics.core.wheels import differential, mecanum
 import numpy as np
 import pytest
 

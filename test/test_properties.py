@@ -4,9 +4,9 @@ import math
 
 from closed_form import constant_twist_pose
 from hypothesis import given, settings, strategies as st
-from mobile_robot_kinematics.integrators import METHODS, step_function
-from mobile_robot_kinematics.kinematics import body_to_world, world_to_body
-from mobile_robot_kinematics.plant import Plant, PlantConfig
+from mobile_robot_kinematics.core.integrators import METHODS, step_function
+from mobile_robot_kinematics.core.kinematics import body_to_world, world_to_body
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig
 import numpy as np
 
 ANY_FLOAT = st.one_of(

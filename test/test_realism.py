@@ -11,10 +11,10 @@ variance tests use 2200 independent runs (robots of one plant, each drawing its 
 
 import math
 
-from mobile_robot_kinematics.drift_demo import drift_figure, drift_run
-from mobile_robot_kinematics.integrators import increments, METHODS, ramp_increments
-from mobile_robot_kinematics.plant import Plant, PlantConfig, TIMEOUT
-from mobile_robot_kinematics.wheels import differential
+from mobile_robot_kinematics.core.integrators import increments, METHODS, ramp_increments
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig, TIMEOUT
+from mobile_robot_kinematics.core.wheels import differential
+from mobile_robot_kinematics.tools.drift_demo import drift_figure, drift_run
 import numpy as np
 import pytest
 

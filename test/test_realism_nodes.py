@@ -2,8 +2,8 @@
 
 from geometry_msgs.msg import Twist, Vector3
 from helpers import spin_until
-from mobile_robot_kinematics.parameters import ParameterError
-from mobile_robot_kinematics.simulator_node import SimulatorNode
+from mobile_robot_kinematics.ros.parameters import ParameterError
+from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest

@@ -4,9 +4,9 @@ import subprocess
 from xml.etree import ElementTree
 
 from helpers import installed, REPO
-from mobile_robot_kinematics.node_parameters import SIMULATOR_SPECS
-from mobile_robot_kinematics.robot_description import urdf
-from mobile_robot_kinematics.wheels import DRIVES, make_drive
+from mobile_robot_kinematics.core.robot_description import urdf
+from mobile_robot_kinematics.core.wheels import DRIVES, make_drive
+from mobile_robot_kinematics.ros.node_parameters import SIMULATOR_SPECS
 import numpy as np
 import pytest
 

@@ -3,8 +3,8 @@
 import os
 
 from helpers import REPO, spin_until
-from mobile_robot_kinematics.controller_node import ControllerNode
-from mobile_robot_kinematics.simulator_node import SimulatorNode
+from mobile_robot_kinematics.ros.controller_node import ControllerNode
+from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 import yaml
 
 # Published by robot_state_publisher (C++, not installable here) from the launch file.

@@ -5,14 +5,14 @@ import time
 
 from geometry_msgs.msg import Twist, TwistStamped, Vector3
 from helpers import spin_for, spin_until
-from mobile_robot_kinematics import sim_clock
-from mobile_robot_kinematics.controller_node import ControllerNode
-from mobile_robot_kinematics.parameters import ParameterError
-from mobile_robot_kinematics.plant import Plant, PlantConfig
-from mobile_robot_kinematics.sim_clock import SimulatedClock
-from mobile_robot_kinematics.simulator_node import SimulatorNode
-from mobile_robot_kinematics.tracker import State, Tracker, TrackerConfig
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core import sim_clock
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig
+from mobile_robot_kinematics.core.sim_clock import SimulatedClock
+from mobile_robot_kinematics.core.tracker import State, Tracker, TrackerConfig
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.ros.controller_node import ControllerNode
+from mobile_robot_kinematics.ros.parameters import ParameterError
+from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 from nav_msgs.msg import Odometry
 import pytest
 from rcl_interfaces.msg import Log
@@ -191,7 +191,7 @@ def test_controller_answers_each_odometry_once_with_its_stamp(make_node, probe, 
     probe.create_subscription(TwistStamped, 'cmd_vel', commands.append, 100)
     odom = probe.create_publisher(Odometry, 'odom', 10)
     assert spin_until(executor, lambda: odom.get_subscription_count() > 0)
-    from mobile_robot_kinematics.conversions import make_odometry
+    from mobile_robot_kinematics.ros.conversions import make_odometry
     for k in range(5):
         stamp = Time(nanoseconds=START + k * 100 * MS).to_msg()
         for _ in range(2):  # the same odometry twice: answered once

@@ -6,7 +6,7 @@ import os
 import subprocess
 
 from helpers import installed, REPO
-from mobile_robot_kinematics.simulate_cli import main
+from mobile_robot_kinematics.tools.simulate_cli import main
 import numpy as np
 from PIL import Image
 import pytest

@@ -3,8 +3,8 @@
 import math
 
 from closed_form import constant_twist_pose
-from mobile_robot_kinematics.kinematics import jacobian
-from mobile_robot_kinematics.simulation import (
+from mobile_robot_kinematics.core.kinematics import jacobian
+from mobile_robot_kinematics.core.simulation import (
     inverse_kinematics, simulate, simulate_loop, time_grid)
 import numpy as np
 import pytest

@@ -5,10 +5,10 @@ import time
 
 from geometry_msgs.msg import PoseWithCovarianceStamped, Twist, TwistStamped, Vector3
 from helpers import SimClock, spin_for, spin_until
-from mobile_robot_kinematics import conversions
-from mobile_robot_kinematics.conversions import quaternion_to_yaw
-from mobile_robot_kinematics.parameters import ParameterError
-from mobile_robot_kinematics.simulator_node import SimulatorNode
+from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros.conversions import quaternion_to_yaw
+from mobile_robot_kinematics.ros.parameters import ParameterError
+from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 from nav_msgs.msg import Odometry
 import pytest
 from rcl_interfaces.srv import SetParameters

@@ -4,10 +4,10 @@ import math
 import sys
 
 from geometry_msgs.msg import Twist, Vector3
-from mobile_robot_kinematics.controller_node import ControllerNode
-from mobile_robot_kinematics.parameters import ParameterError
+from mobile_robot_kinematics.core.tracker import State
+from mobile_robot_kinematics.ros.controller_node import ControllerNode
+from mobile_robot_kinematics.ros.parameters import ParameterError
 from mobile_robot_kinematics.testing import CLOCK_START, SimWorld
-from mobile_robot_kinematics.tracker import State
 from nav_msgs.msg import Odometry
 import pytest
 from rclpy.node import Node

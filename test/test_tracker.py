@@ -2,10 +2,10 @@
 
 import math
 
-from mobile_robot_kinematics import tracker
-from mobile_robot_kinematics.plant import Plant, PlantConfig
-from mobile_robot_kinematics.tracker import State, Tracker, TrackerConfig
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core import tracker
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig
+from mobile_robot_kinematics.core.tracker import State, Tracker, TrackerConfig
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
 import pytest
 
 S = 1_000_000_000

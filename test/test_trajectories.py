@@ -2,7 +2,7 @@
 
 import math
 
-from mobile_robot_kinematics.trajectories import (
+from mobile_robot_kinematics.core.trajectories import (
     AnalyticTrajectory, HEADINGS, load_trajectory_csv, SampledTrajectory, SHAPES,
     times_by_arc_length)
 import numpy as np

@@ -5,11 +5,11 @@ import time
 
 from geometry_msgs.msg import Twist, Vector3
 from helpers import publish_until, SimClock, spin_until
-from mobile_robot_kinematics.controller_node import ControllerNode
-from mobile_robot_kinematics.simulator_node import SimulatorNode
-from mobile_robot_kinematics.tracker import State
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
-from mobile_robot_kinematics.wheels import mecanum
+from mobile_robot_kinematics.core.tracker import State
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core.wheels import mecanum
+from mobile_robot_kinematics.ros.controller_node import ControllerNode
+from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest

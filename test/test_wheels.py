@@ -2,7 +2,7 @@
 
 import math
 
-from mobile_robot_kinematics.wheels import (
+from mobile_robot_kinematics.core.wheels import (
     differential, make_drive, mecanum, omni, saturate_wheels, skid_steer)
 import numpy as np
 import pytest

@@ -20,11 +20,11 @@ import time
 from closed_form import constant_twist_pose
 from geometry_msgs.msg import Twist, Vector3
 from helpers import installed, overrides, REPO, spin_for, spin_until
-from mobile_robot_kinematics import controller_node, simulator_node
-from mobile_robot_kinematics.controller_node import ControllerNode
-from mobile_robot_kinematics.parameters import ParameterError
-from mobile_robot_kinematics.plant import Plant, PlantConfig
-from mobile_robot_kinematics.simulator_node import SimulatorNode
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig
+from mobile_robot_kinematics.ros import controller_node, simulator_node
+from mobile_robot_kinematics.ros.controller_node import ControllerNode
+from mobile_robot_kinematics.ros.parameters import ParameterError
+from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 from nav_msgs.msg import Odometry
 import pytest
 from rcl_interfaces.srv import SetParameters

@@ -10,9 +10,9 @@ running sums of their increments); a feedback zeta(t, eta) is integrated step by
 from dataclasses import dataclass
 import math
 
-from mobile_robot_kinematics.integrators import (
+from mobile_robot_kinematics.core.integrators import (
     euler_increment, increments, sinc_cosc, step_function)
-from mobile_robot_kinematics.kinematics import body_to_world, body_to_world_cs, world_to_body
+from mobile_robot_kinematics.core.kinematics import body_to_world, body_to_world_cs, world_to_body
 import numpy as np
 
 

@@ -9,11 +9,11 @@ simulator's section), then the flags. Bad input gets one line and exit code 2.
 
 import sys
 
-from mobile_robot_kinematics.launch_plan import GEOMETRY, simulator_parameters
-from mobile_robot_kinematics.robot_description import urdf
-from mobile_robot_kinematics.simulate_cli import (
+from mobile_robot_kinematics.core.robot_description import urdf
+from mobile_robot_kinematics.core.wheels import DRIVE_NAMES
+from mobile_robot_kinematics.ros.launch_plan import GEOMETRY, simulator_parameters
+from mobile_robot_kinematics.tools.simulate_cli import (
     exit_with, finite_float, QuietParser, UsageError)
-from mobile_robot_kinematics.wheels import DRIVE_NAMES
 
 
 def build_parser():

@@ -18,24 +18,24 @@ def _run(module):
 
 def simulate():
     """Run the simulate tool."""
-    _run('simulate_cli')
+    _run('tools.simulate_cli')
 
 
 def simulator():
     """Run the simulator node."""
-    _run('simulator_node')
+    _run('ros.simulator_node')
 
 
 def controller():
     """Run the controller node."""
-    _run('controller_node')
+    _run('ros.controller_node')
 
 
 def demo():
     """Run the demo."""
-    _run('demo')
+    _run('tools.demo')
 
 
 def robot_description():
     """Print the robot's URDF."""
-    _run('robot_description_cli')
+    _run('tools.robot_description_cli')

@@ -16,33 +16,21 @@ import subprocess
 import sys
 import time
 
-from mobile_robot_kinematics.conversions import odometry_to_state
-from mobile_robot_kinematics.drift_demo import drift_figure
-from mobile_robot_kinematics.fleet_demo import fleet_run
-from mobile_robot_kinematics.simulation import simulate
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core.simulation import simulate
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.ros.conversions import odometry_to_state
+from mobile_robot_kinematics.ros.node_common import executable_path
+from mobile_robot_kinematics.tools.drift_demo import drift_figure
+from mobile_robot_kinematics.tools.fleet_demo import fleet_run
 import numpy as np
 
 PACKAGE = 'mobile_robot_kinematics'
 
 
-def executable_path(name):
-    """Find an installed executable the way ``ros2 run`` does: through the ament index."""
-    from ament_index_python.packages import get_package_prefix, PackageNotFoundError
-    try:
-        path = os.path.join(get_package_prefix(PACKAGE), 'lib', PACKAGE, name)
-    except PackageNotFoundError:
-        raise FileNotFoundError(f'{PACKAGE} is not in the ament index (AMENT_PREFIX_PATH): '
-                                'build and source install/setup.bash first') from None
-    if not os.access(path, os.X_OK):
-        raise FileNotFoundError(f'{path} is not installed: build the package first')
-    return path
-
-
 def lecture(output):
     """Run the lecture's simulation and write its CSV, plot and animation."""
-    from mobile_robot_kinematics.plotting import animate_run, plot_run
-    from mobile_robot_kinematics.simulate_cli import write_csv
+    from mobile_robot_kinematics.tools.plotting import animate_run, plot_run
+    from mobile_robot_kinematics.tools.simulate_cli import write_csv
     result = simulate((0.1, 0.05, 0.0), (0.0, 0.0, math.pi / 4), 0.1, 10.0)
     paths = [os.path.join(output, name) for name in
              ('lecture.csv', 'lecture.png', 'lecture.gif')]
@@ -171,7 +159,7 @@ def tracking_errors(odom, reference):
 
 def plot_closed_loop(odom, reference, t, error, path):
     """Write the desired and actual paths and the position error over time."""
-    from mobile_robot_kinematics.plotting import plt
+    from mobile_robot_kinematics.tools.plotting import plt
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 5))
     left.plot(reference[:, 1], reference[:, 2], 'k--', lw=1.5, label='desired')
     left.plot(odom[:, 1], odom[:, 2], 'C0', lw=1.0, label='actual (odom)')
@@ -232,8 +220,8 @@ def closed_loop(output, gif, dt, trajectory, period, holonomic):
     plot_closed_loop(odom, reference, t, error, plot)
     print(f'  wrote {plot}')
     if gif:
-        from mobile_robot_kinematics.plotting import animate_run
-        from mobile_robot_kinematics.simulation import SimulationResult
+        from mobile_robot_kinematics.tools.plotting import animate_run
+        from mobile_robot_kinematics.core.simulation import SimulationResult
         run = SimulationResult(t, odom[:, 1:4], odom[:, 4:7], odom[:, 4:7], 'closed loop')
         path = os.path.join(output, 'closed_loop.gif')
         animate_run(run, path, reference=reference[:, 1:3])

@@ -11,7 +11,7 @@ the differential, skid-steer and mecanum wheels, pointing to the centre for omni
 import math
 from xml.etree import ElementTree
 
-from mobile_robot_kinematics.wheels import make_drive
+from mobile_robot_kinematics.core.wheels import make_drive
 
 WHEEL_WIDTH = 0.5   # of the wheel radius
 BODY_SIZE = (0.3, 0.2, 0.1)  # a box for drive 'body' (m)

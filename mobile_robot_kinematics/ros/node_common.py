@@ -1,5 +1,6 @@
-"""What the nodes share: the cmd_vel type, QoS, event logging, the TF broadcaster, timers."""
+"""What the nodes share: names, the cmd_vel type, QoS, event logging, TF, timers, executables."""
 
+import os
 import time
 
 from geometry_msgs.msg import Twist, TwistStamped
@@ -13,8 +14,28 @@ try:
 except ImportError:
     TransformBroadcaster = None
 
+PACKAGE = 'mobile_robot_kinematics'
+
 # cmd_vel, odom, wheel_cmd, joint_states: reliable, volatile, depth 10 (what teleop sends).
 QOS = QoSProfile(depth=10)
+
+
+def scoped(name, item):
+    """Return a topic or frame of the robot called name ('' = the single robot: unchanged)."""
+    return f'{name}/{item}' if name else item
+
+
+def executable_path(name):
+    """Find an installed executable the way ``ros2 run`` does: through the ament index."""
+    from ament_index_python.packages import get_package_prefix, PackageNotFoundError
+    try:
+        path = os.path.join(get_package_prefix(PACKAGE), 'lib', PACKAGE, name)
+    except PackageNotFoundError:
+        raise FileNotFoundError(f'{PACKAGE} is not in the ament index (AMENT_PREFIX_PATH): '
+                                'build and source install/setup.bash first') from None
+    if not os.access(path, os.X_OK):
+        raise FileNotFoundError(f'{path} is not installed: build the package first')
+    return path
 
 
 _NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)

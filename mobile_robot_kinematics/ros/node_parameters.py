@@ -5,13 +5,13 @@ From these rows come the nodes' descriptors and frozen configs (``SimulatorConfi
 ``ControllerConfig``), config/*.yaml and the README tables (``parameter_docs``).
 """
 
-from mobile_robot_kinematics import plant, tracker
-from mobile_robot_kinematics.integrators import METHODS
-from mobile_robot_kinematics.parameters import (
+from mobile_robot_kinematics.core import plant, tracker
+from mobile_robot_kinematics.core.integrators import METHODS
+from mobile_robot_kinematics.core.trajectories import (
+    AnalyticTrajectory, HEADINGS, load_trajectory_csv, SHAPES)
+from mobile_robot_kinematics.ros.parameters import (
     drive_specs, DriveConfig, fleet_specs, FleetConfig, frame_specs, make_config, Spec,
     speed_limit_specs)
-from mobile_robot_kinematics.trajectories import (
-    AnalyticTrajectory, HEADINGS, load_trajectory_csv, SHAPES)
 
 COVARIANCE = [1e-6, 1e-6, 1e12, 1e12, 1e12, 1e-6]
 

@@ -13,7 +13,7 @@ import math
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import (
     PoseStamped, Quaternion, TransformStamped, Twist, TwistStamped, Vector3, Vector3Stamped)
-from mobile_robot_kinematics.trajectories import SampledTrajectory, times_by_arc_length
+from mobile_robot_kinematics.core.trajectories import SampledTrajectory, times_by_arc_length
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from sensor_msgs.msg import JointState

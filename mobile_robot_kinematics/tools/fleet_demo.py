@@ -10,8 +10,8 @@ import os
 import subprocess
 import time
 
-from mobile_robot_kinematics.parameters import grid_poses
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.ros.parameters import grid_poses
 import numpy as np
 
 COUNT, SPACING, DT, PERIOD = 100, 3.0, 0.05, 10.0
@@ -20,7 +20,7 @@ COUNT, SPACING, DT, PERIOD = 100, 3.0, 0.05, 10.0
 def _record(count, deadline, controller_log):
     """Hear robot_i/odom for every robot until the controller's summary; return paths, line."""
     import rclpy
-    from mobile_robot_kinematics.node_main import make_executor
+    from mobile_robot_kinematics.ros.node_main import make_executor
     from nav_msgs.msg import Odometry
     from rclpy.context import Context
     context = Context()

@@ -1,16 +1,16 @@
 """
 Write config/NODE.yaml, config/simulation.yaml and the README tables from the ``Spec`` rows.
 
-``python3 -m mobile_robot_kinematics.parameter_docs [REPO]`` (``make docs``) rewrites them; the
-docs test checks that the committed files equal what this writes.
+``python3 -m mobile_robot_kinematics.tools.parameter_docs [REPO]`` (``make docs``) rewrites
+them; the docs test checks that the committed files equal what this writes.
 """
 
 import os
 import sys
 import textwrap
 
-from mobile_robot_kinematics.launch_plan import ARGUMENTS
-from mobile_robot_kinematics.node_parameters import CONTROLLER_SPECS, SIMULATOR_SPECS
+from mobile_robot_kinematics.ros.launch_plan import ARGUMENTS
+from mobile_robot_kinematics.ros.node_parameters import CONTROLLER_SPECS, SIMULATOR_SPECS
 
 NODES = {'simulator': SIMULATOR_SPECS, 'controller': CONTROLLER_SPECS}
 BEGIN, END = '<!-- parameters: {} -->', '<!-- /parameters -->'

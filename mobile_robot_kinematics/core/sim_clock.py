@@ -12,7 +12,7 @@ tick: a stamped one counts only for the tick of its stamp.
 Times are integer nanoseconds given by the caller; nothing here reads a clock or logs.
 """
 
-from mobile_robot_kinematics.plant import Event
+from mobile_robot_kinematics.core.plant import Event
 
 # Event kinds.
 WAITING = 'waiting'        # lock-step: standing at the start until the first answer

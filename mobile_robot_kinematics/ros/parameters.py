@@ -13,7 +13,7 @@ import math
 import re
 from typing import Callable, Optional
 
-from mobile_robot_kinematics.wheels import DRIVE_NAMES, make_drive, omni
+from mobile_robot_kinematics.core.wheels import DRIVE_NAMES, make_drive, omni
 import numpy as np
 from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult)

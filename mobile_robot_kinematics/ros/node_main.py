@@ -6,7 +6,7 @@ import sys
 import threading
 import time
 
-from mobile_robot_kinematics.parameters import ParameterError
+from mobile_robot_kinematics.ros.parameters import ParameterError
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 

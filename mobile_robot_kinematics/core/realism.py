@@ -20,7 +20,7 @@ F = d eta+ / d eta and G = d eta+ / d zeta of the piece (``integrators.twist_jac
 that with the exact integrator P too is the same however time is cut.
 """
 
-from mobile_robot_kinematics.integrators import increments, ramp_increments, twist_jacobian
+from mobile_robot_kinematics.core.integrators import increments, ramp_increments, twist_jacobian
 import numpy as np
 
 

@@ -12,14 +12,15 @@ events it returns into log lines.
 import sys
 
 from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
-from mobile_robot_kinematics import conversions, plant, sim_clock
-from mobile_robot_kinematics.clock_driver import ClockDriver
-from mobile_robot_kinematics.node_common import (
-    command_type, EventLog, INFO, on_clock_jump_back, QOS, replace_timer, WARN)
-from mobile_robot_kinematics.node_main import run
-from mobile_robot_kinematics.node_parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
-from mobile_robot_kinematics.parameters import ParameterError, ParameterTable
-from mobile_robot_kinematics.simulator_outputs import Outputs, scoped
+from mobile_robot_kinematics.core import plant, sim_clock
+from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros.clock_driver import ClockDriver
+from mobile_robot_kinematics.ros.node_common import (
+    command_type, EventLog, INFO, on_clock_jump_back, QOS, replace_timer, scoped, WARN)
+from mobile_robot_kinematics.ros.node_main import run
+from mobile_robot_kinematics.ros.node_parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
+from mobile_robot_kinematics.ros.parameters import ParameterError, ParameterTable
+from mobile_robot_kinematics.ros.simulator_outputs import Outputs
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger

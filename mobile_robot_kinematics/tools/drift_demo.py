@@ -8,10 +8,10 @@ max_linear_accel 0.5 m/s^2, max_angular_accel 2 rad/s^2, odom_noise (0.01, 0.01,
 
 import os
 
-from mobile_robot_kinematics.offline import closed_loop
-from mobile_robot_kinematics.plant import Plant, PlantConfig
-from mobile_robot_kinematics.tracker import Tracker, TrackerConfig
-from mobile_robot_kinematics.trajectories import AnalyticTrajectory
+from mobile_robot_kinematics.core.offline import closed_loop
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig
+from mobile_robot_kinematics.core.tracker import Tracker, TrackerConfig
+from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
 
 S = 1_000_000_000
 NOISE = (0.01, 0.01, 0.02)
@@ -31,7 +31,7 @@ def drift_run(accel=0.5, noise=NOISE, seed=1, dt=0.05):
 
 def drift_figure(output):
     """Write output/drift.png; print and return the RMS errors (m) against odom and truth."""
-    from mobile_robot_kinematics.plotting import plot_drift
+    from mobile_robot_kinematics.tools.plotting import plot_drift
     run, tracker = drift_run()
     odom, truth = run.rms('odom'), run.rms('truth')
     path = os.path.join(output, 'drift.png')

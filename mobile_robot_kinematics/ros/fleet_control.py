@@ -9,14 +9,13 @@ messages are made once and refilled.
 """
 
 from geometry_msgs.msg import Vector3Stamped
-from mobile_robot_kinematics import conversions
-from mobile_robot_kinematics.control import body_error
-from mobile_robot_kinematics.fleet_tracker import FleetTracker
-from mobile_robot_kinematics.node_common import (
-    command_type, on_clock_jump_back, publisher, QOS, replace_timer)
-from mobile_robot_kinematics.simulator_outputs import scoped
-from mobile_robot_kinematics.tracker import (
+from mobile_robot_kinematics.core.control import body_error
+from mobile_robot_kinematics.core.fleet_tracker import FleetTracker
+from mobile_robot_kinematics.core.tracker import (
     FINISHED, LAP, OUTAGE, REFUSED_COMMAND, REFUSED_ODOMETRY, RESUMED, STOPPED)
+from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros.node_common import (
+    command_type, on_clock_jump_back, publisher, QOS, replace_timer, scoped)
 from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.time import Time

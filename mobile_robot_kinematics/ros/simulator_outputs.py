@@ -9,15 +9,10 @@ Odometry messages are made once and refilled, which keeps a fleet's tick near th
 publishing.
 """
 
-from mobile_robot_kinematics import conversions
-from mobile_robot_kinematics.node_common import publisher, tf_broadcaster
+from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros.node_common import publisher, scoped, tf_broadcaster
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
-
-
-def scoped(name, item):
-    """Return a topic or frame of the robot called name ('' = the single robot: unchanged)."""
-    return f'{name}/{item}' if name else item
 
 
 class Outputs:

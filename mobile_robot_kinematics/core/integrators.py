@@ -16,7 +16,7 @@ limit), with the same three methods.
 
 import math
 
-from mobile_robot_kinematics.kinematics import body_to_world_cs
+from mobile_robot_kinematics.core.kinematics import body_to_world_cs
 import numpy as np
 
 METHODS = ('euler', 'rk4', 'exact')

@@ -22,10 +22,10 @@ import enum
 import math
 from typing import Optional
 
-from mobile_robot_kinematics.control import (
+from mobile_robot_kinematics.core.control import (
     body_error, lookahead_command, pose_error, rate_limit, saturate, tracking_command)
-from mobile_robot_kinematics.kinematics import body_to_world_cs, ZETA_ZERO
-from mobile_robot_kinematics.plant import Event
+from mobile_robot_kinematics.core.kinematics import body_to_world_cs, ZETA_ZERO
+from mobile_robot_kinematics.core.plant import Event
 
 # Event kinds.
 STARTED = 'started'

@@ -18,10 +18,10 @@ from dataclasses import dataclass, field
 import math
 from typing import Optional
 
-from mobile_robot_kinematics.control import (
+from mobile_robot_kinematics.core.control import (
     lookahead_command, pose_error, rate_limit, saturate, tracking_command)
-from mobile_robot_kinematics.plant import Event
-from mobile_robot_kinematics.tracker import (
+from mobile_robot_kinematics.core.plant import Event
+from mobile_robot_kinematics.core.tracker import (
     CLOCK_BACK, FINISHED, LAP, OUTAGE, REFUSED_COMMAND, REFUSED_ODOMETRY, RESUMED, StartUp,
     State, STOPPED)
 import numpy as np

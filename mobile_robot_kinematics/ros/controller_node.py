@@ -9,15 +9,16 @@ outage / finish logic and this node logs the events it returns.
 import sys
 
 from geometry_msgs.msg import Vector3Stamped
-from mobile_robot_kinematics import conversions, tracker
-from mobile_robot_kinematics.fleet_control import FleetIO
-from mobile_robot_kinematics.kinematics import ZETA_ZERO
-from mobile_robot_kinematics.node_common import (
+from mobile_robot_kinematics.core import tracker
+from mobile_robot_kinematics.core.kinematics import ZETA_ZERO
+from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros.fleet_control import FleetIO
+from mobile_robot_kinematics.ros.node_common import (
     command_type, drop_clock_subscription, on_clock_jump_back, publisher, QOS, replace_timer)
-from mobile_robot_kinematics.node_main import run
-from mobile_robot_kinematics.node_parameters import (
+from mobile_robot_kinematics.ros.node_main import run
+from mobile_robot_kinematics.ros.node_parameters import (
     CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
-from mobile_robot_kinematics.parameters import ParameterError, ParameterTable
+from mobile_robot_kinematics.ros.parameters import ParameterError, ParameterTable
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.node import Node

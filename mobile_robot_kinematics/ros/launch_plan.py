@@ -10,9 +10,9 @@ geometry in the parameter file, so the model in RViz has its wheels where W has 
 
 import os
 
-from mobile_robot_kinematics import robot_description
-from mobile_robot_kinematics.trajectories import SHAPES
-from mobile_robot_kinematics.wheels import DRIVE_NAMES
+from mobile_robot_kinematics.core import robot_description
+from mobile_robot_kinematics.core.trajectories import SHAPES
+from mobile_robot_kinematics.core.wheels import DRIVE_NAMES
 import yaml
 
 PACKAGE = 'mobile_robot_kinematics'

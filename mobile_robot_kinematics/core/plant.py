@@ -28,11 +28,11 @@ from dataclasses import dataclass
 import math
 from typing import Optional
 
-from mobile_robot_kinematics.control import saturate
-from mobile_robot_kinematics.integrators import increments, step_function
-from mobile_robot_kinematics.kinematics import wrap_angle, wrap_angle_scalar, ZETA_ZERO
-from mobile_robot_kinematics.realism import Realism
-from mobile_robot_kinematics.wheels import saturate_wheels, WheelConfiguration
+from mobile_robot_kinematics.core.control import saturate
+from mobile_robot_kinematics.core.integrators import increments, step_function
+from mobile_robot_kinematics.core.kinematics import wrap_angle, wrap_angle_scalar, ZETA_ZERO
+from mobile_robot_kinematics.core.realism import Realism
+from mobile_robot_kinematics.core.wheels import saturate_wheels, WheelConfiguration
 import numpy as np
 
 NO_COMMAND = -1

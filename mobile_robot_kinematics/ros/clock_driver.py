@@ -9,9 +9,9 @@ in lock-step the commands (``answer``) step the clock as soon as every controlle
 
 import time
 
-from mobile_robot_kinematics.conversions import ns_to_stamp
-from mobile_robot_kinematics.node_common import publisher
-from mobile_robot_kinematics.sim_clock import SimulatedClock
+from mobile_robot_kinematics.core.sim_clock import SimulatedClock
+from mobile_robot_kinematics.ros.conversions import ns_to_stamp
+from mobile_robot_kinematics.ros.node_common import publisher
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock as ClockMessage

@@ -11,10 +11,10 @@ import math
 import os
 import sys
 
-from mobile_robot_kinematics.integrators import METHODS
-from mobile_robot_kinematics.simulation import simulate, time_grid
-from mobile_robot_kinematics.trajectories import read_time_series, zero_order_hold
-from mobile_robot_kinematics.wheels import DRIVES, make_drive
+from mobile_robot_kinematics.core.integrators import METHODS
+from mobile_robot_kinematics.core.simulation import simulate, time_grid
+from mobile_robot_kinematics.core.trajectories import read_time_series, zero_order_hold
+from mobile_robot_kinematics.core.wheels import DRIVES, make_drive
 import numpy as np
 
 
@@ -163,10 +163,10 @@ def run(argv=None):
     if args.csv:
         write_csv(result, args.csv, wheels)
     if args.plot:
-        from mobile_robot_kinematics.plotting import plot_run
+        from mobile_robot_kinematics.tools.plotting import plot_run
         plot_run(result, args.plot, wheels=wheels)
     if args.animate:
-        from mobile_robot_kinematics.plotting import animate_run
+        from mobile_robot_kinematics.tools.plotting import animate_run
         animate_run(result, args.animate, progress=_progress(sys.stderr), wheels=wheels)
     if not args.quiet:
         x, y, psi = result.eta[-1]

@@ -15,7 +15,7 @@ applied to P (feedback linearisation) makes P track the reference's point with e
 
 import math
 
-from mobile_robot_kinematics.kinematics import wrap_angle, wrap_angle_scalar
+from mobile_robot_kinematics.core.kinematics import wrap_angle, wrap_angle_scalar
 import numpy as np
 
 

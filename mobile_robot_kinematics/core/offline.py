@@ -8,7 +8,7 @@ command applies at once. Used by the tests, the demo's drift figure and the benc
 
 from dataclasses import dataclass
 
-from mobile_robot_kinematics.tracker import State
+from mobile_robot_kinematics.core.tracker import State
 import numpy as np
 
 
