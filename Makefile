@@ -40,7 +40,7 @@ install/.built: $(ENV_STAMP) $(SOURCES)
 build: install/.built
 
 test: build
-	$(INSTALLED) $(BIN)pytest test examples --ignore=test/robustness -p no:cacheprovider $(TEST_ARGS)
+	$(INSTALLED) $(BIN)pytest test examples -p no:cacheprovider $(TEST_ARGS)
 
 demo: build
 	$(INSTALLED) ROS_DOMAIN_ID=$(RUN_DOMAIN) \

@@ -33,8 +33,10 @@ def core_loop(dt, method, seconds):
         t = k * dt_ns
         plant.advance(t)
         tracker.odometry(plant.pose(), plant.twist(), t, t)
-        plant.command(0, tracker.tick(t, 1).command, t)
-    return tracker.stats.rms
+        command = tracker.tick(t, 1).command
+        if command is not None:
+            plant.command(0, command[0].tolist(), t)
+    return tracker.summary()['rms']
 
 
 def node_loop(dt, method, seconds):
@@ -56,9 +58,9 @@ def node_loop(dt, method, seconds):
     executor.add_node(sim)
     executor.add_node(ctl)
     end = time.monotonic() + seconds + 2.0
-    while time.monotonic() < end and not (ctl.tracker.stats.duration >= seconds):
+    while time.monotonic() < end and not (ctl.tracker.summary()['duration'] >= seconds):
         executor.spin_once(timeout_sec=0.05)
-    rms = ctl.tracker.stats.rms
+    rms = ctl.tracker.summary()['rms']
     executor.shutdown()
     sim.destroy_node()
     ctl.destroy_node()

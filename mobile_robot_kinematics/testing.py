@@ -104,21 +104,21 @@ class History:
 
 
 class Robot:
-    """A simulated robot in the world: its ``node`` (a SimulatorNode) and its state."""
+    """A simulated robot in the world: its ``node`` (a SimulatorNode), its row, its state."""
 
-    def __init__(self, name, node):
-        """Wrap ``node``; rows of the history are added each tick."""
-        self.name, self.node, self._rows = name, node, []
+    def __init__(self, name, node, index=0):
+        """Wrap row ``index`` of ``node``; rows of the history are added each tick."""
+        self.name, self.node, self.index, self._rows = name, node, index, []
 
     @property
     def pose(self):
         """Return eta = (x, y, psi) now."""
-        return self.node.eta
+        return self.node.plant.pose(self.index)
 
     @property
     def twist(self):
         """Return zeta = (u, v, r) being applied now."""
-        return self.node.zeta
+        return self.node.plant.twist(self.index)
 
     @property
     def history(self):
@@ -126,7 +126,7 @@ class Robot:
         return History(self._rows)
 
     def _record(self, t):
-        self._rows.append((t, *self.node.eta))
+        self._rows.append((t, *self.pose))
 
 
 class SimWorld:
@@ -153,6 +153,7 @@ class SimWorld:
         self._timers = []
         self._watch(self._node)
         self._robots = []
+        self._simulators = []
         self._pending = 0
         self._receivers = {}
         self._wrapped = set()
@@ -168,8 +169,17 @@ class SimWorld:
 
     # Building the world -----------------------------------------------------------------------
 
+    @property
+    def robots(self):
+        """Return every robot of the world (a fleet's robots each), in the order added."""
+        return list(self._robots)
+
     def add_robot(self, name=None, **simulator_parameters):
-        """Add a SimulatorNode (namespaced by ``name``) with use_sim_time; return its Robot."""
+        """
+        Add a SimulatorNode (namespaced by ``name``) with use_sim_time; return its Robot.
+
+        With ``robot_count`` > 1 (a fleet in one node) return the list of its robots' handles.
+        """
         from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 
         def without_timers(node):  # the world ticks it, in a fixed order
@@ -188,9 +198,11 @@ class SimWorld:
             self._stale = True
             raise ValueError(f'add_robot: dt {dt:g} s differs from the world dt {self.dt:g} s '
                              '(every robot of a world ticks together)')
-        robot = Robot(name or node.get_name(), node)
-        self._robots.append(robot)
-        return robot
+        self._simulators.append(node)
+        robots = [Robot(robot or name or node.get_name(), node, i)
+                  for i, robot in enumerate(node.names)]
+        self._robots += robots
+        return robots[0] if len(robots) == 1 else robots
 
     def add_node(self, node_class, namespace=None, **parameters):
         """Construct node_class(context=, namespace=, parameter_overrides=) into the world."""
@@ -280,16 +292,17 @@ class SimWorld:
         if self._started:
             self._t_ns += int(round(self._dt() * 1e9))
         self._started = True
-        for robot in self._robots:  # a command from a timer due now applies now
-            robot.node.set_clock(self._t_ns)
+        for node in self._simulators:  # a command from a timer due now applies now
+            node.set_clock(self._t_ns)
         now = self._time_type(nanoseconds=self._t_ns)
         for clock in self._clocks:
             clock.set_ros_time_override(now)
         if self._clock_pub.get_subscription_count():  # a listener outside the world
             self._clock_pub.publish(self._clock_type(clock=now.to_msg()))
         self._deliver()   # the timers due now fire, and all they cause
+        for node in self._simulators:
+            node.tick(self._t_ns)
         for robot in self._robots:
-            robot.node.tick(self._t_ns)
             robot._record(self.time)
         self._deliver()   # the odometry and all it causes
 
@@ -361,11 +374,17 @@ class SimWorld:
             return
         self._instrument()
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if all(publisher.get_subscription_count() >=
-                   self._receivers.get(publisher.topic_name, 0)
-                   for node in self._nodes for publisher in node.publishers):
+        while True:
+            unmatched = [publisher.topic_name for node in self._nodes
+                         for publisher in node.publishers if publisher.get_subscription_count()
+                         < self._receivers.get(publisher.topic_name, 0)]
+            if not unmatched:
                 break
+            if time.monotonic() > deadline:
+                raise AssertionError(
+                    f'the sim world: after {timeout:g} s of wall time the publishers of '
+                    f'{sorted(set(unmatched))} still do not see every subscription of the world '
+                    'on their topics (incompatible QoS? another message type?)')
             self._executor.spin_once(timeout_sec=0.01)
         self._settled = True
 

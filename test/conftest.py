@@ -46,3 +46,23 @@ def probe(context, executor):
     node = rclpy.create_node(f'probe_{random.randint(0, 1 << 30)}', context=context)
     executor.add_node(node)
     return node
+
+
+ROS_FIXTURES = {'ros_context', 'context', 'executor', 'make_node', 'probe', 'sim'}
+PROCESS_CALLS = ('start(', 'subprocess', 'run_installed(', 'installed(', 'process_lap(')
+
+
+def pytest_collection_modifyitems(items):
+    """Mark each test core (no rclpy), node (in-process nodes) or process (subprocesses)."""
+    import inspect
+    for item in items:
+        try:
+            source = inspect.getsource(item.function)
+        except (OSError, TypeError):
+            source = ''
+        if any(call in source for call in PROCESS_CALLS):
+            item.add_marker(pytest.mark.process)
+        elif ROS_FIXTURES & set(item.fixturenames) or 'rclpy' in source or 'Context(' in source:
+            item.add_marker(pytest.mark.node)
+        else:
+            item.add_marker(pytest.mark.core)

@@ -94,3 +94,35 @@ class SimClock:
                     self.executor.spin_once(timeout_sec=0.0)
                 return
         raise AssertionError(f'clock never reached {seconds} s')
+
+
+def kinds(events):
+    """Return the kinds of a list of events, or of an Output's events."""
+    return [event.kind for event in getattr(events, 'events', events)]
+
+
+def call(probe, executor, name, srv_type=None, request=None, timeout=10.0):
+    """Call service ``name`` (std_srvs/Trigger unless given) from ``probe``; return the reply."""
+    if srv_type is None:
+        from std_srvs.srv import Trigger as srv_type
+    client = probe.create_client(srv_type, name)
+    assert client.wait_for_service(timeout_sec=20.0), f'{name} never appeared'
+    future = client.call_async(srv_type.Request() if request is None else request)
+    assert spin_until(executor, future.done, timeout=timeout), f'{name} never answered'
+    return future.result()
+
+
+def run_main(main, *args):
+    """Run a tool's main(args) in-process; return its exit code."""
+    import pytest
+    with pytest.raises(SystemExit) as done:
+        main(list(args))
+    return done.value.code
+
+
+def run_installed(executable, *args, timeout=60):
+    """Run an installed executable after sourcing the workspace; return (code, out, err)."""
+    command = f'source install/setup.bash && {installed(executable)} ' + ' '.join(args)
+    done = subprocess.run(['bash', '-c', command], cwd=REPO, capture_output=True, text=True,
+                          timeout=timeout)
+    return done.returncode, done.stdout, done.stderr

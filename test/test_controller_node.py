@@ -3,7 +3,7 @@
 import math
 
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
-from helpers import spin_for, spin_until
+from helpers import call, spin_for, spin_until
 from mobile_robot_kinematics.core.kinematics import world_to_body
 from mobile_robot_kinematics.core.tracker import State
 from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
@@ -16,7 +16,6 @@ import pytest
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
-from std_srvs.srv import Trigger
 
 
 class Plant:
@@ -42,15 +41,6 @@ class Plant:
             stamp_ns = self.node.get_clock().now().nanoseconds
         self.odom.publish(make_odometry(eta, zeta, Time(nanoseconds=stamp_ns).to_msg(),
                                         'odom', 'base_link'))
-
-
-def call(probe, executor, service):
-    """Call a Trigger service and return its response."""
-    client = probe.create_client(Trigger, service)
-    assert client.wait_for_service(timeout_sec=5.0)
-    future = client.call_async(Trigger.Request())
-    assert spin_until(executor, future.done)
-    return future.result()
 
 
 def feed_until(executor, plant, predicate, eta=(0.0, 0.0, 0.0), timeout=5.0):

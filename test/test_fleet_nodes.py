@@ -24,7 +24,7 @@ def forward(u):
 
 def test_topics_and_frames_per_robot(sim):
     """robot_i/cmd_vel, robot_i/odom, robot_i/initialpose; frames robot_i/odom -> base_link."""
-    fleet = sim.add_robot(robot_count=3, cmd_timeout=0.0).node
+    fleet = sim.add_robot(robot_count=3, cmd_timeout=0.0)[0].node
     odom = sim.record('robot_2/odom', Odometry)
     sim.advance(0.1)
     topics = {name for name, _ in fleet.get_topic_names_and_types()}
@@ -39,7 +39,7 @@ def test_topics_and_frames_per_robot(sim):
 
 def test_each_robot_moves_only_by_its_own_commands(sim):
     """A command to robot_1 moves robot_1 alone, from its own arrival time."""
-    fleet = sim.add_robot(robot_count=3, cmd_timeout=0.0).node
+    fleet = sim.add_robot(robot_count=3, cmd_timeout=0.0)[0].node
     sim.advance(0.0)
     sim.publish('robot_1/cmd_vel', forward(0.5))
     sim.advance(1.0)
@@ -50,7 +50,7 @@ def test_each_robot_moves_only_by_its_own_commands(sim):
 
 def test_a_bad_command_stops_that_robot_only(sim):
     """A NaN to robot_2 is refused and robot_2 stops; robot_0 drives on."""
-    fleet = sim.add_robot(robot_count=3, cmd_timeout=0.0).node
+    fleet = sim.add_robot(robot_count=3, cmd_timeout=0.0)[0].node
     sim.advance(0.0)
     sim.publish('robot_0/cmd_vel', forward(0.5))
     sim.publish('robot_2/cmd_vel', forward(0.5))
@@ -66,7 +66,7 @@ def test_a_bad_command_stops_that_robot_only(sim):
 
 def test_initialpose_moves_one_robot_in_its_own_frame(sim):
     """robot_1/initialpose in robot_1/odom moves robot_1; in plain odom it is refused."""
-    fleet = sim.add_robot(robot_count=3, cmd_timeout=0.0).node
+    fleet = sim.add_robot(robot_count=3, cmd_timeout=0.0)[0].node
     sim.advance(0.0)
     msg = PoseWithCovarianceStamped()
     msg.header.frame_id = 'odom'
@@ -118,24 +118,31 @@ def test_bad_fleet_parameters_refused_at_start(context, values, reason):
 
 def test_one_controller_tracks_the_fleet(sim):
     """Nine robots on the grid, each tracking its shifted figure-eight: RMS < 1 mm each."""
-    fleet = sim.add_robot(robot_count=9, dt=0.02, integration_method='exact',
-                          formation_spacing=2.0).node
+    robots = sim.add_robot(robot_count=9, dt=0.02, integration_method='exact',
+                           formation_spacing=2.0)
+    fleet = robots[0].node
     controller = sim.add_node(ControllerNode, robot_count=9, dt=0.02, period=4.0, size=0.5,
                               formation_spacing=2.0, fleet_feedback=True)
     reference = sim.record('/controller/robot_8/reference', Odometry)
     sim.run_until(lambda: controller.tracker.state is State.FINISHED, timeout=10.0)
     summary = controller.tracker.summaries[-1]
     assert summary['robots'] == 9 and summary['reached'] == 9
-    assert summary['rms_per_robot'].max() < 1e-3
+    assert max(r['rms'] for r in summary['per_robot']) < 1e-3
     grid = np.array([[2.0 * (k % 3), 2.0 * (k // 3)] for k in range(9)])
     assert np.abs(fleet.plant.eta[:, :2] - grid).max() < 2e-3  # a lap ends where it began
+    assert [r.name for r in robots] == [f'robot_{k}' for k in range(9)]
+    assert all(abs(r.pose[0] - x) < 2e-3 and abs(r.pose[1] - y) < 2e-3
+               for r, (x, y) in zip(robots, grid))
+    assert robots[8].history.eta.shape[1] == 3 and len(robots[8].history.t) > 200
     assert reference and reference[0].header.frame_id == 'robot_8/odom'
     assert reference[0].pose.pose.position.x == pytest.approx(4.0, abs=1e-9)
 
 
 def test_a_thousand_robots_in_one_node(sim):
     """robot_count 1000: every robot's endpoints exist and robot_999 publishes its grid pose."""
-    fleet = sim.add_robot(robot_count=1000, publish_tf=False).node
+    robots = sim.add_robot(robot_count=1000, publish_tf=False)
+    assert len(robots) == 1000 and sim.robots == robots
+    fleet = robots[0].node
     odom = sim.record('robot_999/odom', Odometry)
     sim.advance(0.1)
     assert len(fleet.names) == 1000 and fleet.names[-1] == 'robot_999'

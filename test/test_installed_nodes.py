@@ -5,7 +5,7 @@ import signal
 import time
 
 from geometry_msgs.msg import Twist, Vector3
-from helpers import spin_until, start, stop
+from helpers import call, spin_until, start, stop
 from nav_msgs.msg import Odometry
 import pytest
 from rcl_interfaces.srv import GetParameters, SetParameters
@@ -62,15 +62,6 @@ def test_installed_simulator_unknown_argument_exits_2():
     assert err.strip().startswith("simulator: unknown argument '--speed'")
 
 
-def call(probe, executor, srv_type, name, request):
-    """Call a service of another process and return its response."""
-    client = probe.create_client(srv_type, name)
-    assert client.wait_for_service(timeout_sec=20.0), f'{name} never appeared'
-    future = client.call_async(request)
-    assert spin_until(executor, future.done, timeout=10.0), f'{name} never answered'
-    return future.result()
-
-
 @pytest.mark.parametrize('executor_name', ['single_threaded', 'events'])
 def test_installed_simulator_on_each_executor(probe, executor, executor_name):
     """--executor events too: odometry at its rate, parameters answered, SIGINT exit 0."""
@@ -86,12 +77,12 @@ def test_installed_simulator_on_each_executor(probe, executor, executor_name):
         stamps = [Time.from_msg(m.header.stamp).nanoseconds for m in odom[first - 1:]]
         # Every tick on the timer's grid, each once: 50 Hz, whatever the scheduling jitter.
         assert {b - a for a, b in zip(stamps, stamps[1:])} == {20_000_000}
-        got = call(probe, executor, GetParameters, f'{ns}/simulator/get_parameters',
+        got = call(probe, executor, f'{ns}/simulator/get_parameters', GetParameters,
                    GetParameters.Request(names=['dt']))
         assert got.values[0].double_value == 0.02
         request = SetParameters.Request(parameters=[
             Parameter('max_linear_speed', value=0.5).to_parameter_msg()])
-        assert call(probe, executor, SetParameters, f'{ns}/simulator/set_parameters',
+        assert call(probe, executor, f'{ns}/simulator/set_parameters', SetParameters,
                     request).results[0].successful
     finally:
         code, err = stop(process)
@@ -106,7 +97,7 @@ def test_installed_controller_on_each_executor(probe, executor, executor_name):
     process = start('controller', '--executor', executor_name, '--ros-args', '-r',
                     f'__ns:={ns}')
     try:
-        got = call(probe, executor, GetParameters, f'{ns}/controller/get_parameters',
+        got = call(probe, executor, f'{ns}/controller/get_parameters', GetParameters,
                    GetParameters.Request(names=['trajectory']))
         assert got.values[0].string_value == 'figure8'
     finally:

@@ -3,7 +3,9 @@
 import math
 
 from closed_form import constant_twist_pose
+from helpers import kinds
 from mobile_robot_kinematics.core import plant
+from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.core.plant import Plant, PlantConfig
 from mobile_robot_kinematics.core.wheels import differential, mecanum
 import numpy as np
@@ -11,11 +13,6 @@ import pytest
 
 S = 1_000_000_000  # one second in ns
 LECTURE_POSE = (0.0, 0.0, math.pi / 4)
-
-
-def kinds(events):
-    """Return the kinds of a list of events."""
-    return [event.kind for event in events]
 
 
 def make(n=1, **config):
@@ -80,7 +77,7 @@ def test_timeout_stops_exactly_at_the_deadline():
     events = []
     for k in range(1, 21):
         events += p.advance(50 * S + k * S // 20)
-    assert kinds(events) == [plant.TIMEOUT]
+    assert kinds(events) == [PlantEvent.TIMEOUT]
     assert p.twist() == (0.0, 0.0, 0.0)
     assert p.pose()[0] == pytest.approx(0.3, abs=1e-12)
     p.command(0, (0.5, 0.0, 0.0), 51 * S)
@@ -96,7 +93,7 @@ def test_command_before_the_clock_times_out_from_the_first_time():
     events = []
     for k in range(1, 11):
         events += p.advance(7 * S + k * S // 10)
-    assert kinds(events) == [plant.TIMEOUT]
+    assert kinds(events) == [PlantEvent.TIMEOUT]
     assert p.pose()[0] == pytest.approx(0.5, abs=1e-12)
 
 
@@ -117,7 +114,7 @@ def test_clock_jump_back_resets_the_time_base_without_moving():
     p.command(0, (1.0, 0.0, 0.0), 20 * S)
     p.advance(20 * S + S // 2)
     events = p.advance(5 * S)
-    assert kinds(events) == [plant.CLOCK_BACK]
+    assert kinds(events) == [PlantEvent.CLOCK_BACK]
     assert events[0].value == pytest.approx(15.5)
     assert p.pose()[0] == pytest.approx(0.5, abs=1e-12)
     p.advance(5 * S + S // 5)
@@ -130,7 +127,7 @@ def test_gap_beyond_max_catchup_is_skipped():
     p.command(0, (1.0, 0.0, 0.0), 5 * S)
     p.advance(5 * S + S // 5)
     events = p.advance(15 * S)
-    assert kinds(events) == [plant.GAP_SKIPPED]
+    assert kinds(events) == [PlantEvent.GAP_SKIPPED]
     assert p.pose()[0] == pytest.approx(0.2, abs=1e-12)
     p.advance(15 * S + S // 10)
     assert p.pose()[0] == pytest.approx(0.3, abs=1e-12)
@@ -141,7 +138,7 @@ def test_overflowing_step_refused_pose_kept():
     p = make(cmd_timeout=0.0, max_catchup=10.0)
     p.command(0, (1.7e308, 0.0, 0.0), 0)
     events = p.advance(2 * S)
-    assert kinds(events) == [plant.REFUSED_OVERFLOW]
+    assert kinds(events) == [PlantEvent.REFUSED_OVERFLOW]
     assert p.pose() == (0.0, 0.0, 0.0) and p.twist() == (0.0, 0.0, 0.0)
 
 
@@ -152,7 +149,7 @@ def test_non_finite_command_refused_as_a_stop(bad):
     p = make(cmd_timeout=0.0)
     p.command(0, (0.3, 0.0, 0.0), 0)
     p.advance(S)
-    assert kinds(p.command(0, bad, S)) == [plant.REFUSED_COMMAND]
+    assert kinds(p.command(0, bad, S)) == [PlantEvent.REFUSED_COMMAND]
     p.advance(2 * S)
     assert p.pose() == pytest.approx((0.3, 0.0, 0.0), abs=1e-12)
     assert p.twist() == (0.0, 0.0, 0.0)
@@ -161,7 +158,7 @@ def test_non_finite_command_refused_as_a_stop(bad):
 def test_limits_and_the_lateral_velocity():
     """A body with holonomic false drops v; speed limits scale (u, v) as a vector, clip r."""
     p = make(holonomic=False)
-    assert kinds(p.command(0, (0.3, 0.2, 0.1), 0)) == [plant.LATERAL_DROPPED]
+    assert kinds(p.command(0, (0.3, 0.2, 0.1), 0)) == [PlantEvent.LATERAL_DROPPED]
     assert p.twist() == (0.3, 0.0, 0.1)
     p.configure(PlantConfig(max_linear_speed=0.5, max_angular_speed=0.2))
     p.command(0, (0.6, 0.8, -1.0), 0)
@@ -173,13 +170,13 @@ def test_wheeled_drive_projects_saturates_and_turns_the_wheels():
     drive = differential(0.05, 0.3)
     p = Plant(PlantConfig(cmd_timeout=0.0, drive=drive, max_wheel_speed=10.0, max_catchup=5.0))
     events = p.command(0, (0.8, 0.3, 0.0), 0)
-    assert kinds(events) == [plant.PROJECTED]
+    assert kinds(events) == [PlantEvent.PROJECTED]
     assert p.twist() == pytest.approx((0.8 * 10.0 / 16.0, 0.0, 0.0))
     assert p.omega.tolist() == [[10.0, 10.0]]
     p.advance(2 * S)
     assert p.wheel_angles[0].tolist() == pytest.approx([20.0, 20.0])
     assert p.pose()[0] == pytest.approx(1.0)
-    assert kinds(p.command_wheels(0, (1.0,), 2 * S)) == [plant.REFUSED_WHEELS]
+    assert kinds(p.command_wheels(0, (1.0,), 2 * S)) == [PlantEvent.REFUSED_WHEELS]
     assert p.twist() == (0.0, 0.0, 0.0)
     p.command_wheels(0, (-2.0, 2.0), 2 * S)
     assert p.twist() == pytest.approx((0.0, 0.0, 2 * 0.05 * 2.0 / 0.3))
@@ -192,7 +189,7 @@ def test_set_pose_and_reset():
     p.advance(S)
     p.set_pose(0, (5.0, 5.0, 3 * math.pi), S)
     assert p.pose() == pytest.approx((5.0, 5.0, math.pi))
-    assert kinds(p.set_pose(0, (math.nan, 0.0, 0.0), S)) == [plant.REFUSED_POSE]
+    assert kinds(p.set_pose(0, (math.nan, 0.0, 0.0), S)) == [PlantEvent.REFUSED_POSE]
     p.reset(2 * S)
     assert p.pose() == (1.0, 2.0, 0.5) and p.twist() == (0.0, 0.0, 0.0)
     assert not p.wheel_angles.any() and p.time_ns == 2 * S
@@ -248,7 +245,7 @@ def test_one_robot_bad_command_leaves_the_others_alone():
     p = make(3, cmd_timeout=0.0)
     for i in range(3):
         p.command(i, (1.0, 0.0, 0.0), 0)
-    assert kinds(p.command(1, (math.nan, 0.0, 0.0), 0)) == [plant.REFUSED_COMMAND]
+    assert kinds(p.command(1, (math.nan, 0.0, 0.0), 0)) == [PlantEvent.REFUSED_COMMAND]
     p.advance(S)
     assert p.eta[:, 0].tolist() == pytest.approx([1.0, 0.0, 1.0])
 

@@ -11,8 +11,9 @@ variance tests use 2200 independent runs (robots of one plant, each drawing its 
 
 import math
 
+from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.core.integrators import increments, METHODS, ramp_increments
-from mobile_robot_kinematics.core.plant import Plant, PlantConfig, TIMEOUT
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig
 from mobile_robot_kinematics.core.wheels import differential
 from mobile_robot_kinematics.tools.drift_demo import drift_figure, drift_run
 import numpy as np
@@ -124,7 +125,7 @@ def test_timeout_decelerates_at_the_limit():
     p.advance(0)
     p.command(0, (1.0, 0.0, 0.0), 0)
     events = [e.kind for k in range(1, 31) for e in p.advance(k * TICK)]
-    assert events.count(TIMEOUT) == 1
+    assert events.count(PlantEvent.TIMEOUT) == 1
     # Up to 0.5 m/s at 0.5 s, then down at 1 m/s^2: still at 0.5 s, x = 0.125 + 0.125.
     assert p.twist() == (0.0, 0.0, 0.0)
     assert p.pose()[0] == pytest.approx(0.25, abs=1e-12)

@@ -1,9 +1,8 @@
 """The URDF: a well-formed tree whose wheels sit and roll where W says they do."""
 
-import subprocess
 from xml.etree import ElementTree
 
-from helpers import installed, REPO
+from helpers import run_installed
 from mobile_robot_kinematics.core.robot_description import urdf
 from mobile_robot_kinematics.core.wheels import DRIVES, make_drive
 from mobile_robot_kinematics.ros.node_parameters import SIMULATOR_SPECS
@@ -114,22 +113,15 @@ def test_defaults_are_the_simulator_parameters():
     assert checked == 9  # drive, the six geometry values, the joint prefix, the base frame
 
 
-def run_tool(*args):
-    """Run the installed robot_description executable; return (code, stdout, stderr)."""
-    command = f'source install/setup.bash && {installed("robot_description")} ' + ' '.join(args)
-    done = subprocess.run(['bash', '-c', command], cwd=REPO, capture_output=True, text=True,
-                          timeout=60)
-    return done.returncode, done.stdout, done.stderr
-
-
 def test_installed_tool_prints_the_urdf(tmp_path):
     """robot_description --drive mecanum > robot.urdf; a --params-file gives the geometry."""
-    code, out, err = run_tool('--drive', 'mecanum')
+    code, out, err = run_installed('robot_description', '--drive', 'mecanum')
     assert code == 0, err
     assert out == urdf('mecanum')
     params = tmp_path / 'p.yaml'
     params.write_text('/**:\n  ros__parameters:\n    drive: omni\n    wheel_radius: 0.09\n')
-    code, out, err = run_tool('--params-file', str(params), '--base-radius', '0.3')
+    code, out, err = run_installed('robot_description', '--params-file', str(params),
+                                   '--base-radius', '0.3')
     assert code == 0, err
     assert out == urdf('omni', wheel_radius=0.09, base_radius=0.3)
 
@@ -142,7 +134,7 @@ def test_installed_tool_prints_the_urdf(tmp_path):
 ])
 def test_installed_tool_bad_input_exits_2_with_one_line(args, message):
     """Bad input: one line naming it, exit code 2, no traceback."""
-    code, out, err = run_tool(*args)
+    code, out, err = run_installed('robot_description', *args)
     assert code == 2 and out == ''
     lines = err.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], err

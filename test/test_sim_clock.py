@@ -4,8 +4,8 @@ import math
 import time
 
 from geometry_msgs.msg import Twist, TwistStamped, Vector3
-from helpers import spin_for, spin_until
-from mobile_robot_kinematics.core import sim_clock
+from helpers import kinds, spin_for, spin_until
+from mobile_robot_kinematics.core.events import ClockEvent
 from mobile_robot_kinematics.core.plant import Plant, PlantConfig
 from mobile_robot_kinematics.core.sim_clock import SimulatedClock
 from mobile_robot_kinematics.core.tracker import State, Tracker, TrackerConfig
@@ -26,11 +26,6 @@ START = 100 * S
 FIG8 = AnalyticTrajectory('figure8', 1.0, 20.0)
 
 
-def kinds(events):
-    """Return the kinds of events."""
-    return [event.kind for event in events]
-
-
 def test_free_running_steps_every_wall_tick():
     """Without lock-step each wall tick steps by dt; answers change nothing."""
     clock = SimulatedClock(START, 20 * MS)
@@ -44,7 +39,7 @@ def test_lockstep_stands_at_the_start_until_the_first_answer():
     clock = SimulatedClock(START, 20 * MS, lockstep=True, timeout_ns=S)
     for wall in (0, 5 * S, 60 * S):
         step, events = clock.wall_tick(wall)
-        assert not step and kinds(events) == [sim_clock.WAITING]
+        assert not step and kinds(events) == [ClockEvent.WAITING]
     assert clock.time_ns == START
     assert clock.answer(START, 1) == (True, [])
 
@@ -65,13 +60,13 @@ def test_lockstep_times_out_once_runs_free_and_resumes():
     clock.answer(START, 1)
     clock.step(0)
     step, events = clock.wall_tick(S)
-    assert step and kinds(events) == [sim_clock.TIMED_OUT] and events[0].value == 1.0
+    assert step and kinds(events) == [ClockEvent.TIMED_OUT] and events[0].value == 1.0
     clock.step(S)
     for k in range(1, 5):
         assert clock.wall_tick(S + k * MS) == (True, [])  # no new timeout per tick
         clock.step(S + k * MS)
     step, events = clock.answer(clock.time_ns, 1)
-    assert step and kinds(events) == [sim_clock.RESUMED]
+    assert step and kinds(events) == [ClockEvent.RESUMED]
     clock.step(2 * S)
     assert clock.wall_tick(2 * S + 1) == (False, [])
 
@@ -99,7 +94,7 @@ def offline_run(dt_ns, ticks, start_delay=0.25):
         tracker.odometry(plant.pose(), plant.twist(), t, t)
         out = tracker.tick(t, 1)
         if out.command is not None:
-            plant.command(0, out.command, t)
+            plant.command(0, out.command[0].tolist(), t)
     return poses
 
 

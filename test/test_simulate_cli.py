@@ -5,18 +5,11 @@ import math
 import os
 import subprocess
 
-from helpers import installed, REPO
+from helpers import installed, REPO, run_main
 from mobile_robot_kinematics.tools.simulate_cli import main
 import numpy as np
 from PIL import Image
 import pytest
-
-
-def run_tool(*args):
-    """Run main() in-process; return (exit code, stdout + stderr captured by capsys)."""
-    with pytest.raises(SystemExit) as done:
-        main(list(args))
-    return done.value.code
 
 
 def read_csv(path):
@@ -45,7 +38,7 @@ def test_installed_tool_writes_the_lectures_csv(tmp_path):
 def test_plot_and_animation(tmp_path, capsys):
     """--plot writes a PNG and --animate a GIF with one frame per sample (up to the cap)."""
     png, gif = tmp_path / 'out' / 'run.png', tmp_path / 'out' / 'run.gif'
-    code = run_tool('--zeta', '0.2', '0', '0.5', '--t-final', '4', '--method', 'exact',
+    code = run_main(main, '--zeta', '0.2', '0', '0.5', '--t-final', '4', '--method', 'exact',
                     '--plot', str(png), '--animate', str(gif))
     assert code == 0
     with Image.open(png) as image:
@@ -60,7 +53,7 @@ def test_zeta_csv_zero_order_hold(tmp_path):
     source = tmp_path / 'zeta.csv'
     source.write_text(f't,u,v,r\n0,0,0,{math.pi / 2}\n1,1,0,0\n')
     out = tmp_path / 'run.csv'
-    assert run_tool('--zeta-csv', str(source), '--eta0', '0', '0', '0', '--t-final', '2',
+    assert run_main(main, '--zeta-csv', str(source), '--eta0', '0', '0', '0', '--t-final', '2',
                     '--method', 'exact', '--csv', str(out), '--quiet') == 0
     _, data = read_csv(out)
     np.testing.assert_allclose(data[-1, 1:4], (0.0, 1.0, math.pi / 2), atol=1e-12)
@@ -79,7 +72,7 @@ def test_zeta_csv_zero_order_hold(tmp_path):
 ])
 def test_bad_input_one_line_exit_2(args, message, capsys):
     """Each bad flag gets exit code 2 and one line on stderr naming it; no traceback."""
-    assert run_tool(*args) == 2
+    assert run_main(main, *args) == 2
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and message in err, err
     assert 'Traceback' not in err
@@ -94,7 +87,7 @@ def test_malformed_zeta_csv(tmp_path, text, message, capsys):
     """A malformed zeta file is named with its line; exit code 2."""
     source = tmp_path / 'zeta.csv'
     source.write_text(text)
-    assert run_tool('--zeta-csv', str(source)) == 2
+    assert run_main(main, '--zeta-csv', str(source)) == 2
     err = capsys.readouterr().err
     assert f'{source}{message}' in err and err.count('\n') == 1
 
@@ -110,7 +103,8 @@ def test_installed_tool_bad_input_has_no_traceback(tmp_path):
 def test_mecanum_wheel_speeds(tmp_path, capsys):
     """--drive mecanum --omega: sideways wheel pattern moves the robot left; w columns in CSV."""
     out, png, gif = tmp_path / 'w.csv', tmp_path / 'w.png', tmp_path / 'w.gif'
-    assert run_tool('--drive', 'mecanum', '--omega', '-6', '6', '6', '-6', '--eta0', '0', '0',
+    assert run_main(main, '--drive', 'mecanum', '--omega', '-6', '6', '6', '-6', '--eta0', '0',
+                    '0',
                     '0', '--t-final', '2', '--csv', str(out), '--plot', str(png),
                     '--animate', str(gif), '--quiet') == 0
     header, data = read_csv(out)
@@ -125,7 +119,8 @@ def test_mecanum_wheel_speeds(tmp_path, capsys):
 def test_differential_projects_a_sideways_zeta(tmp_path):
     """--drive differential with --zeta: v is projected away; the wheel speeds are written."""
     out = tmp_path / 'd.csv'
-    assert run_tool('--drive', 'differential', '--zeta', '0.5', '0.3', '0', '--eta0', '0', '0',
+    assert run_main(main, '--drive', 'differential', '--zeta', '0.5', '0.3', '0', '--eta0',
+                    '0', '0',
                     '0', '--t-final', '1', '--csv', str(out), '--quiet') == 0
     _, data = read_csv(out)
     np.testing.assert_allclose(data[-1, 1:4], (0.5, 0.0, 0.0), atol=1e-12)
@@ -140,6 +135,6 @@ def test_differential_projects_a_sideways_zeta(tmp_path):
 ])
 def test_bad_wheel_input(args, message, capsys):
     """Wheel flags are checked: one line, exit 2."""
-    assert run_tool(*args) == 2
+    assert run_main(main, *args) == 2
     err = capsys.readouterr().err
     assert message in err and err.count('\n') == 1, err

@@ -2,7 +2,8 @@
 
 import math
 
-from mobile_robot_kinematics.core import tracker
+from helpers import kinds
+from mobile_robot_kinematics.core.events import TrackerEvent
 from mobile_robot_kinematics.core.plant import Plant, PlantConfig
 from mobile_robot_kinematics.core.tracker import State, Tracker, TrackerConfig
 from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
@@ -13,11 +14,6 @@ MS = 1_000_000
 CIRCLE = AnalyticTrajectory('circle', 2.0, 10.0)
 
 
-def kinds(out):
-    """Return the kinds of an Output's events."""
-    return [event.kind for event in out.events]
-
-
 def started(config=TrackerConfig(dt=0.02, start_delay=0.1), trajectory=CIRCLE, t=S):
     """Return a tracker that started tracking at time t (odometry on the start pose)."""
     tr = Tracker(config, trajectory)
@@ -25,7 +21,7 @@ def started(config=TrackerConfig(dt=0.02, start_delay=0.1), trajectory=CIRCLE, t
     for time in sorted({t - int(round(config.start_delay * S)), t}):
         tr.odometry(tuple(eta0), (0.0, 0.0, 0.0), time, time)
         out = tr.tick(time, 1)
-    assert tr.state is State.TRACKING and kinds(out) == [tracker.STARTED]
+    assert tr.state is State.TRACKING and kinds(out) == [TrackerEvent.STARTED]
     return tr
 
 
@@ -37,15 +33,15 @@ def test_start_up_waits_for_odometry_then_a_listener_then_settles():
     tr.odometry((0.0, -2.0, 0.0), (0.0, 0.0, 0.0), S, S)
     assert tr.state is State.WAITING_FOR_LISTENER
     out = tr.tick(S, 0)
-    assert out.command is None and kinds(out) == [tracker.WAITING]
+    assert out.command is None and kinds(out) == [TrackerEvent.WAITING]
     for t in (S + 100 * MS, S + 200 * MS, S + 300 * MS):
         tr.odometry((0.0, -2.0, 0.0), (0.0, 0.0, 0.0), t, t)
         out = tr.tick(t, 1)
-        assert tr.state is State.SETTLING and out.command == (0.0, 0.0, 0.0)
+        assert tr.state is State.SETTLING and out.command.tolist() == [[0.0, 0.0, 0.0]]
     tr.odometry((0.0, -2.0, 0.0), (0.0, 0.0, 0.0), S + 350 * MS, S + 350 * MS)
     out = tr.tick(S + 350 * MS, 1)
     assert tr.state is State.TRACKING and tr.start_time == S + 350 * MS
-    assert kinds(out) == [tracker.STARTED] and out.reference is not None
+    assert kinds(out) == [TrackerEvent.STARTED] and out.reference is not None
 
 
 def test_losing_the_listener_while_settling_restarts_the_delay():
@@ -71,21 +67,21 @@ def test_feedforward_on_the_reference():
         out = tr.odometry(tuple(eta), (speed, 0.0, rate), t, t)
         assert out.error == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
         out = tr.tick(t, 1)
-        assert out.command == pytest.approx((speed, 0.0, rate), rel=1e-9, abs=1e-12)
+        assert out.command[0] == pytest.approx((speed, 0.0, rate), rel=1e-9, abs=1e-12)
 
 
 def test_outage_sends_zeros_once_warned_then_resumes():
     """Odometry older than odom_timeout: one outage event, zeros; odometry back: resumed."""
     tr = started(TrackerConfig(dt=0.02, start_delay=0.0, odom_timeout=0.2))
     out = tr.tick(S + 300 * MS, 1)
-    assert tr.state is State.OUTAGE and kinds(out) == [tracker.OUTAGE]
-    assert out.command == (0.0, 0.0, 0.0)
+    assert tr.state is State.OUTAGE and kinds(out) == [TrackerEvent.OUTAGE]
+    assert out.command.tolist() == [[0.0, 0.0, 0.0]]
     out = tr.tick(S + 320 * MS, 1)
-    assert out.events == [] and out.command == (0.0, 0.0, 0.0)
+    assert out.events == [] and out.command.tolist() == [[0.0, 0.0, 0.0]]
     tr.odometry((0.0, -2.0, 0.0), (0.0, 0.0, 0.0), S + 330 * MS, S + 330 * MS)
     out = tr.tick(S + 340 * MS, 1)
-    assert tr.state is State.TRACKING and kinds(out) == [tracker.RESUMED]
-    assert out.command != (0.0, 0.0, 0.0)
+    assert tr.state is State.TRACKING and kinds(out) == [TrackerEvent.RESUMED]
+    assert out.command.tolist() != [[0.0, 0.0, 0.0]]
 
 
 def test_finishes_with_zero_and_a_summary():
@@ -100,7 +96,7 @@ def test_finishes_with_zero_and_a_summary():
         if tr.state is State.FINISHED:
             break
     assert t == 2 * S
-    assert out.command == (0.0, 0.0, 0.0) and kinds(out) == [tracker.FINISHED]
+    assert out.command.tolist() == [[0.0, 0.0, 0.0]] and kinds(out) == [TrackerEvent.FINISHED]
     summary = out.events[0].value
     assert summary['samples'] == 10 and summary['rms'] == pytest.approx(0.0, abs=1e-12)
     assert tr.tick(t + S, 1).command is None
@@ -114,7 +110,7 @@ def test_loop_reports_each_lap():
     for k in range(1, 26):
         t = S + k * 100 * MS
         out = tr.odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), t, t)
-        laps += [e for e in out.events if e.kind == tracker.LAP]
+        laps += [e for e in out.events if e.kind == TrackerEvent.LAP]
         tr.tick(t, 1)
     assert len(laps) == 2 and tr.state is State.TRACKING
     assert [lap.value['samples'] for lap in laps] == [9, 10]  # the start tick had none
@@ -125,7 +121,7 @@ def test_stop_and_start():
     tr = started(TrackerConfig(dt=0.02, start_delay=0.0))
     tr.odometry((0.0, -2.0, 0.0), (0.0, 0.0, 0.0), S + 20 * MS, S + 20 * MS)
     out = tr.stop()
-    assert out.command == (0.0, 0.0, 0.0) and kinds(out) == [tracker.STOPPED]
+    assert out.command.tolist() == [[0.0, 0.0, 0.0]] and kinds(out) == [TrackerEvent.STOPPED]
     assert tr.state is State.STOPPED and tr.tick(S + 40 * MS, 1).command is None
     tr.start()
     assert tr.state is State.WAITING_FOR_LISTENER
@@ -161,7 +157,7 @@ def test_bad_odometry_refused():
     tr = started()
     for eta, stamp in (((math.nan, 0.0, 0.0), 2 * S), ((0.0, 0.0, 0.0), None)):
         out = tr.odometry(eta, (0.0, 0.0, 0.0), stamp, 2 * S)
-        assert kinds(out) == [tracker.REFUSED_ODOMETRY] and out.error is None
+        assert kinds(out) == [TrackerEvent.REFUSED_ODOMETRY] and out.error is None
     assert tr.odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), S // 2, 2 * S).error is None
 
 
@@ -170,7 +166,8 @@ def test_absurd_odometry_gives_a_zero_command():
     tr = started(TrackerConfig(dt=0.02, start_delay=0.0, gains=(1e300, 1e300, 1.0)))
     tr.odometry((-1e300, 1e300, 0.0), (0.0, 0.0, 1e308), S + 20 * MS, S + 20 * MS)
     out = tr.tick(S + 20 * MS, 1)
-    assert out.command == (0.0, 0.0, 0.0) and kinds(out) == [tracker.REFUSED_COMMAND]
+    assert out.command.tolist() == [[0.0, 0.0, 0.0]]
+    assert kinds(out) == [TrackerEvent.REFUSED_COMMAND]
 
 
 @pytest.mark.parametrize('lookahead_law', [False, True])
@@ -188,7 +185,7 @@ def test_offline_closed_loop_with_the_plant(lookahead_law):
         tr.odometry(plant.pose(), plant.twist(), t, t)
         out = tr.tick(t, 1)
         if out.command is not None:
-            plant.command(0, out.command, t)
+            plant.command(0, out.command[0].tolist(), t)
         t += 20 * MS
     assert tr.summaries[-1]['samples'] == 1000
     assert tr.summaries[-1]['rms'] < 5e-5  # 0.014 mm: the sampled-data loop's own error
@@ -204,7 +201,7 @@ def test_accel_limits_ramp_the_commands():
     for k in range(40):
         t = S + k * 100 * MS
         tr.odometry(tuple(line.sample(0.0)[0]), (0.0, 0.0, 0.0), t, t)
-        commands.append(tr.tick(t, 1).command)
+        commands.append(tr.tick(t, 1).command[0].tolist())
     speeds = [math.hypot(u, v) for u, v, _ in commands]
     assert speeds[:3] == pytest.approx([0.05, 0.1, 0.15], abs=1e-12)  # from rest
     assert max(abs(b - a) for a, b in zip(speeds, speeds[1:])) <= 0.05 + 1e-12
@@ -227,7 +224,7 @@ def test_goal_tolerance_and_timeout(final_error, timeout, goal, finished_after):
         tr.odometry((end[0] - final_error, end[1], end[2]), (0.0, 0.0, 0.0), t, t)
         out = tr.tick(t, 1)
         if tr.state is State.TRACKING and (t - S) * 1e-9 > 1.0:
-            assert out.command[0] > 0.0  # driving on toward the goal, no feedforward
+            assert out.command[0, 0] > 0.0  # driving on toward the goal, no feedforward
     assert (t - S) * 1e-9 == pytest.approx(1.0 + finished_after)
     summary = out.events[-1].value
     assert summary['goal'] == goal

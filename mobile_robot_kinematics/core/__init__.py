@@ -8,13 +8,14 @@ nanoseconds for the plant, the tracker and the clock rules) and what happened go
 
 from mobile_robot_kinematics.core.control import (
     body_error, lookahead_command, pose_error, rate_limit, saturate, tracking_command)
+from mobile_robot_kinematics.core.events import ClockEvent, Event, PlantEvent, TrackerEvent
 from mobile_robot_kinematics.core.integrators import (
     euler_step, exact_step, increments, METHODS, ramp_increments, rk4_step, step_function,
     twist_jacobian)
 from mobile_robot_kinematics.core.kinematics import (
     body_to_world, jacobian, jacobian_inv, world_to_body, wrap_angle)
 from mobile_robot_kinematics.core.offline import closed_loop, Run
-from mobile_robot_kinematics.core.plant import Event, Plant, PlantConfig
+from mobile_robot_kinematics.core.plant import Plant, PlantConfig
 from mobile_robot_kinematics.core.realism import Realism
 from mobile_robot_kinematics.core.robot_description import urdf
 from mobile_robot_kinematics.core.sim_clock import SimulatedClock
@@ -27,12 +28,12 @@ from mobile_robot_kinematics.core.wheels import (
     differential, make_drive, mecanum, omni, skid_steer, WheelConfiguration)
 
 __all__ = [
-    'AnalyticTrajectory', 'body_error', 'body_to_world', 'closed_loop', 'differential',
-    'euler_step', 'Event', 'exact_step', 'increments', 'inverse_kinematics', 'jacobian',
-    'jacobian_inv', 'load_trajectory_csv', 'lookahead_command', 'make_drive', 'mecanum', 'METHODS',
-    'omni', 'Output', 'Plant', 'PlantConfig', 'pose_error', 'ramp_increments', 'rate_limit',
-    'Realism', 'rk4_step', 'Run', 'SampledTrajectory', 'saturate', 'simulate', 'simulate_loop',
-    'SimulatedClock', 'SimulationResult', 'skid_steer', 'State', 'step_function', 'Tracker',
-    'TrackerConfig', 'tracking_command', 'Trajectory', 'twist_jacobian', 'urdf',
-    'WheelConfiguration', 'world_to_body', 'wrap_angle',
+    'AnalyticTrajectory', 'body_error', 'body_to_world', 'ClockEvent', 'closed_loop',
+    'differential', 'euler_step', 'Event', 'exact_step', 'increments', 'inverse_kinematics',
+    'jacobian', 'jacobian_inv', 'load_trajectory_csv', 'lookahead_command', 'make_drive',
+    'mecanum', 'METHODS', 'omni', 'Output', 'Plant', 'PlantConfig', 'PlantEvent', 'pose_error',
+    'ramp_increments', 'rate_limit', 'Realism', 'rk4_step', 'Run', 'SampledTrajectory', 'saturate',
+    'simulate', 'simulate_loop', 'SimulatedClock', 'SimulationResult', 'skid_steer', 'State',
+    'step_function', 'Tracker', 'TrackerConfig', 'TrackerEvent', 'tracking_command', 'Trajectory',
+    'twist_jacobian', 'urdf', 'WheelConfiguration', 'world_to_body', 'wrap_angle',
 ]

@@ -28,18 +28,25 @@ class Run:
 
 
 def closed_loop(plant, tracker, period_ns, t0_ns, seconds, robot=0):
-    """Run ``tracker`` on robot ``robot`` of ``plant`` every period_ns for ``seconds``."""
+    """
+    Run a one-robot ``tracker`` on robot ``robot`` of ``plant`` every period_ns until it ends.
+
+    Raises TimeoutError, saying where the tracker is, when it has not finished in ``seconds``.
+    """
     rows = []
     t, end = t0_ns, t0_ns + int(round(seconds * 1e9))
-    while t <= end and tracker.state is not State.FINISHED:
+    while tracker.state is not State.FINISHED:
+        if t > end:
+            raise TimeoutError(f'closed_loop: the tracker is still {tracker.state.value} after '
+                               f'{seconds:g} s (pose {plant.pose(robot)})')
         plant.advance(t)
         odom = tuple(plant.odom_eta[robot].tolist())
         tracker.odometry(odom, tuple(plant.odom_zeta[robot].tolist()), t, t)
         out = tracker.tick(t, 1)
         if out.command is not None:
-            plant.command(robot, out.command, t)
+            plant.command(robot, out.command[0].tolist(), t)
         if tracker.start_time is not None:
-            reference, _ = tracker.trajectory.sample(tracker.trajectory_time(t))
+            reference, _ = tracker.reference_one(0, tracker.trajectory_time(t))
             rows.append((t * 1e-9, *plant.eta[robot].tolist(), *odom, *reference))
         t += period_ns
     data = np.array(rows, dtype=float).reshape(-1, 10)

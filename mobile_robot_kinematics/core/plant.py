@@ -29,6 +29,7 @@ import math
 from typing import Optional
 
 from mobile_robot_kinematics.core.control import saturate
+from mobile_robot_kinematics.core.events import Event, PlantEvent
 from mobile_robot_kinematics.core.integrators import increments, step_function
 from mobile_robot_kinematics.core.kinematics import wrap_angle, wrap_angle_scalar, ZETA_ZERO
 from mobile_robot_kinematics.core.realism import Realism
@@ -40,26 +41,6 @@ PENDING = -2  # commanded before the clock started: the timeout counts from the 
 FOREVER = np.iinfo(np.int64).max
 PI = math.pi
 VECTOR_MIN = 16  # robots from which one numpy update per step beats plain math per robot
-
-# Event kinds.
-TIMEOUT = 'timeout'                    # value: cmd_timeout in s
-CLOCK_BACK = 'clock_back'              # value: how far back, in s
-GAP_SKIPPED = 'gap_skipped'            # value: the gap in s
-REFUSED_COMMAND = 'refused_command'    # value: the non-finite zeta
-REFUSED_WHEELS = 'refused_wheels'      # value: the wheel speeds
-REFUSED_OVERFLOW = 'refused_overflow'  # value: the zeta that would overflow the pose
-REFUSED_POSE = 'refused_pose'          # value: the non-finite pose
-LATERAL_DROPPED = 'lateral_dropped'    # value: the dropped v
-PROJECTED = 'projected'                # value: (asked zeta, the zeta the drive makes)
-
-
-@dataclass(frozen=True)
-class Event:
-    """Something the plant did besides integrating: robot -1 means every robot."""
-
-    kind: str
-    robot: int = -1
-    value: object = None
 
 
 @dataclass(frozen=True)
@@ -202,7 +183,7 @@ class Plant:
             self._start(t_ns)
             return False
         if t_ns < self._t:
-            events.append(Event(CLOCK_BACK, value=(self._t - t_ns) * 1e-9))
+            events.append(Event(PlantEvent.CLOCK_BACK, value=(self._t - t_ns) * 1e-9))
             self._t = t_ns
             self._t_robot[:] = t_ns
             later = self._cmd_time > t_ns
@@ -210,7 +191,7 @@ class Plant:
             self._deadline_bound = self._earliest_deadline()
             return False
         if t_ns - self._t > self._max_gap_ns:
-            events.append(Event(GAP_SKIPPED, value=(t_ns - self._t) * 1e-9))
+            events.append(Event(PlantEvent.GAP_SKIPPED, value=(t_ns - self._t) * 1e-9))
             self._t = t_ns
             self._t_robot[:] = t_ns
             return False
@@ -242,7 +223,7 @@ class Plant:
             self._integrate_one(i, max(deadline, int(self._t_robot[i])), events)
             if self.zeta[i].any() or (self._real is not None
                                       and self._real.target_zeta[i].any()):
-                events.append(Event(TIMEOUT, i, self.config.cmd_timeout))
+                events.append(Event(PlantEvent.TIMEOUT, i, self.config.cmd_timeout))
             self._apply(i, ZETA_ZERO, 0.0 if self._wheels else None)
             self._cmd_time[i] = NO_COMMAND
         if robots is None:
@@ -271,7 +252,7 @@ class Plant:
                 eta = step(eta, zeta, h)
         x, y, psi = eta
         if (x - x) + (y - y) + (psi - psi) != 0.0:  # NaN unless all three are finite
-            events.append(Event(REFUSED_OVERFLOW, i, tuple(zeta)))
+            events.append(Event(PlantEvent.REFUSED_OVERFLOW, i, tuple(zeta)))
             self.stop(i)
             return
         if not -PI < psi <= PI:
@@ -299,7 +280,7 @@ class Plant:
         if bad.any():
             eta[bad] = self.eta[bad]
             for i in np.flatnonzero(bad).tolist():
-                events.append(Event(REFUSED_OVERFLOW, i, self.twist(i)))
+                events.append(Event(PlantEvent.REFUSED_OVERFLOW, i, self.twist(i)))
                 self.stop(i)
         outside = (eta[:, 2] <= -math.pi) | (eta[:, 2] > math.pi)
         if outside.any():
@@ -327,7 +308,8 @@ class Plant:
                 & np.all(np.isfinite(real.eta[rows]), axis=1))
         for k in np.flatnonzero(bad).tolist():
             i = int(rows[k])
-            events.append(Event(REFUSED_OVERFLOW, i, tuple(real.target_zeta[i].tolist())))
+            target = tuple(real.target_zeta[i].tolist())
+            events.append(Event(PlantEvent.REFUSED_OVERFLOW, i, target))
             self.eta[i], real.eta[i] = before[0][k], before[1][k]
             self.stop(i)
         for eta in (self.eta, real.eta):
@@ -388,17 +370,17 @@ class Plant:
         zeta = tuple(float(c) for c in zeta)
         cfg = self.config
         if not _finite(zeta):
-            events.append(Event(REFUSED_COMMAND, i, zeta))
+            events.append(Event(PlantEvent.REFUSED_COMMAND, i, zeta))
             zeta = ZETA_ZERO
         if self.drive is None and not cfg.holonomic and zeta[1] != 0.0:
-            events.append(Event(LATERAL_DROPPED, i, zeta[1]))
+            events.append(Event(PlantEvent.LATERAL_DROPPED, i, zeta[1]))
             zeta = (zeta[0], 0.0, zeta[2])
         zeta = saturate(zeta, cfg.max_linear_speed, cfg.max_angular_speed)
         if self.drive is None:
             self._apply(i, zeta)
         else:
             if zeta != ZETA_ZERO and not self.drive.is_feasible(zeta):
-                events.append(Event(PROJECTED, i, (zeta, tuple(
+                events.append(Event(PlantEvent.PROJECTED, i, (zeta, tuple(
                     self.drive.nearest_feasible(zeta).tolist()))))
             self._set_wheels(i, self.drive.to_wheels(zeta))
         self._commanded(i, t_cmd)
@@ -410,7 +392,7 @@ class Plant:
         t_cmd = self._arrive(i, t_ns, None, events)
         omega = tuple(float(w) for w in omega)
         if len(omega) != self.omega.shape[1] or not omega or not _finite(omega):
-            events.append(Event(REFUSED_WHEELS, i, omega))
+            events.append(Event(PlantEvent.REFUSED_WHEELS, i, omega))
             self._apply(i, ZETA_ZERO, 0.0)
             self._cmd_time[i] = NO_COMMAND
             return events
@@ -447,7 +429,7 @@ class Plant:
         events = []
         eta = tuple(float(c) for c in eta)
         if not _finite(eta):
-            events.append(Event(REFUSED_POSE, i, eta))
+            events.append(Event(PlantEvent.REFUSED_POSE, i, eta))
             return events
         self._arrive(i, t_ns, None, events)
         self.eta[i] = (eta[0], eta[1], wrap_angle_scalar(eta[2]))

@@ -12,12 +12,7 @@ tick: a stamped one counts only for the tick of its stamp.
 Times are integer nanoseconds given by the caller; nothing here reads a clock or logs.
 """
 
-from mobile_robot_kinematics.core.plant import Event
-
-# Event kinds.
-WAITING = 'waiting'        # lock-step: standing at the start until the first answer
-TIMED_OUT = 'timed_out'    # value: the timeout in s; free-running from now on
-RESUMED = 'resumed'        # answers came back: lock-step again
+from mobile_robot_kinematics.core.events import ClockEvent, Event
 
 
 class SimulatedClock:
@@ -46,10 +41,10 @@ class SimulatedClock:
         if not self.lockstep or self.free_running:
             return True, []
         if not self.started:
-            return False, [Event(WAITING)]
+            return False, [Event(ClockEvent.WAITING)]
         if wall_ns >= self._deadline:
             self.free_running = True
-            return True, [Event(TIMED_OUT, value=self.timeout_ns * 1e-9)]
+            return True, [Event(ClockEvent.TIMED_OUT, value=self.timeout_ns * 1e-9)]
         return False, []
 
     def answer(self, stamp_ns, expected):
@@ -62,5 +57,5 @@ class SimulatedClock:
             return False, []
         if self.free_running:
             self.free_running = False
-            return True, [Event(RESUMED)]
+            return True, [Event(ClockEvent.RESUMED)]
         return True, []

@@ -1,20 +1,28 @@
 """
-The controller's behaviour as a state machine driven by explicit integer-nanosecond times.
+The controller's behaviour for N robots, a state machine driven by integer-nanosecond times.
 
-States (``State``): waiting for odometry -> waiting for a listener (nobody subscribes to the
-commands yet) -> settling (``start_delay`` of zero commands while DDS discovery settles) ->
-tracking -> (with ``goal_timeout``, holding the final pose until it is within ``goal_tolerance``
-or the timeout passes) -> finished (a trajectory that is not looped). Odometry older than
-``odom_timeout`` puts it in outage (zero commands) until odometry returns; ``stop()`` holds it
-stopped until ``start()``.
+One robot is a fleet of one. Robot i tracks the trajectory translated so that it starts at its
+start pose (no shift without start poses). The run goes through ``State``: waiting for
+odometry -> waiting for a listener (a robot's commands have no subscriber yet) -> settling
+(``start_delay`` of zero commands) -> tracking -> finished (a trajectory that is not looped).
 
-Tracking: the error is taken at the odometry's stamp; the feedforward and the heading in J^-1
-are evaluated for the middle of the interval over which the command is held (the heading
-predicted with the measured yaw rate). The trajectory starts at a tick with odometry, not at
-the first odometry's stamp: a backlog queued during start-up would put that stamp in the past.
+- Start: once every robot has odometry and a listener. A robot still without odometry
+  ``odom_timeout`` after the others are ready is reported lost and waited for no longer; it
+  joins when its odometry comes.
+- Tracking: the error is taken at each odometry sample's stamp; the feedforward and the heading
+  in J^-1 are evaluated for the middle of the interval over which the command is held (the
+  heading predicted with the measured yaw rate). The trajectory starts at a tick, not at the
+  first odometry's stamp: a backlog queued during start-up would put that stamp in the past.
+- Per robot: odometry older than ``odom_timeout`` is an outage (zero commands until it
+  returns); past the end each robot holds its final pose until within ``goal_tolerance`` or
+  ``goal_timeout`` after the end. The run finishes when every robot that is not lost is done.
+- ``stop()`` holds every robot until ``start()``; odometry far older than the last (a restarted
+  simulator) starts the run again.
 
-Nothing here logs or reads a clock: ``odometry`` and ``tick`` return an ``Output`` with the
-command, the reference, the tracking error and the events (``plant.Event``) to report.
+The law is evaluated with plain math per robot below ``VECTOR_MIN`` robots and with one numpy
+expression for all from there (``control`` takes floats or rows). Nothing here logs or reads a
+clock: ``odometry`` and ``tick`` return an ``Output`` with the commands, the references, the
+error and the events (``events.Event`` of ``TrackerEvent``).
 """
 
 from dataclasses import dataclass, field
@@ -24,24 +32,16 @@ from typing import Optional
 
 from mobile_robot_kinematics.core.control import (
     body_error, lookahead_command, pose_error, rate_limit, saturate, tracking_command)
-from mobile_robot_kinematics.core.kinematics import body_to_world_cs, ZETA_ZERO
-from mobile_robot_kinematics.core.plant import Event
+from mobile_robot_kinematics.core.events import Event, TrackerEvent
+from mobile_robot_kinematics.core.kinematics import body_to_world_cs
+import numpy as np
 
-# Event kinds.
-STARTED = 'started'
-WAITING = 'waiting_for_listener'
-OUTAGE = 'outage'                # value: odom_timeout in s
-RESUMED = 'resumed'
-LAP = 'lap'                      # value: the lap's summary
-FINISHED = 'finished'            # value: the run's summary
-STOPPED = 'stopped'              # value: the run's summary
-REFUSED_ODOMETRY = 'refused_odometry'
-REFUSED_COMMAND = 'refused_command'
-CLOCK_BACK = 'clock_back'        # value: how far back the odometry jumped, in s
+VECTOR_MIN = 16  # robots from which one numpy evaluation of the law beats plain math per robot
+NONE = -1        # no odometry (stamp), or no time
 
 
 class State(enum.Enum):
-    """Where the tracker is."""
+    """Where the run is."""
 
     WAITING_FOR_ODOMETRY = 'waiting for odometry'
     WAITING_FOR_LISTENER = 'waiting for a listener'
@@ -73,95 +73,65 @@ class TrackerConfig:
 
 
 @dataclass
-class TrackingStats:
-    """Position error statistics over the odometry samples of one run of the trajectory."""
-
-    samples: int = 0
-    sum_sq: float = 0.0
-    max_error: float = 0.0
-    final_error: float = math.nan
-    duration: float = 0.0
-
-    def add(self, error, tau):
-        """Count one sample's position error (m) at trajectory time tau (s)."""
-        self.samples += 1
-        self.sum_sq += error * error
-        self.max_error = max(self.max_error, error)
-        self.final_error = error
-        self.duration = tau
-
-    @property
-    def rms(self):
-        """Return the RMS position error in metres."""
-        return math.sqrt(self.sum_sq / self.samples) if self.samples else math.nan
-
-    goal: Optional[str] = None            # 'reached' or 'timed out', once the run ended
-    goal_error: tuple = (math.nan, math.nan)  # distance (m), heading error (rad) at the end
-
-    def summary(self):
-        """Return the statistics as a dict: duration, rms, max, final, samples, goal."""
-        return {'duration': self.duration, 'rms': self.rms, 'max': self.max_error,
-                'final': self.final_error, 'samples': self.samples, 'goal': self.goal,
-                'goal_error': self.goal_error}
-
-
-@dataclass
 class Output:
-    """What one input produced: a command to send, the reference, the error, the events."""
+    """What one input produced: commands (N, 3) to send, references, an error, events."""
 
-    command: Optional[tuple] = None
-    reference: Optional[tuple] = None     # (eta_d, zeta_d in the body frame) at the tick
-    error: Optional[tuple] = None         # body-frame (x, y, yaw) error at the odometry stamp
+    command: Optional[np.ndarray] = None    # (N, 3) body twists, one row a robot
+    reference: Optional[tuple] = None       # (eta_d (N, 3), zeta_d (N, 3) body twist) now
+    error: Optional[tuple] = None           # body-frame (x, y, yaw) error at the sample's stamp
     events: list = field(default_factory=list)
 
 
-class StartUp:
-    """The start shared by Tracker and FleetTracker: a listener, then start_delay of zeros."""
+class Tracker:
+    """N robots tracking one trajectory (``trajectories.Trajectory``) with the law of control."""
 
-    def _settled(self, now_ns, heard, out):
-        """Wait for listeners and start_delay; return True once the trajectory started."""
-        if not heard:
-            self._matched_since = None
-            self.state = State.WAITING_FOR_LISTENER
-            out.events.append(Event(WAITING))
-            return False
-        if self._matched_since is None:
-            self._matched_since = now_ns
-        if (now_ns - self._matched_since) * 1e-9 < self.config.start_delay:
-            self.state = State.SETTLING
-            out.command = self._zero_command()
-            return False
-        self.start_time = now_ns
-        self.state = State.TRACKING
-        out.events.append(Event(STARTED))
-        return True
-
-
-class Tracker(StartUp):
-    """Tracks a trajectory (``trajectories.Trajectory``) with the law of ``control``."""
-
-    def _zero_command(self):
-        return ZETA_ZERO
-
-    def __init__(self, config, trajectory):
-        """Start waiting for odometry (or stopped, without autostart)."""
+    def __init__(self, config, trajectory, start_poses=None):
+        """Wait for odometry (stopped without autostart); start_poses (N, 3) shift the copies."""
         self.config = config
-        self.trajectory = trajectory
-        self.state = State.WAITING_FOR_ODOMETRY if config.autostart else State.STOPPED
+        self.start_poses = None if start_poses is None else np.array(
+            start_poses, dtype=float).reshape(-1, 3)
+        n = self.count = 1 if start_poses is None else self.start_poses.shape[0]
+        self.eta, self.zeta = np.zeros((n, 3)), np.zeros((n, 3))
+        self.stamp = np.full(n, NONE, dtype=np.int64)
+        self.received = np.full(n, NONE, dtype=np.int64)
+        self.lost = np.zeros(n, dtype=bool)
+        self.outage = np.zeros(n, dtype=bool)
+        self._sent, self._sent_ns = np.zeros((n, 3)), None
         self.summaries = []
-        self._odom = None
-        self._odom_rx = None
-        self._sent = (ZETA_ZERO, None)  # the last command and its time, for the rate limit
+        self.state = State.WAITING_FOR_ODOMETRY if config.autostart else State.STOPPED
+        self.set_trajectory(trajectory, keep_state=True)
+
+    # The run ----------------------------------------------------------------------------------
+
+    def set_trajectory(self, trajectory, keep_state=False):
+        """Replace the trajectory (each robot's copy shifted to its start); the run restarts."""
+        self.trajectory = trajectory
+        self.shift = np.zeros((self.count, 3))
+        if self.start_poses is not None:
+            start, _ = trajectory.sample_one(0.0)
+            self.shift[:, :2] = self.start_poses[:, :2] - start[:2]
+        self._shift_rows = self.shift.tolist()
         self._restart()
+        if not keep_state and (self.state is not State.STOPPED or self.config.autostart):
+            self.state = self._waiting_state()
 
     def _restart(self):
-        self.start_time = None
-        self._matched_since = None
+        n = self.count
+        self.start_time = self._matched_since = self._ready_since = None
         self._lap = 0
-        self.stats = TrackingStats()
+        self.done = np.zeros(n, dtype=bool)
+        self.goal = [None] * n
+        self.goal_error = np.full((n, 2), math.nan)
+        self._restart_stats()
+
+    def _restart_stats(self):
+        n = self.count
+        self._sum_sq, self._samples = np.zeros(n), np.zeros(n, dtype=np.int64)
+        self._max, self._final = np.zeros(n), np.full(n, math.nan)
+        self._tau = 0.0
 
     def _waiting_state(self):
-        if self._odom is None:
+        if (self.stamp < 0).all():
             return State.WAITING_FOR_ODOMETRY
         return State.TRACKING if self.start_time is not None else State.WAITING_FOR_LISTENER
 
@@ -170,63 +140,98 @@ class Tracker(StartUp):
         """Return True unless stopped or finished."""
         return self.state not in (State.STOPPED, State.FINISHED)
 
-    # Inputs -----------------------------------------------------------------------------------
-
-    def set_trajectory(self, trajectory):
-        """Replace the trajectory; it restarts at the next tick with odometry."""
-        self.trajectory = trajectory
-        self._restart()
-        if self.state is not State.STOPPED or self.config.autostart:
-            self.state = self._waiting_state()
-
     def start(self):
-        """(Re)start the trajectory at the next tick with odometry."""
+        """(Re)start the trajectory for every robot at the next tick with odometry."""
         self._restart()
         self.state = self._waiting_state()
 
     def stop(self):
-        """Hold: return the zero command to send and the summary event of the run, if any."""
-        out = Output(command=ZETA_ZERO)
-        self._sent = (ZETA_ZERO, self._sent[1])
-        if self.running and self.stats.samples:
-            out.events.append(self._summary(STOPPED))
+        """Hold: zero commands for every robot, and the run's summary if it had samples."""
+        out = Output(command=np.zeros((self.count, 3)))
+        self._sent = out.command
+        if self.running and self._samples.any():
+            out.events.append(self._summary(TrackerEvent.STOPPED))
         self.state = State.STOPPED
         return out
 
     def trajectory_time(self, t_ns):
-        """Return the trajectory time (s) of a clock time t_ns, lap-wrapped when looping."""
-        return self._tau(t_ns)
-
-    def _tau(self, t_ns):
-        """Return the trajectory time of a clock time, lap-wrapped when looping."""
+        """Return the trajectory time (s) of clock time(s) (ns), lap-wrapped when looping."""
         tau = (t_ns - self.start_time) * 1e-9
         duration = self.trajectory.duration
-        return tau % duration if self.config.loop and duration > 0.0 else tau
+        if self.config.loop and duration > 0.0:
+            return np.mod(tau, duration) if isinstance(tau, np.ndarray) else tau % duration
+        return tau
+
+    def reference_one(self, i, tau):
+        """Return robot i's shifted reference pose and rate (3-tuples) at trajectory time tau."""
+        (x, y, psi), eta_dot = self.trajectory.sample_one(tau)
+        dx, dy, _ = self._shift_rows[i]
+        return (x + dx, y + dy, psi), eta_dot
+
+    def reference(self, tau, rows=slice(None)):
+        """Return the shifted references (rows, 3) at trajectory time(s) tau, and their rates."""
+        eta, eta_dot = self.trajectory.sample(np.asarray(tau, dtype=float))
+        return eta + self.shift[rows], eta_dot
+
+    # Statistics -------------------------------------------------------------------------------
+
+    def summary(self):
+        """Return the run's statistics: per robot and for the fleet (one format for 1 and N)."""
+        per_robot = []
+        for i in range(self.count):
+            samples = int(self._samples[i])
+            per_robot.append({
+                'rms': math.sqrt(self._sum_sq[i] / samples) if samples else math.nan,
+                'max': float(self._max[i]), 'final': float(self._final[i]),
+                'samples': samples, 'goal': self.goal[i],
+                'goal_error': tuple(self.goal_error[i].tolist())})
+        samples = int(self._samples.sum())
+        rms = [r['rms'] if r['samples'] else -1.0 for r in per_robot]
+        worst = int(np.argmax(rms))
+        live = [g for g, lost in zip(self.goal, self.lost) if not lost]
+        goal = ('timed out' if 'timed out' in live else
+                'reached' if live and all(g == 'reached' for g in live) else None)
+        finals = self._final[~np.isnan(self._final)]
+        return {'duration': self._tau, 'robots': self.count, 'samples': samples,
+                'rms': math.sqrt(self._sum_sq.sum() / samples) if samples else math.nan,
+                'max': float(self._max.max()),
+                'final': float(finals.max()) if finals.size else math.nan,
+                'goal': goal, 'goal_error': tuple(np.nanmax(self.goal_error, axis=0).tolist())
+                if not np.isnan(self.goal_error).all() else (math.nan, math.nan),
+                'worst_robot': worst, 'worst_rms': per_robot[worst]['rms'],
+                'reached': sum(g == 'reached' for g in self.goal),
+                'lost': np.flatnonzero(self.lost).tolist(), 'per_robot': per_robot}
 
     def _summary(self, kind):
-        summary = self.stats.summary()
+        summary = self.summary()
         self.summaries.append(summary)
         return Event(kind, value=summary)
 
-    def odometry(self, eta, zeta, stamp_ns, now_ns):
-        """Take one odometry sample (eta, zeta stamped stamp_ns) received at now_ns."""
-        out = Output()
-        if not all(math.isfinite(c) for c in (*eta, *zeta)) or stamp_ns is None:
-            out.events.append(Event(REFUSED_ODOMETRY, value=(eta, zeta)))
+    # Inputs -----------------------------------------------------------------------------------
+
+    def odometry(self, eta, zeta, stamp_ns, now_ns, robot=0):
+        """Take robot's odometry sample (eta, zeta stamped stamp_ns) received at now_ns."""
+        out, i = Output(), robot
+        if stamp_ns is None or not all(math.isfinite(c) for c in (*eta, *zeta)):
+            out.events.append(Event(TrackerEvent.REFUSED_ODOMETRY, i, (eta, zeta)))
             return out
-        if self._odom is not None and stamp_ns < self._odom[2]:
-            if self._odom[2] - stamp_ns <= self.config.odom_timeout * 1e9:
+        last = int(self.stamp[i])
+        if stamp_ns < last:
+            if last - stamp_ns <= self.config.odom_timeout * 1e9:
                 return out  # older than what we have
             # Far older: a new time base (a restarted simulator): the run starts again.
-            out.events.append(Event(CLOCK_BACK, value=(self._odom[2] - stamp_ns) * 1e-9))
+            out.events.append(Event(TrackerEvent.CLOCK_BACK, i, (last - stamp_ns) * 1e-9))
+            self.stamp[:] = self.received[:] = NONE
+            self.lost[:] = self.outage[:] = False
             self._restart()
             if self.running:
-                self.state = State.WAITING_FOR_LISTENER
-        self._odom = (tuple(eta), tuple(zeta), stamp_ns)
-        self._odom_rx = now_ns
-        if self.state is State.WAITING_FOR_ODOMETRY:
+                self.state = State.WAITING_FOR_ODOMETRY
+        self.eta[i], self.zeta[i] = eta, zeta
+        self.stamp[i], self.received[i] = stamp_ns, now_ns
+        self.lost[i] = False
+        if self.state is State.WAITING_FOR_ODOMETRY and (self.stamp >= 0).all():
             self.state = State.WAITING_FOR_LISTENER
-        if self.state is not State.TRACKING:
+        if self.start_time is None or self.state not in (State.TRACKING, State.OUTAGE):
             return out
         tau = (stamp_ns - self.start_time) * 1e-9
         if tau < 0.0:
@@ -235,91 +240,179 @@ class Tracker(StartUp):
         if self.config.loop and duration > 0.0:
             lap = int(tau // duration)
             if lap > self._lap:
-                out.events.append(self._summary(LAP))
+                out.events.append(self._summary(TrackerEvent.LAP))
                 self._lap = lap
-                self.stats = TrackingStats()
-        tau = self._tau(stamp_ns)
+                self._restart_stats()
+            tau %= duration
         if tau > duration + 1e-9:
             return out  # past the end, before the tick finishes: not part of the run
-        eta_d, _ = self.trajectory.sample_one(tau)
+        eta_d, _ = self.reference_one(i, tau)
         out.error = body_error(eta_d, eta)
-        self.stats.add(math.hypot(out.error[0], out.error[1]), tau)
+        error = math.hypot(out.error[0], out.error[1])
+        self._sum_sq[i] += error * error
+        self._samples[i] += 1
+        if error > self._max[i]:
+            self._max[i] = error
+        self._final[i] = error
+        self._tau = max(self._tau, tau)
         return out
 
     def tick(self, now_ns, listeners):
-        """Return the command for now_ns; ``listeners`` = subscribers of the commands."""
+        """Return the commands for now_ns; ``listeners``: each robot's command subscribers."""
         out = self._tick(now_ns, listeners)
         if out.command is not None:
-            self._sent = (out.command, now_ns)
+            self._sent, self._sent_ns = out.command, now_ns
         return out
 
     def _tick(self, now_ns, listeners):
         out = Output()
-        if now_ns is None or not self.running or self._odom is None:
+        if now_ns is None or not self.running or (self.stamp < 0).all():
             return out
         cfg = self.config
-        if (now_ns - self._odom_rx) * 1e-9 > cfg.odom_timeout:
-            if self.state is not State.OUTAGE:
-                self.state = State.OUTAGE
-                out.events.append(Event(OUTAGE, value=cfg.odom_timeout))
-            out.command = ZETA_ZERO
+        heard = self.stamp >= 0
+        if not self._outage(now_ns, heard, out):
             return out
-        if self.state is State.OUTAGE:
-            self.state = self._waiting_state()
-            out.events.append(Event(RESUMED))
-        eta, zeta, stamp = self._odom
-        if self.start_time is None and not self._settled(now_ns, listeners > 0, out):
+        if self.start_time is None and not self._started(now_ns, heard, listeners, out):
             return out
-        past_end = (stamp - self.start_time) * 1e-9 - self.trajectory.duration
-        if not cfg.loop and past_end >= 0.0 and self._goal_done(eta, past_end):
-            self.state = State.FINISHED
-            out.command = ZETA_ZERO
-            out.events.append(self._summary(FINISHED))
-            return out
-        out.command = self._command(eta, zeta, stamp, now_ns, out,
-                                    hold=not cfg.loop and past_end >= 0.0)
-        eta_now, (x_dot, y_dot, psi_dot) = self.trajectory.sample_one(self._tau(now_ns))
-        c, s = math.cos(eta_now[2]), math.sin(eta_now[2])
-        out.reference = (eta_now, body_to_world_cs(c, -s, x_dot, y_dot, psi_dot))  # J^T eta_dot
+        past_end = (self.stamp - self.start_time) * 1e-9 - self.trajectory.duration
+        if not cfg.loop:
+            self._goals(heard & (past_end >= 0.0), past_end)
+            if (self.done | self.lost).all():
+                self.state = State.FINISHED
+                out.command = np.zeros((self.count, 3))
+                out.events.append(self._summary(TrackerEvent.FINISHED))
+                return out
+        hold = past_end >= 0.0 if not cfg.loop else np.zeros(self.count, dtype=bool)
+        out.command = self._commands(now_ns, hold, out)
+        out.command[~heard | self.outage | self.done] = 0.0
+        out.reference = self._references(now_ns)
         return out
 
-    def _goal_done(self, eta, past_end):
-        """Past the end: record the goal error; return True once within tolerance or too late."""
-        ex, ey, epsi = pose_error(self.trajectory.sample_one(self.trajectory.duration)[0], eta)
-        self.stats.goal_error = (math.hypot(ex, ey), abs(epsi))
-        tolerance = self.config.goal_tolerance
-        if self.stats.goal_error[0] <= tolerance[0] and self.stats.goal_error[1] <= tolerance[1]:
-            self.stats.goal = 'reached'
-        elif past_end >= self.config.goal_timeout:
-            self.stats.goal = 'timed out'
-        return self.stats.goal is not None
+    def _outage(self, now_ns, heard, out):
+        """Mark the robots without recent odometry; return False when every one is out."""
+        out_now = heard & ((now_ns - self.received) * 1e-9 > self.config.odom_timeout)
+        for i in np.flatnonzero(out_now & ~self.outage).tolist():
+            out.events.append(Event(TrackerEvent.OUTAGE, i, self.config.odom_timeout))
+        for i in np.flatnonzero(self.outage & ~out_now).tolist():
+            out.events.append(Event(TrackerEvent.RESUMED, i))
+        self.outage = out_now
+        if out_now[heard].all():
+            self.state = State.OUTAGE
+            out.command = np.zeros((self.count, 3))
+            return False
+        if self.state is State.OUTAGE:
+            self.state = self._waiting_state()
+        return True
 
-    def _command(self, eta, zeta, stamp, now_ns, out, hold=False):
-        """Return the law's command (limited); ``hold``: toward the final pose, no feedforward."""
+    def _started(self, now_ns, heard, listeners, out):
+        """Wait for listeners, for lost robots and start_delay; return True once started."""
+        live = heard & ~self.outage
+        ready = live & (np.broadcast_to(np.asarray(listeners), (self.count,)) > 0)
+        if not ready[live].all():
+            self._matched_since = self._ready_since = None
+            self.state = State.WAITING_FOR_LISTENER
+            out.events.append(Event(TrackerEvent.WAITING))
+            return False
+        if not live.all():  # robots without odometry: waited for odom_timeout, then lost
+            if self._ready_since is None:
+                self._ready_since = now_ns
+            if (now_ns - self._ready_since) * 1e-9 < self.config.odom_timeout:
+                self.state = State.WAITING_FOR_ODOMETRY
+                return False
+            for i in np.flatnonzero(~heard & ~self.lost).tolist():
+                out.events.append(Event(TrackerEvent.LOST, i, self.config.odom_timeout))
+            self.lost |= ~heard
+        if self._matched_since is None:
+            self._matched_since = now_ns
+        if (now_ns - self._matched_since) * 1e-9 < self.config.start_delay:
+            self.state = State.SETTLING
+            out.command = np.zeros((self.count, 3))
+            return False
+        self.start_time = now_ns
+        self.state = State.TRACKING
+        out.events.append(Event(TrackerEvent.STARTED))
+        return True
+
+    def _goals(self, past, past_end):
+        """Past the end: record each robot's goal error; mark it done once reached or late."""
         cfg = self.config
-        # The command is held over [now, now + dt]: aim the feedforward at its middle.
-        t_mid = now_ns + int(0.5 * cfg.dt * 1e9)
-        if hold:
-            eta_d = eta_ff = self.trajectory.sample_one(self.trajectory.duration)[0]
-            eta_dot_ff = ZETA_ZERO
+        for i in np.flatnonzero(past & ~self.done).tolist():
+            end, _ = self.reference_one(i, self.trajectory.duration)
+            ex, ey, epsi = pose_error(end, self.eta[i].tolist())
+            distance, heading = math.hypot(ex, ey), abs(epsi)
+            self.goal_error[i] = distance, heading
+            if distance <= cfg.goal_tolerance[0] and heading <= cfg.goal_tolerance[1]:
+                self.goal[i], self.done[i] = 'reached', True
+            elif past_end[i] >= cfg.goal_timeout:
+                self.goal[i], self.done[i] = 'timed out', True
+
+    # The law ----------------------------------------------------------------------------------
+
+    def _commands(self, now_ns, hold, out):
+        """Return the law's commands (N, 3); ``hold``: toward the final pose, no feedforward."""
+        cfg = self.config
+        t_mid = now_ns + int(0.5 * cfg.dt * 1e9)  # the command is held over [now, now + dt]
+        if self.count < VECTOR_MIN:
+            rows = [self._command_one(i, t_mid, hold[i]) for i in range(self.count)]
+            command = np.array(rows, dtype=float)
         else:
-            eta_d, _ = self.trajectory.sample_one(self._tau(stamp))
-            eta_ff, eta_dot_ff = self.trajectory.sample_one(self._tau(t_mid))
-        psi = eta[2] + zeta[2] * (t_mid - stamp) * 1e-9
-        if not math.isfinite(psi):
-            psi = eta[2]  # an absurd yaw rate in the odometry: do not extrapolate
-        if cfg.lookahead_law:  # plain floats: an overflow is an inf, refused below
+            command = self._command_all(t_mid, hold)
+        if cfg.max_linear_accel or cfg.max_angular_accel:
+            held = cfg.dt if self._sent_ns is None else max(0, now_ns - self._sent_ns) * 1e-9
+            command = np.stack(rate_limit(self._sent.T, command.T, cfg.max_linear_accel,
+                                          cfg.max_angular_accel, held), axis=-1)
+        bad = ~np.isfinite(command).all(axis=1)
+        for i in np.flatnonzero(bad).tolist():
+            out.events.append(Event(TrackerEvent.REFUSED_COMMAND, i, tuple(command[i].tolist())))
+        command[bad] = 0.0
+        return command
+
+    def _law(self, eta, eta_d, eta_ff, eta_dot_ff, psi):
+        cfg = self.config
+        if cfg.lookahead_law:
             command = lookahead_command(eta, eta_d, eta_ff, eta_dot_ff, cfg.gains,
                                         cfg.lookahead, psi)
         else:
             command = tracking_command(eta, eta_d, eta_dot_ff, cfg.gains, psi)
-        command = saturate(command, cfg.max_linear_speed, cfg.max_angular_speed)
-        if not all(math.isfinite(c) for c in command):
-            out.events.append(Event(REFUSED_COMMAND))
-            return ZETA_ZERO
-        previous, sent_ns = self._sent
-        if cfg.max_linear_accel or cfg.max_angular_accel:
-            held = cfg.dt if sent_ns is None else max(0, now_ns - sent_ns) * 1e-9
-            command = rate_limit(previous, command, cfg.max_linear_accel,
-                                 cfg.max_angular_accel, held)
-        return command
+        return saturate(command, cfg.max_linear_speed, cfg.max_angular_speed)
+
+    def _command_one(self, i, t_mid, hold):
+        """Return robot i's command in plain math (floats): the per-robot path."""
+        stamp = int(self.stamp[i])
+        if stamp < 0:
+            return (0.0, 0.0, 0.0)
+        eta, zeta = self.eta[i].tolist(), self.zeta[i].tolist()
+        if hold:
+            eta_d = eta_ff = self.reference_one(i, self.trajectory.duration)[0]
+            eta_dot_ff = (0.0, 0.0, 0.0)
+        else:
+            eta_d, _ = self.reference_one(i, self.trajectory_time(stamp))
+            eta_ff, eta_dot_ff = self.reference_one(i, self.trajectory_time(t_mid))
+        psi = eta[2] + zeta[2] * (t_mid - stamp) * 1e-9
+        if not math.isfinite(psi):
+            psi = eta[2]  # an absurd yaw rate in the odometry: do not extrapolate
+        return self._law(eta, eta_d, eta_ff, eta_dot_ff, psi)
+
+    def _command_all(self, t_mid, hold):
+        """Return every robot's command with one numpy evaluation of the law."""
+        duration = self.trajectory.duration
+        tau_d = np.where(hold, duration, self.trajectory_time(self.stamp))
+        eta_d, _ = self.reference(tau_d)
+        eta_ff, eta_dot_ff = self.reference(self.trajectory_time(t_mid))
+        eta_ff = np.where(hold[:, None], eta_d, eta_ff)
+        eta_dot_ff = np.where(hold[:, None], 0.0, np.broadcast_to(eta_dot_ff, eta_ff.shape))
+        eta = self.eta.T
+        with np.errstate(over='ignore', invalid='ignore'):
+            psi = eta[2] + self.zeta[:, 2] * (t_mid - self.stamp) * 1e-9
+            psi = np.where(np.isfinite(psi), psi, eta[2])
+            command = self._law(eta, eta_d.T, eta_ff.T, eta_dot_ff.T, psi)
+        return np.stack(command, axis=-1)
+
+    def _references(self, now_ns):
+        """Return every robot's reference now: pose (N, 3) and body twist J^T eta_dot (N, 3)."""
+        tau = self.trajectory_time(now_ns)
+        (x, y, psi), (x_dot, y_dot, psi_dot) = self.trajectory.sample_one(tau)
+        eta = self.shift + (x, y, psi)
+        c, s = math.cos(psi), math.sin(psi)
+        zeta = np.array(body_to_world_cs(c, -s, x_dot, y_dot, psi_dot))
+        return eta, np.broadcast_to(zeta, (self.count, 3))

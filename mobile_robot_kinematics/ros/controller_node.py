@@ -1,26 +1,35 @@
 """
 The ``controller`` node: tracks a trajectory through zeta = J^-1(psi) (eta_dot_d + K e).
 
-An adapter: parameters -> ``ControllerConfig`` -> ``tracker.Tracker`` -> messages. Odometry in,
-cmd_vel (and wheel_cmd for a wheeled drive) out every dt; the tracker holds the start / track /
-outage / finish logic and this node logs the events it returns.
+One robot, or with ``robot_count`` a fleet whose topics are scoped by robot name as the
+simulator's are (``robot_count: 1`` with offset 0 keeps the plain names). An adapter:
+parameters -> ``ControllerConfig`` -> ``core.tracker.Tracker`` (N rows) -> messages. Odometry
+in, cmd_vel (and wheel_cmd for a wheeled drive) out every dt or answering each odometry.
+
+In real time (``trigger: timer``) a robot counts as listening once a command sent to it has been
+acknowledged by a subscriber (reliable delivery confirmed), not merely when a subscriber is
+matched: DDS discovery can show a publisher its subscriber before the subscriber has matched
+it, and the first commands would be lost. Until then it gets zero commands, which is what the
+start waits on. Answering odometry (lock-step), the simulator's next odometry is that evidence.
 """
 
 import sys
+import time
 
 from geometry_msgs.msg import Vector3Stamped
-from mobile_robot_kinematics.core import tracker
-from mobile_robot_kinematics.core.kinematics import ZETA_ZERO
+from mobile_robot_kinematics.core.events import TrackerEvent
+from mobile_robot_kinematics.core.tracker import State, Tracker
 from mobile_robot_kinematics.ros import conversions
-from mobile_robot_kinematics.ros.fleet_control import FleetIO
 from mobile_robot_kinematics.ros.node_common import (
-    command_type, drop_clock_subscription, on_clock_jump_back, publisher, QOS, replace_timer)
+    command_type, drop_clock_subscription, on_clock_jump_back, publisher, QOS, replace_timer,
+    scoped)
 from mobile_robot_kinematics.ros.node_main import run
 from mobile_robot_kinematics.ros.node_parameters import (
     CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
 from mobile_robot_kinematics.ros.parameters import ParameterError, ParameterTable
 from nav_msgs.msg import Odometry, Path
 import numpy as np
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
@@ -28,19 +37,32 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 PATH_SAMPLES = 400
+ACK_WAIT = 0.02  # s a tick may wait, all robots together, for acknowledgements at the start
 
 
-def _summary_line(what, s):
+def summary_line(what, s, names):
+    """Return the log line of a run's summary: the robot's, or the fleet's with its worst."""
     goal = '' if s['goal'] is None else (
         f'; goal {s["goal"]}: {1e3 * s["goal_error"][0]:.1f} mm, '
         f'{s["goal_error"][1]:.3f} rad off')
-    return (f'{what}: {s["duration"]:.2f} s tracked, position error RMS {1e3 * s["rms"]:.3f} mm, '
-            f'max {1e3 * s["max"]:.3f} mm, final {1e3 * s["final"]:.3f} mm '
-            f'({s["samples"]} odometry samples){goal}')
+    if s['robots'] == 1:
+        return (f'{what}: {s["duration"]:.2f} s tracked, position error RMS '
+                f'{1e3 * s["rms"]:.3f} mm, max {1e3 * s["max"]:.3f} mm, final '
+                f'{1e3 * s["final"]:.3f} mm ({s["samples"]} odometry samples){goal}')
+    lost = [names[i] for i in s['lost']]
+    lost = f'; no odometry from {_few(lost)}' if lost else ''
+    return (f'{what}: {s["robots"]} robots, {s["duration"]:.2f} s tracked, position error RMS '
+            f'{1e3 * s["rms"]:.3f} mm over the fleet, max {1e3 * s["max"]:.3f} mm, worst '
+            f'{names[s["worst_robot"]]} (RMS {1e3 * s["worst_rms"]:.3f} mm); {s["reached"]} of '
+            f'{s["robots"]} within goal_tolerance{lost}')
+
+
+def _few(names):
+    return ', '.join(names[:5]) + (f' and {len(names) - 5} more' if names[5:] else '')
 
 
 class ControllerNode(Node):
-    """Publishes cmd_vel that drives the odometry along the desired trajectory."""
+    """Publishes cmd_vel that drives each robot's odometry along the desired trajectory."""
 
     def __init__(self, **kwargs):
         """Declare parameters and create the interfaces; ParameterError on a bad parameter."""
@@ -51,40 +73,43 @@ class ControllerNode(Node):
             raise ParameterError(cfg.check())
         self.drive = cfg.make_drive()
         self.refused_odometry = self.refused_paths = self.refused_commands = 0
-        self.executor_name = 'events' if cfg.fleet else 'single_threaded'  # main()'s default
+        self.executor_name = 'events'  # main()'s default: see the README's Performance
+        names = self.names = cfg.robot_names()
+        self.tracker = Tracker(cfg.tracker_config(self.drive), cfg.make_trajectory(),
+                               cfg.start_poses() if cfg.fleet else None)
         self._warn_heading(None)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._path_pub = publisher(self, Path, '~/desired_path', latched)
         self.create_subscription(Path, '~/path', self._on_path, QOS)
         self.create_service(Trigger, '~/start', self._on_start)
         self.create_service(Trigger, '~/stop', self._on_stop)
-        self._fleet = None
-        if cfg.fleet:  # per-robot topics and one vectorized tracker: see fleet_control
-            self._fleet = FleetIO(self, cfg, self.drive, self._report, self.get_logger())
-            self.tracker = self._fleet.tracker
-            self._started(cfg)
-            return
-        self.tracker = tracker.Tracker(cfg.tracker_config(self.drive), cfg.make_trajectory())
-        self._cmd_pub = publisher(self, command_type(cfg.cmd_vel_stamped), 'cmd_vel')
-        self._cmd_msg = conversions.make_command(ZETA_ZERO, cfg.cmd_vel_stamped, None,
-                                                 cfg.base_frame_id)  # refilled each tick
-        self._wheel_pub = None
+        kind = command_type(cfg.cmd_vel_stamped)
+        self._cmd = [publisher(self, kind, scoped(n, 'cmd_vel')) for n in names]
+        self._msgs = [conversions.make_command((0.0, 0.0, 0.0), cfg.cmd_vel_stamped, None,
+                                               scoped(n, cfg.base_frame_id)) for n in names]
+        self._wheels = None
         if self.drive is not None:
-            self._wheel_pub = publisher(self, Float64MultiArray, 'wheel_cmd')
-        self._reference_pub = publisher(self, Odometry, '~/reference')
-        self._error_pub = publisher(self, Vector3Stamped, '~/tracking_error')
-        self.create_subscription(Odometry, 'odom', self._on_odom, QOS)
-        self._answered = None
-        self._timer = None
+            self._wheels = [publisher(self, Float64MultiArray, scoped(n, 'wheel_cmd'))
+                            for n in names]
+        self._feedback = None
+        if not cfg.fleet or cfg.fleet_feedback:
+            self._feedback = [(publisher(self, Odometry, '~/' + scoped(n, 'reference')),
+                               publisher(self, Vector3Stamped, '~/' + scoped(n, 'tracking_error')))
+                              for n in names]
+        self._confirmed = np.zeros(len(names), dtype=bool)  # a subscriber acknowledged one
+        self._sent_any = np.zeros(len(names), dtype=bool)
+        for i, name in enumerate(names):
+            self.create_subscription(Odometry, scoped(name, 'odom'),
+                                     lambda msg, i=i: self._on_odom(msg, i), QOS)
         # Answering odometry, its stamp is the time: with sim time the clock follows the stamps
         # (set on each odometry) rather than waking for /clock as well each tick.
         self._clock_from_odometry = cfg.trigger == 'odometry' and drop_clock_subscription(self)
+        # Lock-step: the stamp being gathered, how many robots have sent it, the last answered.
+        self._answering, self._answers, self._answered = None, 0, None
+        self._timer = None
         if cfg.trigger == 'timer':
             self._timer = replace_timer(self, None, cfg.dt, self._on_timer)
             self._jump_handle = on_clock_jump_back(self, lambda jump: self._timer.reset())
-        self._started(cfg)
-
-    def _started(self, cfg):
         self._publish_desired_path()
         fleet = f'{cfg.robot_count} robots, ' if cfg.fleet else ''
         self.get_logger().info(  # also the first log line, which costs a few milliseconds
@@ -116,9 +141,7 @@ class ControllerNode(Node):
         self.tracker.config = cfg.tracker_config(self.drive)
         if names & TRAJECTORY_PARAMETERS:
             self._set_trajectory(cfg.make_trajectory())
-        if self._fleet is not None:
-            self._fleet.configure(cfg, self.drive)
-        elif cfg.dt != old.dt and self._timer is not None:
+        if cfg.dt != old.dt and self._timer is not None:
             self._timer = replace_timer(self, self._timer, cfg.dt, self._on_timer)
         self._warn_heading(old)
 
@@ -134,83 +157,125 @@ class ControllerNode(Node):
 
     # Output -----------------------------------------------------------------------------------
 
+    def _listeners(self):
+        """Return each robot's listening: its subscribers, once one acknowledged a command."""
+        wheels = self._wheels or [None] * len(self._cmd)
+        counts = np.array([cmd.get_subscription_count() + (
+            wheel.get_subscription_count() if wheel is not None else 0)
+            for cmd, wheel in zip(self._cmd, wheels)])
+        if self._timer is None:
+            return counts
+        deadline = time.monotonic() + ACK_WAIT
+        for i in np.flatnonzero(~self._confirmed & self._sent_any & (counts > 0)).tolist():
+            # Acknowledged: the subscriber has matched us too, so what follows arrives.
+            wait = Duration(seconds=max(0.0, deadline - time.monotonic()))
+            self._confirmed[i] = all(p.wait_for_all_acked(wait) for p in (self._cmd[i], wheels[i])
+                                     if p is not None and p.get_subscription_count())
+        self._confirmed &= counts > 0
+        self._sent_any &= counts > 0
+        return counts * self._confirmed
+
     def _send(self, out, now_ns):
-        if self._fleet is not None:
-            return self._fleet.send(out, now_ns)
-        cfg = self.config
-        if out.command is not None:  # before the log lines, which can take milliseconds
-            msg = self._cmd_msg
+        """Publish commands (zeros to robots not yet confirmed), feedback; return if sent."""
+        cfg, stamp = self.config, None
+        command = out.command
+        if command is None and self._timer is not None and not self._confirmed.all() and \
+                self.tracker.state is State.WAITING_FOR_LISTENER:
+            command = np.zeros((len(self.names), 3))  # zeros until each robot confirmed one
+        if command is not None:  # before the log lines, which can take milliseconds
             if cfg.cmd_vel_stamped:
-                conversions.ns_to_stamp(now_ns or 0, msg.header.stamp)
-                conversions.zeta_to_twist(out.command, msg.twist)
-            else:
-                conversions.zeta_to_twist(out.command, msg)
-            self._cmd_pub.publish(msg)
-            if self._wheel_pub is not None:
-                self._wheel_pub.publish(conversions.make_wheel_command(
-                    self.drive.to_wheels(out.command)))
-        if out.reference is not None and self._reference_pub.get_subscription_count():
-            eta_d, zeta_d = out.reference
-            self._reference_pub.publish(conversions.make_odometry(
-                eta_d, zeta_d, Time(nanoseconds=now_ns).to_msg(), cfg.odom_frame_id,
-                cfg.base_frame_id))
+                stamp = conversions.ns_to_stamp(now_ns or 0)
+            rows = command.tolist()
+            for pub, msg, zeta in zip(self._cmd, self._msgs, rows):
+                if stamp is not None:
+                    msg.header.stamp = stamp
+                conversions.zeta_to_twist(zeta, msg.twist if stamp is not None else msg)
+                pub.publish(msg)
+            if self._wheels is not None:
+                for pub, speeds in zip(self._wheels, self.drive.to_wheels(command).tolist()):
+                    pub.publish(conversions.make_wheel_command(speeds))
+            self._sent_any[:] = True
+        if out.reference is not None and self._feedback is not None:
+            self._publish_references(out.reference, now_ns)
         for event in out.events:
             self._report(event)
+        return command is not None
+
+    def _publish_references(self, reference, now_ns):
+        cfg, eta_d, zeta_d, stamp = self.config, *reference, None
+        for i, (pub, _) in enumerate(self._feedback):
+            if pub.get_subscription_count():
+                stamp = stamp or Time(nanoseconds=now_ns).to_msg()
+                name = self.names[i]
+                pub.publish(conversions.make_odometry(
+                    eta_d[i].tolist(), zeta_d[i].tolist(), stamp,
+                    scoped(name, cfg.odom_frame_id), scoped(name, cfg.base_frame_id)))
 
     def _report(self, event):
-        log = self.get_logger()
-        kind = event.kind
-        if kind in (tracker.LAP, tracker.FINISHED, tracker.STOPPED):
-            name = f'lap {len(self.tracker.summaries)}' if kind == tracker.LAP else kind
-            log.info(_summary_line(name, event.value))
-        elif kind == tracker.STARTED:
+        log, kind, names = self.get_logger(), event.kind, self.names
+        who = f'{names[event.robot]}: ' if event.robot >= 0 and names[event.robot] else ''
+        if kind in (TrackerEvent.LAP, TrackerEvent.FINISHED, TrackerEvent.STOPPED):
+            what = (f'lap {len(self.tracker.summaries)}' if kind is TrackerEvent.LAP
+                    else kind.value)
+            log.info(summary_line(what, event.value, names))
+        elif kind is TrackerEvent.STARTED:
             log.info('trajectory started')
-        elif kind == tracker.WAITING:
+        elif kind is TrackerEvent.WAITING:
             log.info('waiting for a cmd_vel (or wheel_cmd) subscriber to start', once=True)
-        elif kind == tracker.OUTAGE:
-            log.warning(f'no odometry for {event.value:g} s (odom_timeout): sending zero '
+        elif kind is TrackerEvent.LOST:
+            log.warning(f'{who}no odometry {event.value:g} s (odom_timeout) after the others '
+                        'were ready: starting without it')
+        elif kind is TrackerEvent.OUTAGE:
+            log.warning(f'{who}no odometry for {event.value:g} s (odom_timeout): sending zero '
                         'commands until it returns')
-        elif kind == tracker.CLOCK_BACK:
-            log.warning(f'odometry jumped back by {event.value:.3f} s (a new time base): the '
-                        'trajectory starts again')
-        elif kind == tracker.RESUMED:
-            log.info('odometry is back: tracking resumed')
-        elif kind == tracker.REFUSED_ODOMETRY:
+        elif kind is TrackerEvent.CLOCK_BACK:
+            log.warning(f'{who}odometry jumped back by {event.value:.3f} s (a new time base): '
+                        'the trajectory starts again')
+        elif kind is TrackerEvent.RESUMED:
+            log.info(f'{who}odometry is back: tracking resumed')
+        elif kind is TrackerEvent.REFUSED_ODOMETRY:
             self.refused_odometry += 1
-            log.warning(f'ignored odometry with a non-finite value or a bad stamp (ignored so '
-                        f'far: {self.refused_odometry})', throttle_duration_sec=1.0)
-        elif kind == tracker.REFUSED_COMMAND:
+            log.warning(f'{who}ignored odometry with a non-finite value or a bad stamp (ignored '
+                        f'so far: {self.refused_odometry})', throttle_duration_sec=1.0)
+        elif kind is TrackerEvent.REFUSED_COMMAND:
             self.refused_commands += 1
-            log.error('the tracking error is beyond floating-point range: sending zero',
+            log.error(f'{who}the tracking error is beyond floating-point range: sending zero',
                       throttle_duration_sec=1.0)
 
     # Callbacks --------------------------------------------------------------------------------
 
-    def _on_odom(self, msg):
+    def _on_odom(self, msg, i=0):
         eta, zeta = conversions.odometry_to_state(msg)
         stamp = conversions.stamp_to_ns(msg.header.stamp)
-        by_odometry = self.config.trigger == 'odometry'
+        by_odometry = self._timer is None
         if self._clock_from_odometry and stamp:
             self.get_clock().set_ros_time_override(Time(nanoseconds=stamp))
         # Answering odometry, its stamp is the time: the run does not depend on /clock's arrival.
         now = stamp if by_odometry and stamp else self.get_clock().now().nanoseconds
-        out = self.tracker.odometry(eta, zeta, stamp, now)
+        previous = int(self.tracker.stamp[i])
+        out = self.tracker.odometry(eta, zeta, stamp, now, i)
         for event in out.events:
+            if event.kind is TrackerEvent.CLOCK_BACK:  # a new simulator: start as the first
+                self._answering = self._answered = None
             self._report(event)
-        if out.error is not None and self._error_pub.get_subscription_count():
-            self._error_pub.publish(conversions.make_vector3_stamped(
-                out.error, msg.header.stamp, self.config.base_frame_id))
-        if by_odometry and stamp and stamp != self._answered:  # each stamp answered once
-            out = self.tracker.tick(stamp, self._listeners())
-            self._send(out, stamp)
-            if out.command is not None:
-                self._answered = stamp
+        if out.error is not None and self._feedback is not None:
+            pub = self._feedback[i][1]
+            if pub.get_subscription_count():
+                pub.publish(conversions.make_vector3_stamped(
+                    out.error, msg.header.stamp, scoped(self.names[i], self.config.base_frame_id)))
+        if by_odometry and stamp and self.tracker.stamp[i] == stamp:
+            self._answer(stamp, fresh=previous != stamp)
 
-    def _listeners(self):
-        listeners = self._cmd_pub.get_subscription_count()
-        if self._wheel_pub is not None:
-            listeners += self._wheel_pub.get_subscription_count()
-        return listeners
+    def _answer(self, stamp, fresh):
+        """Lock-step: once every robot not lost has odometry of a stamp, answer it, once."""
+        if self._answered is not None and stamp <= self._answered:
+            return  # answered already (a repeated or late sample)
+        if stamp != self._answering:
+            self._answering, self._answers = stamp, 0
+        self._answers += fresh
+        if self._answers >= int((~self.tracker.lost).sum()):
+            if self._send(self.tracker.tick(stamp, self._listeners()), stamp):
+                self._answered = stamp
 
     def _on_timer(self):
         now = self.get_clock().now().nanoseconds or None

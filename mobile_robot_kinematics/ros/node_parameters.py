@@ -5,31 +5,33 @@ From these rows come the nodes' descriptors and frozen configs (``SimulatorConfi
 ``ControllerConfig``), config/*.yaml and the README tables (``parameter_docs``).
 """
 
-from mobile_robot_kinematics.core import plant, tracker
 from mobile_robot_kinematics.core.integrators import METHODS
+from mobile_robot_kinematics.core.plant import PlantConfig
+from mobile_robot_kinematics.core.tracker import TrackerConfig
 from mobile_robot_kinematics.core.trajectories import (
     AnalyticTrajectory, HEADINGS, load_trajectory_csv, SHAPES)
 from mobile_robot_kinematics.ros.parameters import (
-    drive_specs, DriveConfig, fleet_specs, FleetConfig, frame_specs, make_config, Spec,
-    speed_limit_specs)
+    core_config, core_defaults, drive_specs, DriveConfig, fleet_specs, FleetConfig, frame_specs,
+    make_config, Spec, speed_limit_specs)
 
 COVARIANCE = [1e-6, 1e-6, 1e12, 1e12, 1e12, 1e-6]
+PLANT, TRACKER = core_defaults(PlantConfig), core_defaults(TrackerConfig)  # the core's defaults
 
 SIMULATOR_SPECS = (
-    Spec('dt', 0.1, 'Timer period and integration step, in seconds (s).', 1e-4, 10.0),
+    Spec('dt', PLANT['dt'], 'Timer period and integration step, in seconds (s).', 1e-4, 10.0),
     Spec('initial_pose', [0.0, 0.0, 0.0],
          'Pose [x (m), y (m), psi (rad)] in the odom frame at start-up and after ~/reset.',
          length=3),
-    Spec('integration_method', 'euler',
+    Spec('integration_method', PLANT['integration_method'],
          "Integrator of eta_dot = J(psi) zeta: 'euler' (the lecture's), 'rk4' or 'exact'.",
          choices=METHODS),
-    Spec('cmd_timeout', 0.5,
+    Spec('cmd_timeout', PLANT['cmd_timeout'],
          'Stop when no command came for this long, in seconds (s); 0 disables the timeout.',
          0.0, 3600.0),
-    Spec('holonomic', True,
+    Spec('holonomic', PLANT['holonomic'],
          "With drive 'body': true applies u, v and r; false ignores v (a unicycle). A wheeled "
          'drive decides this itself.'),
-) + speed_limit_specs() + (
+) + speed_limit_specs(PLANT) + (
     Spec('cmd_vel_stamped', False, 'Subscribe geometry_msgs/TwistStamped on cmd_vel instead '
          'of Twist (a zero stamp = now).', read_only=True),
 ) + frame_specs('Frame of the pose: header.frame_id of odom and the TF parent.',
@@ -41,7 +43,7 @@ SIMULATOR_SPECS = (
     Spec('twist_covariance_diagonal', COVARIANCE,
          'Variances (u, v, w, roll, pitch, yaw rates) on the diagonal of odom twist.covariance.',
          length=6, non_negative=True),
-    Spec('max_catchup', 1.0,
+    Spec('max_catchup', PLANT['max_catchup'],
          'Longest clock gap, in seconds (s), that is integrated; a longer one is skipped.',
          1e-6, 3600.0),
     Spec('publish_clock', False, 'Own simulated time: publish rosgraph_msgs/Clock on /clock, '
@@ -56,22 +58,29 @@ SIMULATOR_SPECS = (
          'before it runs on at speed_factor.', 1e-3, 3600.0),
 ) + drive_specs("'body': commands are body twists; a wheeled drive also takes wheel_cmd "
                 '(rad/s) and publishes joint_states.') + (
-    Spec('max_wheel_speed', 0.0, 'Limit on every wheel speed in rad/s, scaling all wheels '
+    Spec('max_wheel_speed', PLANT['max_wheel_speed'],
+         'Limit on every wheel speed in rad/s, scaling all wheels '
          'together so the motion keeps its direction; 0 = no limit.', 0.0, 1e6),
     Spec('wheel_joint_prefix', '', 'Prefix of the wheel joint names in joint_states '
          "(e.g. 'robot1_').", read_only=True),
-    Spec('max_linear_accel', 0.0, 'Limit on the rate of change of (u, v) in m/s^2, along the '
+    Spec('max_linear_accel', PLANT['max_linear_accel'],
+         'Limit on the rate of change of (u, v) in m/s^2, along the '
          'direction of the change: the twist ramps to the command; 0 = no limit.', 0.0, 1e6),
-    Spec('max_angular_accel', 0.0, 'Limit on the rate of change of r in rad/s^2; 0 = no limit.',
+    Spec('max_angular_accel', PLANT['max_angular_accel'],
+         'Limit on the rate of change of r in rad/s^2; 0 = no limit.',
          0.0, 1e6),
-    Spec('max_wheel_accel', 0.0, 'Limit on every wheel acceleration in rad/s^2, all wheels '
+    Spec('max_wheel_accel', PLANT['max_wheel_accel'],
+         'Limit on every wheel acceleration in rad/s^2, all wheels '
          'ramping together so the motion keeps its direction; 0 = no limit.', 0.0, 1e6),
-    Spec('odom_noise', [0.0, 0.0, 0.0], 'Standard deviations of the odometry velocity error on '
+    Spec('odom_noise', PLANT['odom_noise'],
+         'Standard deviations of the odometry velocity error on '
          '(u, v, r) in (m/s, m/s, rad/s), one draw per dt of time held over it: odom drifts '
          'from ground_truth by a variance of sigma^2 dt per second.', length=3, non_negative=True),
-    Spec('wheel_noise', 0.0, 'Standard deviation of each measured wheel speed in rad/s (slip), '
+    Spec('wheel_noise', PLANT['wheel_noise'],
+         'Standard deviation of each measured wheel speed in rad/s (slip), '
          'applied before W; joint_states report the measured wheels.', 0.0, 1e3),
-    Spec('noise_seed', 0, 'Seed of the odometry noise: the same seed gives the same run.',
+    Spec('noise_seed', PLANT['noise_seed'],
+         'Seed of the odometry noise: the same seed gives the same run.',
          0, 2 ** 31 - 1, read_only=True),
     Spec('publish_ground_truth', False, 'Publish ground_truth (the true pose and twist) also '
          'without noise; with noise it is always published.', read_only=True),
@@ -90,12 +99,7 @@ class _SimulatorMethods(DriveConfig, FleetConfig):
 
     def plant_config(self):
         """Return the plant's rules from these parameters."""
-        return plant.PlantConfig(
-            self.dt, self.integration_method, self.cmd_timeout, self.holonomic,
-            self.max_linear_speed, self.max_angular_speed, self.max_catchup,
-            self.max_wheel_speed, self.make_drive(), self.max_linear_accel,
-            self.max_angular_accel, self.max_wheel_accel, self.odom_noise, self.wheel_noise,
-            self.noise_seed)
+        return core_config(PlantConfig, self, drive=self.make_drive())
 
 
 SimulatorConfig = make_config('SimulatorConfig', SIMULATOR_SPECS, _SimulatorMethods)
@@ -112,7 +116,8 @@ def _trajectory_file(value):
 
 
 CONTROLLER_SPECS = (
-    Spec('dt', 0.1, 'Control period, in seconds (s): one cmd_vel per dt on the node clock.',
+    Spec('dt', TRACKER['dt'],
+         'Control period, in seconds (s): one cmd_vel per dt on the node clock.',
          1e-4, 10.0),
     Spec('trajectory', 'figure8', 'Built-in trajectory: ' + ', '.join(SHAPES) + '.',
          choices=SHAPES),
@@ -130,39 +135,48 @@ CONTROLLER_SPECS = (
     Spec('heading_angle', 0.0, "Heading in rad for 'fixed', and the start heading for 'spin'.",
          -1e3, 1e3),
     Spec('spin_rate', 0.0, "Yaw rate in rad/s for heading 'spin'.", -1e3, 1e3),
-    Spec('gains', [1.0, 1.0, 1.0],
+    Spec('gains', TRACKER['gains'],
          'Feedback gains K = diag(kx, ky, kpsi) in 1/s; [0, 0, 0] = pure inverse kinematics.',
          length=3, non_negative=True),
     Spec('holonomic', True,
          'true: command (u, v, r); false: no lateral command, track a lookahead point.'),
-    Spec('lookahead', 0.1, 'Distance in metres (m) of the tracked point ahead of the axle when '
+    Spec('lookahead', TRACKER['lookahead'],
+         'Distance in metres (m) of the tracked point ahead of the axle when '
          'holonomic is false.', 1e-4, 100.0),
-) + speed_limit_specs() + (
+) + speed_limit_specs(TRACKER) + (
     Spec('cmd_vel_stamped', False, 'Publish geometry_msgs/TwistStamped on cmd_vel, not Twist.',
          read_only=True),
 ) + frame_specs('Frame of the trajectory, of odometry and of ~/path poses.',
                 'Robot body frame: of ~/tracking_error and TwistStamped.') + (
     Spec('path_speed', 0.2, 'Speed in m/s that times a ~/path whose stamps are all zero.',
          1e-6, 100.0),
-    Spec('loop', False, 'Repeat the trajectory; false: stop at its end and log a summary.'),
-    Spec('autostart', True, 'Start at the first odometry; false: wait for ~/start.'),
-    Spec('start_delay', 0.25, 'Time in seconds (s) that cmd_vel must have had a subscriber '
+    Spec('loop', TRACKER['loop'],
+         'Repeat the trajectory; false: stop at its end and log a summary.'),
+    Spec('autostart', TRACKER['autostart'],
+         'Start at the first odometry; false: wait for ~/start.'),
+    Spec('start_delay', TRACKER['start_delay'],
+         'Time in seconds (s) that cmd_vel must have had a subscriber '
          'before the trajectory starts (zero commands meanwhile), so the first commands are not '
          'lost or late while DDS discovery settles.', 0.0, 60.0),
-    Spec('odom_timeout', 0.5, 'Send zero commands when no odometry came for this long, in '
+    Spec('odom_timeout', TRACKER['odom_timeout'],
+         'Send zero commands when no odometry came for this long, in '
          'seconds (s).', 1e-3, 3600.0),
     Spec('trigger', 'timer', "'timer': a command every dt on the node clock; 'odometry': one "
          'command answering each odometry (stamped with its stamp), for lock-step.',
          choices=('timer', 'odometry'), read_only=True),
-    Spec('max_linear_accel', 0.0, 'Limit on the change of the commanded (u, v) in m/s^2, along '
+    Spec('max_linear_accel', TRACKER['max_linear_accel'],
+         'Limit on the change of the commanded (u, v) in m/s^2, along '
          'the direction of the change; 0 = no limit (zero commands are never limited).',
          0.0, 1e6),
-    Spec('max_angular_accel', 0.0, 'Limit on the change of the commanded r in rad/s^2; '
+    Spec('max_angular_accel', TRACKER['max_angular_accel'],
+         'Limit on the change of the commanded r in rad/s^2; '
          '0 = no limit.', 0.0, 1e6),
-    Spec('goal_tolerance', [0.05, 0.1], 'Distance (m) and heading error (rad) within which the '
+    Spec('goal_tolerance', TRACKER['goal_tolerance'],
+         'Distance (m) and heading error (rad) within which the '
          'final pose of a trajectory that is not looped counts as reached.', length=2,
          non_negative=True),
-    Spec('goal_timeout', 0.0, 'Time in seconds (s) past the end of a trajectory that is not '
+    Spec('goal_timeout', TRACKER['goal_timeout'],
+         'Time in seconds (s) past the end of a trajectory that is not '
          'looped to keep driving to its final pose until within goal_tolerance; 0 = end at '
          'the end.', 0.0, 3600.0),
 ) + fleet_specs() + (
@@ -193,11 +207,7 @@ class _ControllerMethods(DriveConfig, FleetConfig):
     def tracker_config(self, drive):
         """Return the tracker's settings; the lookahead law when the robot cannot strafe."""
         lookahead_law = not self.holonomic if drive is None else not drive.holonomic
-        return tracker.TrackerConfig(
-            self.dt, self.gains, lookahead_law, self.lookahead, self.max_linear_speed,
-            self.max_angular_speed, self.loop, self.autostart, self.start_delay,
-            self.odom_timeout, self.max_linear_accel, self.max_angular_accel,
-            self.goal_tolerance, self.goal_timeout)
+        return core_config(TrackerConfig, self, lookahead_law=lookahead_law)
 
 
 ControllerConfig = make_config('ControllerConfig', CONTROLLER_SPECS, _ControllerMethods)

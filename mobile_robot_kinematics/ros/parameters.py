@@ -8,7 +8,7 @@ start-up value with ``ParameterError`` (the name and our own reason) and a bad r
 through an on-set callback that passes over names it does not own (use_sim_time, QoS ...).
 """
 
-from dataclasses import dataclass, make_dataclass
+from dataclasses import dataclass, fields as dataclass_fields, make_dataclass
 import math
 import re
 from typing import Callable, Optional
@@ -129,6 +129,18 @@ def make_config(name, specs, base=object):
     return make_dataclass(name, fields, bases=(base,), frozen=True)
 
 
+def core_defaults(config_class):
+    """Return {field: default} of a core config dataclass: the one place each is stated."""
+    return {f.name: list(f.default) if isinstance(f.default, tuple) else f.default
+            for f in dataclass_fields(config_class)}
+
+
+def core_config(config_class, values, **extra):
+    """Return ``config_class`` built by keyword from the parameter values of its field names."""
+    names = {f.name for f in dataclass_fields(config_class)} - set(extra)
+    return config_class(**{name: getattr(values, name) for name in names}, **extra)
+
+
 class ParameterTable:
     """The parameters of one node: declared, checked at start-up, guarded at run time."""
 
@@ -208,12 +220,13 @@ def _kind(default):
 
 # Shared by both nodes -------------------------------------------------------------------------
 
-def speed_limit_specs():
+def speed_limit_specs(defaults):
     """Return the speed-limit parameters (same meaning in the simulator and the controller)."""
     return (
-        Spec('max_linear_speed', 0.0, 'Limit on |(u, v)| in m/s, scaling (u, v) so its '
-             'direction is kept; 0 = no limit.', 0.0, 1e6),
-        Spec('max_angular_speed', 0.0, 'Limit on |r| in rad/s; 0 = no limit.', 0.0, 1e6),
+        Spec('max_linear_speed', defaults['max_linear_speed'], 'Limit on |(u, v)| in m/s, '
+             'scaling (u, v) so its direction is kept; 0 = no limit.', 0.0, 1e6),
+        Spec('max_angular_speed', defaults['max_angular_speed'], 'Limit on |r| in rad/s; '
+             '0 = no limit.', 0.0, 1e6),
     )
 
 

@@ -12,7 +12,8 @@ events it returns into log lines.
 import sys
 
 from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
-from mobile_robot_kinematics.core import plant, sim_clock
+from mobile_robot_kinematics.core import plant
+from mobile_robot_kinematics.core.events import ClockEvent, PlantEvent
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.clock_driver import ClockDriver
 from mobile_robot_kinematics.ros.node_common import (
@@ -26,23 +27,26 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 MESSAGES = {  # event kind: (level, text); info lines are said once
-    plant.TIMEOUT: (WARN, 'no command for {value:g} s (cmd_timeout): stopping'),
-    plant.CLOCK_BACK: (WARN, 'clock jumped back by {value:.3f} s: time base reset, pose kept'),
-    plant.GAP_SKIPPED: (WARN, 'clock gap of {value:.3f} s exceeds max_catchup: skipped '
-                        'without moving'),
-    plant.REFUSED_COMMAND: (WARN, 'refused cmd_vel with a non-finite value {value}: stopping'),
-    plant.REFUSED_OVERFLOW: (WARN, 'the command {value} would move the pose out of '
-                             'floating-point range: stopping, pose kept'),
-    plant.REFUSED_POSE: (WARN, 'refused initialpose with a non-finite value {value}'),
-    plant.LATERAL_DROPPED: (INFO, 'holonomic is false: ignoring the lateral velocity linear.y'),
-    plant.PROJECTED: (INFO, 'the drive cannot make {value[0]}: projecting onto {value[1]}'),
-    sim_clock.WAITING: (INFO, 'lock-step: the clock stands at clock_start until a controller '
-                        'answers the odometry'),
-    sim_clock.TIMED_OUT: (WARN, 'lock-step: no answer within lockstep_timeout ({value:g} s): '
-                          'the clock runs on at speed_factor'),
-    sim_clock.RESUMED: (WARN, 'lock-step: answers are back, the clock waits for them again'),
+    PlantEvent.TIMEOUT: (WARN, 'no command for {value:g} s (cmd_timeout): stopping'),
+    PlantEvent.CLOCK_BACK: (WARN, 'clock jumped back by {value:.3f} s: time base reset, '
+                            'pose kept'),
+    PlantEvent.GAP_SKIPPED: (WARN, 'clock gap of {value:.3f} s exceeds max_catchup: skipped '
+                             'without moving'),
+    PlantEvent.REFUSED_COMMAND: (WARN, 'refused cmd_vel with a non-finite value {value}: '
+                                 'stopping'),
+    PlantEvent.REFUSED_OVERFLOW: (WARN, 'the command {value} would move the pose out of '
+                                  'floating-point range: stopping, pose kept'),
+    PlantEvent.REFUSED_POSE: (WARN, 'refused initialpose with a non-finite value {value}'),
+    PlantEvent.LATERAL_DROPPED: (INFO, 'holonomic is false: ignoring the lateral velocity '
+                                 'linear.y'),
+    PlantEvent.PROJECTED: (INFO, 'the drive cannot make {value[0]}: projecting onto {value[1]}'),
+    ClockEvent.WAITING: (INFO, 'lock-step: the clock stands at clock_start until a controller '
+                         'answers the odometry'),
+    ClockEvent.TIMED_OUT: (WARN, 'lock-step: no answer within lockstep_timeout ({value:g} s): '
+                           'the clock runs on at speed_factor'),
+    ClockEvent.RESUMED: (WARN, 'lock-step: answers are back, the clock waits for them again'),
 }
-REFUSED = (plant.REFUSED_COMMAND, plant.REFUSED_OVERFLOW, plant.REFUSED_WHEELS)
+REFUSED = (PlantEvent.REFUSED_COMMAND, PlantEvent.REFUSED_OVERFLOW, PlantEvent.REFUSED_WHEELS)
 LATE_TICKS = 10  # at most this many overdue ticks are published at once; older ones are skipped
 
 
@@ -176,9 +180,9 @@ class SimulatorNode(Node):
         for event in events:
             if event.kind in REFUSED:
                 self.refused_commands += 1
-            elif event.kind == plant.REFUSED_POSE:
+            elif event.kind == PlantEvent.REFUSED_POSE:
                 self.refused_poses += 1
-            elif event.kind == plant.TIMEOUT:
+            elif event.kind == PlantEvent.TIMEOUT:
                 self.timeouts += 1
         self._log.log(events)
 
@@ -235,7 +239,7 @@ class SimulatorNode(Node):
 
     def _on_wheel_cmd(self, msg, i=0):
         events = self.plant.command_wheels(i, msg.data, self._time())
-        if events and events[-1].kind == plant.REFUSED_WHEELS:
+        if events and events[-1].kind == PlantEvent.REFUSED_WHEELS:
             self.get_logger().warning(
                 f'{self._who(i)}refused wheel_cmd {list(msg.data)[:8]}: need '
                 f'{len(self._joint_names)} finite wheel speeds '
@@ -254,7 +258,7 @@ class SimulatorNode(Node):
             return
         events = self.plant.set_pose(i, conversions.pose_to_eta(msg.pose.pose), self._time())
         self._report(events)
-        if not events or events[-1].kind != plant.REFUSED_POSE:
+        if not events or events[-1].kind != PlantEvent.REFUSED_POSE:
             x, y, psi = self.plant.pose(i)
             self.get_logger().info(f'{self._who(i)}pose set to x={x:.3g} y={y:.3g} '
                                    f'psi={psi:.3f}', throttle_duration_sec=1.0)

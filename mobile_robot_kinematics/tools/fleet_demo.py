@@ -54,9 +54,8 @@ def fleet_run(output, gif, executable_path, stop_nodes, count=COUNT, period=PERI
     try:
         for name, extra, log in (('simulator', ['-p', 'publish_tf:=false', '-p',
                                                 'integration_method:=exact'], logs[0]),
-                                 # A second of zeros first: all 2 N endpoints discovered.
-                                 ('controller', ['-p', f'period:={period!r}', '-p',
-                                                 'start_delay:=1.0'], logs[1])):
+                                 # The start waits until every robot acknowledged a command.
+                                 ('controller', ['-p', f'period:={period!r}'], logs[1])):
             with open(log, 'w') as stream:
                 processes.append(subprocess.Popen([executable_path(name), *common, *extra],
                                                   stdout=stream, stderr=subprocess.STDOUT))
