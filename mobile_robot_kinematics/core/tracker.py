@@ -52,6 +52,9 @@ class State(enum.Enum):
     STOPPED = 'stopped'
 
 
+_MEASURING = frozenset((State.TRACKING, State.OUTAGE))  # states in which samples are measured
+
+
 @dataclass(frozen=True)
 class TrackerConfig:
     """The tracker's settings; see the controller's parameters for meanings and units."""
@@ -72,13 +75,14 @@ class TrackerConfig:
     goal_timeout: float = 0.0
 
 
-@dataclass
+@dataclass(slots=True)
 class Output:
     """What one input produced: commands (N, 3) to send, references, an error, events."""
 
     command: Optional[np.ndarray] = None    # (N, 3) body twists, one row a robot
     reference: Optional[tuple] = None       # (eta_d (N, 3), zeta_d (N, 3) body twist) now
     error: Optional[tuple] = None           # body-frame (x, y, yaw) error at the sample's stamp
+    errors: Optional[dict] = None           # from tick, VECTOR_MIN robots on: {i: error}
     events: list = field(default_factory=list)
 
 
@@ -92,10 +96,12 @@ class Tracker:
             start_poses, dtype=float).reshape(-1, 3)
         n = self.count = 1 if start_poses is None else self.start_poses.shape[0]
         self.eta, self.zeta = np.zeros((n, 3)), np.zeros((n, 3))
+        self._rows = self.eta.reshape(-1), self.zeta.reshape(-1)
         self.stamp = np.full(n, NONE, dtype=np.int64)
         self.received = np.full(n, NONE, dtype=np.int64)
         self.lost = np.zeros(n, dtype=bool)
         self.outage = np.zeros(n, dtype=bool)
+        self._fresh = np.zeros(n, dtype=bool)  # samples not yet measured (VECTOR_MIN on)
         self._sent, self._sent_ns = np.zeros((n, 3)), None
         self.summaries = []
         self.state = State.WAITING_FOR_ODOMETRY if config.autostart else State.STOPPED
@@ -126,6 +132,7 @@ class Tracker:
 
     def _restart_stats(self):
         n = self.count
+        self._fresh[:] = False
         self._sum_sq, self._samples = np.zeros(n), np.zeros(n, dtype=np.int64)
         self._max, self._final = np.zeros(n), np.full(n, math.nan)
         self._tau = 0.0
@@ -212,10 +219,12 @@ class Tracker:
     def odometry(self, eta, zeta, stamp_ns, now_ns, robot=0):
         """Take robot's odometry sample (eta, zeta stamped stamp_ns) received at now_ns."""
         out, i = Output(), robot
-        if stamp_ns is None or not all(math.isfinite(c) for c in (*eta, *zeta)):
+        finite = math.isfinite
+        if stamp_ns is None or not (finite(eta[0]) and finite(eta[1]) and finite(eta[2]) and
+                                    finite(zeta[0]) and finite(zeta[1]) and finite(zeta[2])):
             out.events.append(Event(TrackerEvent.REFUSED_ODOMETRY, i, (eta, zeta)))
             return out
-        last = int(self.stamp[i])
+        last = self.stamp.item(i)
         if stamp_ns < last:
             if last - stamp_ns <= self.config.odom_timeout * 1e9:
                 return out  # older than what we have
@@ -226,12 +235,18 @@ class Tracker:
             self._restart()
             if self.running:
                 self.state = State.WAITING_FOR_ODOMETRY
-        self.eta[i], self.zeta[i] = eta, zeta
+        k, rows = 3 * i, self._rows  # flat views: a row written as floats, one at a time
+        rows[0][k], rows[0][k + 1], rows[0][k + 2] = eta
+        rows[1][k], rows[1][k + 1], rows[1][k + 2] = zeta
         self.stamp[i], self.received[i] = stamp_ns, now_ns
-        self.lost[i] = False
+        if self.lost.item(i):
+            self.lost[i] = False
         if self.state is State.WAITING_FOR_ODOMETRY and (self.stamp >= 0).all():
             self.state = State.WAITING_FOR_LISTENER
-        if self.start_time is None or self.state not in (State.TRACKING, State.OUTAGE):
+        if self.start_time is None or self.state not in _MEASURING:
+            return out
+        if self.count >= VECTOR_MIN:  # measured at the next tick, every robot at once
+            self._fresh[i] = True
             return out
         tau = (stamp_ns - self.start_time) * 1e-9
         if tau < 0.0:
@@ -274,8 +289,10 @@ class Tracker:
             return out
         if self.start_time is None and not self._started(now_ns, heard, listeners, out):
             return out
+        if self._fresh.any():
+            self._measure(out)
         past_end = (self.stamp - self.start_time) * 1e-9 - self.trajectory.duration
-        if not cfg.loop:
+        if not cfg.loop and (past_end >= 0.0).any():
             self._goals(heard & (past_end >= 0.0), past_end)
             if (self.done | self.lost).all():
                 self.state = State.FINISHED
@@ -284,19 +301,22 @@ class Tracker:
                 return out
         hold = past_end >= 0.0 if not cfg.loop else np.zeros(self.count, dtype=bool)
         out.command = self._commands(now_ns, hold, out)
-        out.command[~heard | self.outage | self.done] = 0.0
+        idle = ~heard | self.outage | self.done
+        if idle.any():
+            out.command[idle] = 0.0
         out.reference = self._references(now_ns)
         return out
 
     def _outage(self, now_ns, heard, out):
         """Mark the robots without recent odometry; return False when every one is out."""
         out_now = heard & ((now_ns - self.received) * 1e-9 > self.config.odom_timeout)
-        for i in np.flatnonzero(out_now & ~self.outage).tolist():
-            out.events.append(Event(TrackerEvent.OUTAGE, i, self.config.odom_timeout))
-        for i in np.flatnonzero(self.outage & ~out_now).tolist():
-            out.events.append(Event(TrackerEvent.RESUMED, i))
+        if (out_now != self.outage).any():
+            for i in np.flatnonzero(out_now & ~self.outage).tolist():
+                out.events.append(Event(TrackerEvent.OUTAGE, i, self.config.odom_timeout))
+            for i in np.flatnonzero(self.outage & ~out_now).tolist():
+                out.events.append(Event(TrackerEvent.RESUMED, i))
         self.outage = out_now
-        if out_now[heard].all():
+        if out_now.any() and out_now[heard].all():
             self.state = State.OUTAGE
             out.command = np.zeros((self.count, 3))
             return False
@@ -333,6 +353,33 @@ class Tracker:
         out.events.append(Event(TrackerEvent.STARTED))
         return True
 
+    def _measure(self, out):
+        """Take the errors of the samples that came since the last tick, all robots at once."""
+        rows = np.flatnonzero(self._fresh)
+        self._fresh[:] = False
+        tau = (self.stamp[rows] - self.start_time) * 1e-9
+        rows, tau = rows[tau >= 0.0], tau[tau >= 0.0]  # measured before the start: not counted
+        duration = self.trajectory.duration
+        if self.config.loop and duration > 0.0 and rows.size:
+            lap = int(tau.max() // duration)
+            if lap > self._lap:
+                out.events.append(self._summary(TrackerEvent.LAP))
+                self._lap = lap
+                self._restart_stats()
+            tau = np.mod(tau, duration)
+        rows, tau = rows[tau <= duration + 1e-9], tau[tau <= duration + 1e-9]
+        if not rows.size:
+            return
+        eta_d, _ = self.reference(tau, rows)
+        error = np.stack(body_error(eta_d.T, self.eta[rows].T), axis=-1)
+        size = np.hypot(error[:, 0], error[:, 1])
+        self._sum_sq[rows] += size * size
+        self._samples[rows] += 1
+        self._max[rows] = np.maximum(self._max[rows], size)
+        self._final[rows] = size
+        self._tau = max(self._tau, float(tau.max()))
+        out.errors = dict(zip(rows.tolist(), map(tuple, error.tolist())))
+
     def _goals(self, past, past_end):
         """Past the end: record each robot's goal error; mark it done once reached or late."""
         cfg = self.config
@@ -361,10 +408,12 @@ class Tracker:
             held = cfg.dt if self._sent_ns is None else max(0, now_ns - self._sent_ns) * 1e-9
             command = np.stack(rate_limit(self._sent.T, command.T, cfg.max_linear_accel,
                                           cfg.max_angular_accel, held), axis=-1)
-        bad = ~np.isfinite(command).all(axis=1)
-        for i in np.flatnonzero(bad).tolist():
-            out.events.append(Event(TrackerEvent.REFUSED_COMMAND, i, tuple(command[i].tolist())))
-        command[bad] = 0.0
+        if not np.isfinite(command).all():
+            bad = ~np.isfinite(command).all(axis=1)
+            for i in np.flatnonzero(bad).tolist():
+                out.events.append(Event(TrackerEvent.REFUSED_COMMAND, i,
+                                        tuple(command[i].tolist())))
+            command[bad] = 0.0
         return command
 
     def _law(self, eta, eta_d, eta_ff, eta_dot_ff, psi):

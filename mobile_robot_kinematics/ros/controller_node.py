@@ -195,8 +195,11 @@ class ControllerNode(Node):
                 for pub, speeds in zip(self._wheels, self.drive.to_wheels(command).tolist()):
                     pub.publish(conversions.make_wheel_command(speeds))
             self._sent_any[:] = True
-        if out.reference is not None and self._feedback is not None:
-            self._publish_references(out.reference, now_ns)
+        if self._feedback is not None:
+            if out.reference is not None:
+                self._publish_references(out.reference, now_ns)
+            for i, error in (out.errors or {}).items():
+                self._publish_error(i, error, conversions.ns_to_stamp(int(self.tracker.stamp[i])))
         for event in out.events:
             self._report(event)
         return command is not None
@@ -210,6 +213,12 @@ class ControllerNode(Node):
                 pub.publish(conversions.make_odometry(
                     eta_d[i].tolist(), zeta_d[i].tolist(), stamp,
                     scoped(name, cfg.odom_frame_id), scoped(name, cfg.base_frame_id)))
+
+    def _publish_error(self, i, error, stamp):
+        pub = self._feedback[i][1]
+        if pub.get_subscription_count():
+            pub.publish(conversions.make_vector3_stamped(
+                error, stamp, scoped(self.names[i], self.config.base_frame_id)))
 
     def _report(self, event):
         log, kind, names = self.get_logger(), event.kind, self.names
@@ -259,10 +268,7 @@ class ControllerNode(Node):
                 self._answering = self._answered = None
             self._report(event)
         if out.error is not None and self._feedback is not None:
-            pub = self._feedback[i][1]
-            if pub.get_subscription_count():
-                pub.publish(conversions.make_vector3_stamped(
-                    out.error, msg.header.stamp, scoped(self.names[i], self.config.base_frame_id)))
+            self._publish_error(i, out.error, msg.header.stamp)
         if by_odometry and stamp and self.tracker.stamp[i] == stamp:
             self._answer(stamp, fresh=previous != stamp)
 

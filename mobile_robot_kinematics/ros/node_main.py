@@ -114,7 +114,7 @@ def run(node_class, executable, args=None):
             raise ParameterError(f'unknown argument {extra[0]!r} (parameters go after '
                                  f'--ros-args -p NAME:=VALUE)')
         node = node_class()
-        # A fleet's many subscriptions make the wait set of the SingleThreadedExecutor costly.
+        # Each node names its default executor (measured: see the README's Performance).
         executor = make_executor(executor_name or getattr(node, 'executor_name',
                                                           'single_threaded'))
         executor.add_node(node)

@@ -62,7 +62,7 @@ class SimulatorNode(Node):
             raise ParameterError(cfg.check())
         self.plant = plant.Plant(cfg.plant_config(), cfg.start_poses(cfg.initial_pose))
         self.refused_commands = self.refused_poses = self.timeouts = self.ticks = 0
-        self.executor_name = 'events' if cfg.fleet else 'single_threaded'  # main()'s default
+        self.executor_name = 'events'  # main()'s default: see the README's Performance
         names = self.names = cfg.robot_names()
         self._log = EventLog(self, MESSAGES, names)
         self._joint_names = []

@@ -1,0 +1,1 @@
+"""Code kept as it was, to time the current code beside it (make bench)."""
