@@ -29,9 +29,10 @@ def test_two_simulators_and_one_controller_track_every_robot(probe, executor):
     ]
     try:
         assert spin_until(executor, lambda: all(paths.values()), timeout=30.0)
-        # A second of zero commands first, as the README advises for a fleet in real time.
         processes.append(start('controller', *NAMESPACE, *FLEET, '-p', f'robot_count:={COUNT}',
-                               '-p', 'size:=0.3', '-p', 'period:=4.0'))
+                               '-p', 'size:=0.3', '-p', 'period:=4.0',
+                               # the two simulators may come up a second apart when busy
+                               '-p', 'odom_timeout:=2.0'))
         starts = {i: paths[i][-1] for i in paths}
         assert spin_until(executor, lambda: all(
             len(paths[i]) > 200 and np.hypot(*np.subtract(paths[i][-1], starts[i])) > 0.1

@@ -12,7 +12,8 @@ from helpers import REPO
 ROSDEP = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',
           'yaml': 'python3-yaml', 'hypothesis': 'python3-hypothesis', 'pytest': 'python3-pytest'}
 SHIPPED = ['mobile_robot_kinematics/*.py', 'mobile_robot_kinematics/*/*.py', 'launch/*.py']
-CHECKED = ['test/*.py', 'test/robustness/*.py', 'bench/*.py', 'examples/*.py']
+CHECKED = ['test/*.py', 'test/robustness/*.py', 'bench/*.py', 'bench/baseline/*.py',
+           'examples/*.py']
 
 
 def imported(patterns):
@@ -38,8 +39,10 @@ def local_modules():
     """Return the names that are this repository's own modules."""
     names = {'mobile_robot_kinematics'}
     for pattern in CHECKED:
-        names |= {os.path.splitext(os.path.basename(p))[0]
-                  for p in glob.glob(os.path.join(REPO, pattern))}
+        paths = glob.glob(os.path.join(REPO, pattern))
+        names |= {os.path.splitext(os.path.basename(p))[0] for p in paths}
+        names |= {os.path.basename(os.path.dirname(p)) for p in paths
+                  if p.endswith('__init__.py')}  # a package of the tests or the benches
     return names
 
 

@@ -1,28 +1,15 @@
 """
 The controller's behaviour for N robots, a state machine driven by integer-nanosecond times.
 
-One robot is a fleet of one. Robot i tracks the trajectory translated so that it starts at its
-start pose (no shift without start poses). The run goes through ``State``: waiting for
-odometry -> waiting for a listener (a robot's commands have no subscriber yet) -> settling
-(``start_delay`` of zero commands) -> tracking -> finished (a trajectory that is not looped).
-
-- Start: once every robot has odometry and a listener. A robot still without odometry
-  ``odom_timeout`` after the others are ready is reported lost and waited for no longer; it
-  joins when its odometry comes.
-- Tracking: the error is taken at each odometry sample's stamp; the feedforward and the heading
-  in J^-1 are evaluated for the middle of the interval over which the command is held (the
-  heading predicted with the measured yaw rate). The trajectory starts at a tick, not at the
-  first odometry's stamp: a backlog queued during start-up would put that stamp in the past.
-- Per robot: odometry older than ``odom_timeout`` is an outage (zero commands until it
-  returns); past the end each robot holds its final pose until within ``goal_tolerance`` or
-  ``goal_timeout`` after the end. The run finishes when every robot that is not lost is done.
-- ``stop()`` holds every robot until ``start()``; odometry far older than the last (a restarted
-  simulator) starts the run again.
-
-The law is evaluated with plain math per robot below ``VECTOR_MIN`` robots and with one numpy
-expression for all from there (``control`` takes floats or rows). Nothing here logs or reads a
-clock: ``odometry`` and ``tick`` return an ``Output`` with the commands, the references, the
-error and the events (``events.Event`` of ``TrackerEvent``).
+One robot is a fleet of one; robot i tracks the trajectory translated to start at its start
+pose. ``State``: waiting for odometry -> waiting for a listener -> settling (``start_delay`` of
+zeros) -> tracking -> finished. The start waits for every robot's odometry and listener; one
+still silent ``odom_timeout`` after the others are ready is lost (it joins when it reports).
+The error is taken at each sample's stamp; feedforward and heading at the middle of the
+interval the command is held. Per robot: outage (zeros) past ``odom_timeout``, goal hold past
+the end until within ``goal_tolerance`` or ``goal_timeout``; the run finishes when every robot
+not lost is done. Plain math per robot below ``VECTOR_MIN`` robots, numpy from there. Nothing
+here logs or reads a clock: ``odometry`` and ``tick`` return an ``Output``.
 """
 
 from dataclasses import dataclass, field

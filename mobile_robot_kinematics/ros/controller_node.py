@@ -1,10 +1,8 @@
 """
 The ``controller`` node: tracks a trajectory through zeta = J^-1(psi) (eta_dot_d + K e).
 
-One robot, or with ``robot_count`` a fleet whose topics are scoped by robot name as the
-simulator's are (``robot_count: 1`` with offset 0 keeps the plain names). An adapter:
-parameters -> ``ControllerConfig`` -> ``core.tracker.Tracker`` (N rows) -> messages. Odometry
-in, cmd_vel (and wheel_cmd for a wheeled drive) out every dt or answering each odometry.
+One robot, or with ``robot_count`` a fleet scoped by robot name as the simulator's. An adapter:
+parameters -> ``ControllerConfig`` -> ``core.tracker.Tracker`` (N rows) -> messages.
 
 In real time (``trigger: timer``) a robot counts as listening once a command sent to it has been
 acknowledged by a subscriber (reliable delivery confirmed), not merely when a subscriber is
@@ -37,6 +35,16 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 PATH_SAMPLES = 400
+MESSAGES = {  # event kind: (severity, text) of the events logged as they are
+    TrackerEvent.STARTED: ('info', 'trajectory started'),
+    TrackerEvent.RESUMED: ('info', 'odometry is back: tracking resumed'),
+    TrackerEvent.LOST: ('warning', 'no odometry {value:g} s (odom_timeout) after the others '
+                        'were ready: starting without it'),
+    TrackerEvent.OUTAGE: ('warning', 'no odometry for {value:g} s (odom_timeout): sending zero '
+                          'commands until it returns'),
+    TrackerEvent.CLOCK_BACK: ('warning', 'odometry jumped back by {value:.3f} s (a new time '
+                              'base): the trajectory starts again'),
+}
 ACK_WAIT = 0.02  # s a tick may wait, all robots together, for acknowledgements at the start
 
 
@@ -224,24 +232,10 @@ class ControllerNode(Node):
         log, kind, names = self.get_logger(), event.kind, self.names
         who = f'{names[event.robot]}: ' if event.robot >= 0 and names[event.robot] else ''
         if kind in (TrackerEvent.LAP, TrackerEvent.FINISHED, TrackerEvent.STOPPED):
-            what = (f'lap {len(self.tracker.summaries)}' if kind is TrackerEvent.LAP
-                    else kind.value)
+            what = f'lap {len(self.tracker.summaries)}' if kind is TrackerEvent.LAP else kind.value
             log.info(summary_line(what, event.value, names))
-        elif kind is TrackerEvent.STARTED:
-            log.info('trajectory started')
         elif kind is TrackerEvent.WAITING:
             log.info('waiting for a cmd_vel (or wheel_cmd) subscriber to start', once=True)
-        elif kind is TrackerEvent.LOST:
-            log.warning(f'{who}no odometry {event.value:g} s (odom_timeout) after the others '
-                        'were ready: starting without it')
-        elif kind is TrackerEvent.OUTAGE:
-            log.warning(f'{who}no odometry for {event.value:g} s (odom_timeout): sending zero '
-                        'commands until it returns')
-        elif kind is TrackerEvent.CLOCK_BACK:
-            log.warning(f'{who}odometry jumped back by {event.value:.3f} s (a new time base): '
-                        'the trajectory starts again')
-        elif kind is TrackerEvent.RESUMED:
-            log.info(f'{who}odometry is back: tracking resumed')
         elif kind is TrackerEvent.REFUSED_ODOMETRY:
             self.refused_odometry += 1
             log.warning(f'{who}ignored odometry with a non-finite value or a bad stamp (ignored '
@@ -250,6 +244,13 @@ class ControllerNode(Node):
             self.refused_commands += 1
             log.error(f'{who}the tracking error is beyond floating-point range: sending zero',
                       throttle_duration_sec=1.0)
+        elif kind in MESSAGES:
+            level, text = MESSAGES[kind]
+            text = who + text.format(value=event.value)
+            if level == 'info':  # one call site per severity, as rclpy requires
+                log.info(text)
+            else:
+                log.warning(text)
 
     # Callbacks --------------------------------------------------------------------------------
 
