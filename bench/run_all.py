@@ -12,6 +12,7 @@ import bench_core
 import bench_fleet
 import bench_latency
 import bench_nodes
+import bench_tracker
 from common import machine
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -33,6 +34,8 @@ def main():
          bench_core.step_rows),
         ("2b. One tick of the time rules: plant.advance beside today's per-tick path",
          bench_core.tick_rows),
+        ('2c. One tick of the tracker (one robot, 1000 robots) beside the code before the rework',
+         bench_tracker.tracker_rows),
         (f'3. Simulator node vs a bare Odometry-publishing node ({args.duration:g} s per run)',
          lambda: bench_nodes.node_rows(args.duration)),
         ('3b. One command beside one tick: the simulator callbacks, called directly',
@@ -45,6 +48,9 @@ def main():
          lambda: bench_nodes.scale_rows(args.duration)),
         ('7. The simulator as the clock: one figure8 lap, real time beside it',
          bench_clock.clock_rows),
+        ('7a. A lock-step tick beside the floor (a bare Odometry-out, Twist-back round trip)',
+         bench_clock.floor_rows),
+        ('7b. A tick of the pytest kit beside the one-process floor', bench_clock.kit_rows),
         ('8. Fleet: many robots in one simulator process (EventsExecutor)',
          bench_fleet.fleet_rows),
     ]

@@ -56,25 +56,36 @@ def feed_until(executor, plant, predicate, eta=(0.0, 0.0, 0.0), timeout=5.0):
     raise AssertionError('condition never held')
 
 
-def test_feedforward_on_the_reference(make_node, probe, executor):
-    """A plant exactly on the reference gets zeta = J^-1(psi) eta_dot_d (the lecture's IK)."""
-    ctl = make_node(ControllerNode, trajectory='circle', size=2.0, period=10.0, dt=0.02)
-    plant = Plant(probe)
+def quiet(executor, plant, ctl, samples=10):
+    """Publish odometry samples one by one, each spun until the controller has taken it."""
+    for _ in range(samples):
+        stamp = plant.node.get_clock().now().nanoseconds
+        plant.publish_odom((0.0, 0.0, 0.0), stamp_ns=stamp)
+        assert spin_until(executor, lambda: ctl.tracker.stamp[0] == stamp)
+
+
+def test_feedforward_on_the_reference(sim):
+    """In the kit: a plant exactly on the reference gets zeta = J^-1(psi) eta_dot_d (the IK)."""
+    sim.dt = 0.02  # the test plays the plant: no robot, the controller's own period
+    ctl = sim.add_node(ControllerNode, trajectory='circle', size=2.0, period=10.0, dt=0.02)
+    cmd = sim.record('cmd_vel', Twist)
     traj = AnalyticTrajectory('circle', 2.0, 10.0)
     speed, rate = 2.0 * 2 * math.pi / 10.0, 2 * math.pi / 10.0
-    eta0, _ = traj.sample(0.0)
-    feed_until(executor, plant, lambda: ctl.start_time is not None, eta=tuple(eta0))
-    for _ in range(60):
-        now = probe.get_clock().now().nanoseconds
-        eta, _ = traj.sample((now - ctl.start_time) * 1e-9)
-        plant.publish_odom(tuple(eta), (speed, 0.0, rate), stamp_ns=now)
-        spin_for(executor, 0.02)
+    sim.advance(0.0)
+    for _ in range(100):
+        t = int(round(sim.time * 1e9))
+        started = ctl.start_time is not None
+        eta, _ = traj.sample((t - ctl.start_time) * 1e-9 if started else 0.0)
+        twist = (speed, 0.0, rate) if started else (0.0, 0.0, 0.0)
+        sim.publish('odom', make_odometry(tuple(eta), twist, Time(nanoseconds=t).to_msg(),
+                                          'odom', 'base_link'))
+        sim.advance(0.02)
     # On a circle the body twist is constant: u = speed, v = 0, r = speed / radius.
-    assert len(plant.cmd) > 20
-    for cmd in plant.cmd[-10:]:
-        assert cmd.linear.x == pytest.approx(speed, rel=1e-6)
-        assert cmd.linear.y == pytest.approx(0.0, abs=1e-6)
-        assert cmd.angular.z == pytest.approx(rate, rel=1e-6)
+    assert ctl.start_time is not None and len(cmd) > 60
+    for c in cmd[-10:]:
+        assert c.linear.x == pytest.approx(speed, rel=1e-6)
+        assert c.linear.y == pytest.approx(0.0, abs=1e-6)
+        assert c.angular.z == pytest.approx(rate, rel=1e-6)
 
 
 def test_reference_error_and_desired_path(make_node, probe, executor):
@@ -106,9 +117,8 @@ def test_odom_timeout_sends_zero_and_resumes(make_node, probe, executor):
                     odom_timeout=0.2)
     plant = Plant(probe)
     feed_until(executor, plant, lambda: plant.cmd and plant.cmd[-1].linear.x > 0.5)
-    spin_for(executor, 0.5)
-    assert ctl.tracker.state is State.OUTAGE
-    assert plant.cmd[-1].linear.x == 0.0 and plant.cmd[-1].angular.z == 0.0
+    assert spin_until(executor, lambda: ctl.tracker.state is State.OUTAGE and
+                      plant.cmd[-1].linear.x == 0.0 and plant.cmd[-1].angular.z == 0.0)
     feed_until(executor, plant, lambda: ctl.tracker.state is not State.OUTAGE
                and plant.cmd[-1].linear.x > 0.5)
 
@@ -124,7 +134,8 @@ def test_non_finite_odometry_ignored(make_node, probe, executor):
         assert spin_until(executor, lambda: ctl.refused_odometry == count + 1)
     plant.publish_odom((0.0, 0.0, 0.0), zeta=(math.nan, 0.0, 0.0))
     assert spin_until(executor, lambda: ctl.refused_odometry == 3)
-    spin_for(executor, 0.1)
+    count = len(plant.cmd)
+    assert spin_until(executor, lambda: len(plant.cmd) > count + 2)  # commands go on
     assert all(math.isfinite(c.linear.x) and math.isfinite(c.angular.z) for c in plant.cmd)
 
 
@@ -139,12 +150,10 @@ def test_stop_and_start_services(make_node, probe, executor):
     assert call(probe, executor, '/controller/start').success
     feed_until(executor, plant, lambda: len(plant.cmd) > 3)
     assert call(probe, executor, '/controller/stop').success
-    spin_for(executor, 0.1)
+    assert spin_until(executor, lambda: plant.cmd[-1].linear.x == 0.0 and
+                      plant.cmd[-1].angular.z == 0.0)
     count = len(plant.cmd)
-    assert plant.cmd[-1].linear.x == 0.0 and plant.cmd[-1].angular.z == 0.0
-    for _ in range(10):
-        plant.publish_odom((0.0, 0.0, 0.0))
-        spin_for(executor, 0.02)
+    quiet(executor, plant, ctl)
     assert len(plant.cmd) == count
 
 
@@ -157,9 +166,7 @@ def test_end_of_trajectory_publishes_zero_and_summary(make_node, probe, executor
     summary = ctl.tracker.summaries[-1]
     assert summary['samples'] > 5 and summary['max'] > 0.05  # the plant never moved
     count = len(plant.cmd)
-    for _ in range(10):
-        plant.publish_odom((0.0, 0.0, 0.0))
-        spin_for(executor, 0.02)
+    quiet(executor, plant, ctl)
     assert len(plant.cmd) == count
 
 

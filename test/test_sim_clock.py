@@ -135,7 +135,7 @@ def test_clock_steps_by_dt_from_clock_start(make_node, probe, executor):
 def test_speed_factor_sets_the_wall_period_and_changes_live(make_node, probe, executor):
     """At dt 0.1 and speed_factor 20 it ticks 200 times a wall second; set to 5, 50 times."""
     sim = make_node(SimulatorNode, dt=0.1, publish_clock=True, speed_factor=20.0)
-    spin_for(executor, 0.3)
+    assert spin_until(executor, lambda: sim.ticks > 10)
     for factor, rate in ((20.0, 200), (5.0, 50)):
         sim.set_parameters([Parameter('speed_factor', value=factor)])
         spin_for(executor, 0.2)
@@ -158,8 +158,8 @@ def test_lockstep_waits_times_out_and_resumes(make_node, probe, executor):
     probe.create_subscription(Log, '/rosout', lambda m: warnings.append(m.msg)
                               if m.name == 'simulator' and m.level >= 30 else None, 100)
     cmd = probe.create_publisher(Twist, 'cmd_vel', 10)
-    spin_for(executor, 1.0)
-    assert odom and {Time.from_msg(m.header.stamp).nanoseconds for m in odom} == {START}
+    assert spin_until(executor, lambda: len(odom) >= 5 and cmd.get_subscription_count())
+    assert {Time.from_msg(m.header.stamp).nanoseconds for m in odom} == {START}  # it stands
     answered = 0
     while answered < 5:  # answer each new tick: one step per answer
         count = sim.ticks
@@ -167,9 +167,10 @@ def test_lockstep_waits_times_out_and_resumes(make_node, probe, executor):
         assert spin_until(executor, lambda: sim.ticks == count + 1, timeout=5.0)
         answered += 1
     assert sim.plant.time_ns == START + 5 * S // 10
-    count = sim.ticks
-    spin_for(executor, 1.3)  # silence: 0.3 s timeout, then a tick every 0.05 s of wall time
-    assert 10 <= sim.ticks - count <= 24
+    count, start = sim.ticks, time.monotonic()
+    # Silence: after the 0.3 s timeout, one warning, then a tick every 0.05 s of wall time.
+    assert spin_until(executor, lambda: sim.ticks - count >= 10, timeout=5.0)
+    assert time.monotonic() - start >= 0.3 + 9 * 0.05 * 0.9
     assert sum('no answer within lockstep_timeout' in w for w in warnings) == 1
     cmd.publish(Twist())
     assert spin_until(executor, lambda: any('answers are back' in w for w in warnings))
@@ -193,9 +194,13 @@ def test_controller_answers_each_odometry_once_with_its_stamp(make_node, probe, 
             odom.publish(make_odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), stamp, 'odom',
                                        'base_link'))
         assert spin_until(executor, lambda: len(commands) >= k + 1)
-    spin_for(executor, 0.2)
+    # One more odometry, answered after every duplicate before it (one topic keeps its order).
+    odom.publish(make_odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+                               Time(nanoseconds=START + 5 * 100 * MS).to_msg(), 'odom',
+                               'base_link'))
+    assert spin_until(executor, lambda: len(commands) >= 6)
     assert [Time.from_msg(c.header.stamp).nanoseconds for c in commands] == [
-        START + k * 100 * MS for k in range(5)]
+        START + k * 100 * MS for k in range(6)]
 
 
 @pytest.mark.parametrize('overrides, message', [

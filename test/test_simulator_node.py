@@ -86,7 +86,7 @@ def test_real_time_displacement_matches_stamps(make_node, probe, executor):
     send_until(executor, io, sim, twist(0.5), (0.5, 0.0, 0.0))
     spin_until(executor, lambda: len(io.odom) > 0)
     first = len(io.odom)
-    spin_for(executor, 1.0)
+    assert spin_until(executor, lambda: len(io.odom) > first + 50)  # a second of ticks
     a, b = io.odom[first], io.odom[-1]
     elapsed = (Time.from_msg(b.header.stamp) - Time.from_msg(a.header.stamp)).nanoseconds * 1e-9
     moved = b.pose.pose.position.x - a.pose.pose.position.x
@@ -323,9 +323,9 @@ def test_accepted_parameter_changes_take_effect(make_node, probe, executor):
     assert all(r.successful for r in results)
     assert sim.config.dt == 0.02 and sim.plant.config.integration_method == 'exact'
     assert sim.plant.config.max_linear_speed == 0.7 and sim.plant.config.dt == 0.02
-    count = len(io.odom)
-    spin_for(executor, 0.5)
-    assert len(io.odom) - count > 10  # 0.02 s ticks, not 0.5 s ones
+    count, start = len(io.odom), time.monotonic()
+    assert spin_until(executor, lambda: len(io.odom) - count > 10, timeout=5.0)
+    assert time.monotonic() - start < 0.5  # 0.02 s ticks, not 0.5 s ones
     assert io.odom[-1].header.frame_id == 'world'
 
 

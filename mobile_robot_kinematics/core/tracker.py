@@ -86,8 +86,12 @@ class Tracker:
         self._rows = self.eta.reshape(-1), self.zeta.reshape(-1)
         self.stamp = np.full(n, NONE, dtype=np.int64)
         self.received = np.full(n, NONE, dtype=np.int64)
+        self.heard = np.zeros(n, dtype=bool)   # has odometry
         self.lost = np.zeros(n, dtype=bool)
         self.outage = np.zeros(n, dtype=bool)
+        self._heard_count = self._lost_count = 0
+        self._any_out = False
+        self._no_hold = np.zeros(n, dtype=bool)
         self._fresh = np.zeros(n, dtype=bool)  # samples not yet measured (VECTOR_MIN on)
         self._sent, self._sent_ns = np.zeros((n, 3)), None
         self.summaries = []
@@ -112,7 +116,7 @@ class Tracker:
         n = self.count
         self.start_time = self._matched_since = self._ready_since = None
         self._lap = 0
-        self.done = np.zeros(n, dtype=bool)
+        self.done, self._done_count = np.zeros(n, dtype=bool), 0
         self.goal = [None] * n
         self.goal_error = np.full((n, 2), math.nan)
         self._restart_stats()
@@ -124,8 +128,13 @@ class Tracker:
         self._max, self._final = np.zeros(n), np.full(n, math.nan)
         self._tau = 0.0
 
+    @property
+    def live_count(self):
+        """Return how many robots are not lost (those a lock-step answer waits for)."""
+        return self.count - self._lost_count
+
     def _waiting_state(self):
-        if (self.stamp < 0).all():
+        if not self._heard_count:
             return State.WAITING_FOR_ODOMETRY
         return State.TRACKING if self.start_time is not None else State.WAITING_FOR_LISTENER
 
@@ -218,7 +227,9 @@ class Tracker:
             # Far older: a new time base (a restarted simulator): the run starts again.
             out.events.append(Event(TrackerEvent.CLOCK_BACK, i, (last - stamp_ns) * 1e-9))
             self.stamp[:] = self.received[:] = NONE
-            self.lost[:] = self.outage[:] = False
+            self.heard[:] = self.lost[:] = self.outage[:] = False
+            self._heard_count = self._lost_count = 0
+            self._any_out = False
             self._restart()
             if self.running:
                 self.state = State.WAITING_FOR_ODOMETRY
@@ -226,9 +237,13 @@ class Tracker:
         rows[0][k], rows[0][k + 1], rows[0][k + 2] = eta
         rows[1][k], rows[1][k + 1], rows[1][k + 2] = zeta
         self.stamp[i], self.received[i] = stamp_ns, now_ns
+        if not self.heard.item(i):
+            self.heard[i] = True
+            self._heard_count += 1
         if self.lost.item(i):
             self.lost[i] = False
-        if self.state is State.WAITING_FOR_ODOMETRY and (self.stamp >= 0).all():
+            self._lost_count -= 1
+        if self.state is State.WAITING_FOR_ODOMETRY and self._heard_count == self.count:
             self.state = State.WAITING_FOR_LISTENER
         if self.start_time is None or self.state not in _MEASURING:
             return out
@@ -259,51 +274,66 @@ class Tracker:
         self._tau = max(self._tau, tau)
         return out
 
-    def tick(self, now_ns, listeners):
+    def tick(self, now_ns, listeners, references=True):
         """Return the commands for now_ns; ``listeners``: each robot's command subscribers."""
-        out = self._tick(now_ns, listeners)
+        out = self._tick(now_ns, listeners, references)
         if out.command is not None:
             self._sent, self._sent_ns = out.command, now_ns
         return out
 
-    def _tick(self, now_ns, listeners):
+    def _tick(self, now_ns, listeners, references):
         out = Output()
-        if now_ns is None or not self.running or (self.stamp < 0).all():
+        if now_ns is None or not self.running or not self._heard_count:
             return out
         cfg = self.config
-        heard = self.stamp >= 0
+        heard = self.heard
         if not self._outage(now_ns, heard, out):
             return out
         if self.start_time is None and not self._started(now_ns, heard, listeners, out):
             return out
-        if self._fresh.any():
+        if self.count >= VECTOR_MIN and self._fresh.any():
             self._measure(out)
-        past_end = (self.stamp - self.start_time) * 1e-9 - self.trajectory.duration
-        if not cfg.loop and (past_end >= 0.0).any():
-            self._goals(heard & (past_end >= 0.0), past_end)
-            if (self.done | self.lost).all():
-                self.state = State.FINISHED
-                out.command = np.zeros((self.count, 3))
-                out.events.append(self._summary(TrackerEvent.FINISHED))
-                return out
-        hold = past_end >= 0.0 if not cfg.loop else np.zeros(self.count, dtype=bool)
+        hold = self._no_hold
+        if not cfg.loop:
+            end = self.start_time + self.trajectory.duration * 1e9
+            if self.count < VECTOR_MIN:  # plain reads per robot: cheaper than numpy for few
+                past = [h and t >= end for h, t in zip(self.heard.tolist(), self.stamp.tolist())]
+                hold = np.array(past) if any(past) else hold
+            else:
+                hold = heard & (self.stamp >= end)
+            if hold is not self._no_hold and hold.any():
+                self._goals(hold)
+                if (self.done | self.lost).all():
+                    self.state = State.FINISHED
+                    out.command = np.zeros((self.count, 3))
+                    out.events.append(self._summary(TrackerEvent.FINISHED))
+                    return out
         out.command = self._commands(now_ns, hold, out)
-        idle = ~heard | self.outage | self.done
-        if idle.any():
-            out.command[idle] = 0.0
-        out.reference = self._references(now_ns)
+        if self._heard_count < self.count or self._any_out or self._done_count:
+            out.command[~heard | self.outage | self.done] = 0.0
+        if references:
+            out.reference = self._references(now_ns)
         return out
 
     def _outage(self, now_ns, heard, out):
         """Mark the robots without recent odometry; return False when every one is out."""
-        out_now = heard & ((now_ns - self.received) * 1e-9 > self.config.odom_timeout)
+        limit = now_ns - self.config.odom_timeout * 1e9
+        if self.count < VECTOR_MIN:  # plain reads per robot
+            rows = [h and r < limit for h, r in zip(heard.tolist(), self.received.tolist())]
+            if not any(rows) and not self._any_out:
+                if self.state is State.OUTAGE:
+                    self.state = self._waiting_state()
+                return True
+            out_now = np.array(rows)
+        else:
+            out_now = heard & (self.received < limit)
         if (out_now != self.outage).any():
             for i in np.flatnonzero(out_now & ~self.outage).tolist():
                 out.events.append(Event(TrackerEvent.OUTAGE, i, self.config.odom_timeout))
             for i in np.flatnonzero(self.outage & ~out_now).tolist():
                 out.events.append(Event(TrackerEvent.RESUMED, i))
-        self.outage = out_now
-        if out_now.any() and out_now[heard].all():
+        self.outage, self._any_out = out_now, bool(out_now.any())
+        if self._any_out and out_now[heard].all():
             self.state = State.OUTAGE
             out.command = np.zeros((self.count, 3))
             return False
@@ -329,6 +359,7 @@ class Tracker:
             for i in np.flatnonzero(~heard & ~self.lost).tolist():
                 out.events.append(Event(TrackerEvent.LOST, i, self.config.odom_timeout))
             self.lost |= ~heard
+            self._lost_count = int(self.lost.sum())
         if self._matched_since is None:
             self._matched_since = now_ns
         if (now_ns - self._matched_since) * 1e-9 < self.config.start_delay:
@@ -367,9 +398,9 @@ class Tracker:
         self._tau = max(self._tau, float(tau.max()))
         out.errors = dict(zip(rows.tolist(), map(tuple, error.tolist())))
 
-    def _goals(self, past, past_end):
+    def _goals(self, past):
         """Past the end: record each robot's goal error; mark it done once reached or late."""
-        cfg = self.config
+        cfg, duration = self.config, self.trajectory.duration
         for i in np.flatnonzero(past & ~self.done).tolist():
             end, _ = self.reference_one(i, self.trajectory.duration)
             ex, ey, epsi = pose_error(end, self.eta[i].tolist())
@@ -377,8 +408,10 @@ class Tracker:
             self.goal_error[i] = distance, heading
             if distance <= cfg.goal_tolerance[0] and heading <= cfg.goal_tolerance[1]:
                 self.goal[i], self.done[i] = 'reached', True
-            elif past_end[i] >= cfg.goal_timeout:
+                self._done_count += 1
+            elif (self.stamp.item(i) - self.start_time) * 1e-9 - duration >= cfg.goal_timeout:
                 self.goal[i], self.done[i] = 'timed out', True
+                self._done_count += 1
 
     # The law ----------------------------------------------------------------------------------
 
@@ -387,8 +420,8 @@ class Tracker:
         cfg = self.config
         t_mid = now_ns + int(0.5 * cfg.dt * 1e9)  # the command is held over [now, now + dt]
         if self.count < VECTOR_MIN:
-            rows = [self._command_one(i, t_mid, hold[i]) for i in range(self.count)]
-            command = np.array(rows, dtype=float)
+            command = np.array([self._command_one(i, t_mid, held) for i, held in
+                                enumerate(hold.tolist())], dtype=float)
         else:
             command = self._command_all(t_mid, hold)
         if cfg.max_linear_accel or cfg.max_angular_accel:
@@ -448,7 +481,7 @@ class Tracker:
         """Return every robot's reference now: pose (N, 3) and body twist J^T eta_dot (N, 3)."""
         tau = self.trajectory_time(now_ns)
         (x, y, psi), (x_dot, y_dot, psi_dot) = self.trajectory.sample_one(tau)
-        eta = self.shift + (x, y, psi)
         c, s = math.cos(psi), math.sin(psi)
-        zeta = np.array(body_to_world_cs(c, -s, x_dot, y_dot, psi_dot))
-        return eta, np.broadcast_to(zeta, (self.count, 3))
+        zeta = body_to_world_cs(c, -s, x_dot, y_dot, psi_dot)
+        eta = np.array([(x + dx, y + dy, psi) for dx, dy, _ in self._shift_rows])
+        return eta, np.array([zeta] * self.count)

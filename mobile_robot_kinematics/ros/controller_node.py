@@ -105,7 +105,7 @@ class ControllerNode(Node):
                                publisher(self, Vector3Stamped, '~/' + scoped(n, 'tracking_error')))
                               for n in names]
         self._confirmed = np.zeros(len(names), dtype=bool)  # a subscriber acknowledged one
-        self._sent_any = np.zeros(len(names), dtype=bool)
+        self._sent_any, self._all_sent = np.zeros(len(names), dtype=bool), False
         for i, name in enumerate(names):
             self.create_subscription(Odometry, scoped(name, 'odom'),
                                      lambda msg, i=i: self._on_odom(msg, i), QOS)
@@ -168,11 +168,12 @@ class ControllerNode(Node):
     def _listeners(self):
         """Return each robot's listening: its subscribers, once one acknowledged a command."""
         wheels = self._wheels or [None] * len(self._cmd)
-        counts = np.array([cmd.get_subscription_count() + (
+        counts = [cmd.get_subscription_count() + (
             wheel.get_subscription_count() if wheel is not None else 0)
-            for cmd, wheel in zip(self._cmd, wheels)])
+            for cmd, wheel in zip(self._cmd, wheels)]
         if self._timer is None:
             return counts
+        counts = np.array(counts)
         deadline = time.monotonic() + ACK_WAIT
         for i in np.flatnonzero(~self._confirmed & self._sent_any & (counts > 0)).tolist():
             # Acknowledged: the subscriber has matched us too, so what follows arrives.
@@ -181,6 +182,7 @@ class ControllerNode(Node):
                                      if p is not None and p.get_subscription_count())
         self._confirmed &= counts > 0
         self._sent_any &= counts > 0
+        self._all_sent = bool(self._sent_any.all())
         return counts * self._confirmed
 
     def _send(self, out, now_ns):
@@ -202,7 +204,8 @@ class ControllerNode(Node):
             if self._wheels is not None:
                 for pub, speeds in zip(self._wheels, self.drive.to_wheels(command).tolist()):
                     pub.publish(conversions.make_wheel_command(speeds))
-            self._sent_any[:] = True
+            if not self._all_sent:
+                self._sent_any[:] = self._all_sent = True
         if self._feedback is not None:
             if out.reference is not None:
                 self._publish_references(out.reference, now_ns)
@@ -262,7 +265,7 @@ class ControllerNode(Node):
             self.get_clock().set_ros_time_override(Time(nanoseconds=stamp))
         # Answering odometry, its stamp is the time: the run does not depend on /clock's arrival.
         now = stamp if by_odometry and stamp else self.get_clock().now().nanoseconds
-        previous = int(self.tracker.stamp[i])
+        previous = self.tracker.stamp.item(i)
         out = self.tracker.odometry(eta, zeta, stamp, now, i)
         for event in out.events:
             if event.kind is TrackerEvent.CLOCK_BACK:  # a new simulator: start as the first
@@ -270,7 +273,7 @@ class ControllerNode(Node):
             self._report(event)
         if out.error is not None and self._feedback is not None:
             self._publish_error(i, out.error, msg.header.stamp)
-        if by_odometry and stamp and self.tracker.stamp[i] == stamp:
+        if by_odometry and stamp and self.tracker.stamp.item(i) == stamp:
             self._answer(stamp, fresh=previous != stamp)
 
     def _answer(self, stamp, fresh):
@@ -280,13 +283,19 @@ class ControllerNode(Node):
         if stamp != self._answering:
             self._answering, self._answers = stamp, 0
         self._answers += fresh
-        if self._answers >= int((~self.tracker.lost).sum()):
-            if self._send(self.tracker.tick(stamp, self._listeners()), stamp):
+        if self._answers >= self.tracker.live_count:
+            if self._send(self._tick(stamp), stamp):
                 self._answered = stamp
+
+    def _tick(self, now):
+        """Tick the tracker; references only when someone listens to them."""
+        wanted = self._feedback is not None and any(
+            pub.get_subscription_count() for pub, _ in self._feedback)
+        return self.tracker.tick(now, self._listeners(), references=wanted)
 
     def _on_timer(self):
         now = self.get_clock().now().nanoseconds or None
-        self._send(self.tracker.tick(now, self._listeners()), now)
+        self._send(self._tick(now), now)
 
     def _on_path(self, msg):
         trajectory, reason = conversions.path_to_trajectory(msg, self.config.odom_frame_id,
