@@ -149,7 +149,11 @@ def scaling_rows(seconds=5.0, dt=0.05, counts=(1, 10, 100, 1000), today=None):
     for count in counts:
         runs = [('one fleet node', measure('fleet', count, dt, seconds))]
         if count in today:
-            runs.append(('N simulator nodes', measure('nodes', count, dt, seconds)))
+            try:
+                runs.append(('N simulator nodes', measure('nodes', count, dt, seconds)))
+            except subprocess.TimeoutExpired:  # 1000 nodes in one process on a slow machine
+                rows.append([count, 'N simulator nodes', '> 300 (did not finish)', '-', '-',
+                             '-', '-', '-'])
         for label, r in runs:
             per_robot_tick = r['cpu_percent'] / 100 * dt / count * 1e6
             rows.append([count, label, f'{r["built_s"]:.2f}', f"{r['cpu_percent']:.1f}",
