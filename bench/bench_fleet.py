@@ -143,8 +143,13 @@ def floor_rows(seconds=20.0):
                   'CPU [% of a core]', 'CPU ratio to the floor'], rows)
 
 
-def scaling_rows(seconds=5.0, dt=0.05, counts=(1, 10, 100, 1000), today=None):
-    """N = 1 .. 1000 at 20 Hz: the fleet node, and N simulator nodes in one process."""
+def scaling_rows(seconds=5.0, dt=0.05, counts=(1, 10, 100, 1000), today=(1, 10, 100)):
+    """
+    N = 1 .. 1000 at 20 Hz: the fleet node, and N simulator nodes in one process.
+
+    1000 simulator nodes in one process take over five minutes to construct on a 2-core
+    machine (64 s on a faster one): that row is left out by default.
+    """
     rows, today = [], counts if today is None else today
     for count in counts:
         runs = [('one fleet node', measure('fleet', count, dt, seconds))]
