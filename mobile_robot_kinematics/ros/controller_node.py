@@ -114,6 +114,7 @@ class ControllerNode(Node):
         self._clock_from_odometry = cfg.trigger == 'odometry' and drop_clock_subscription(self)
         # Lock-step: the stamp being gathered, how many robots have sent it, the last answered.
         self._answering, self._answers, self._answered = None, 0, None
+        self._reference_listeners = []  # robots whose ~/reference has a subscriber (per tick)
         self._timer = None
         if cfg.trigger == 'timer':
             self._timer = replace_timer(self, None, cfg.dt, self._on_timer)
@@ -216,14 +217,13 @@ class ControllerNode(Node):
         return command is not None
 
     def _publish_references(self, reference, now_ns):
-        cfg, eta_d, zeta_d, stamp = self.config, *reference, None
-        for i, (pub, _) in enumerate(self._feedback):
-            if pub.get_subscription_count():
-                stamp = stamp or Time(nanoseconds=now_ns).to_msg()
-                name = self.names[i]
-                pub.publish(conversions.make_odometry(
-                    eta_d[i].tolist(), zeta_d[i].tolist(), stamp,
-                    scoped(name, cfg.odom_frame_id), scoped(name, cfg.base_frame_id)))
+        cfg, eta_d, zeta_d = self.config, *reference
+        stamp = Time(nanoseconds=now_ns).to_msg()
+        for i in self._reference_listeners:
+            name = self.names[i]
+            self._feedback[i][0].publish(conversions.make_odometry(
+                eta_d[i].tolist(), zeta_d[i].tolist(), stamp,
+                scoped(name, cfg.odom_frame_id), scoped(name, cfg.base_frame_id)))
 
     def _publish_error(self, i, error, stamp):
         pub = self._feedback[i][1]
@@ -289,9 +289,10 @@ class ControllerNode(Node):
 
     def _tick(self, now):
         """Tick the tracker; references only when someone listens to them."""
-        wanted = self._feedback is not None and any(
-            pub.get_subscription_count() for pub, _ in self._feedback)
-        return self.tracker.tick(now, self._listeners(), references=wanted)
+        self._reference_listeners = [] if self._feedback is None else [
+            i for i, (pub, _) in enumerate(self._feedback) if pub.get_subscription_count()]
+        return self.tracker.tick(now, self._listeners(),
+                                 references=bool(self._reference_listeners))
 
     def _on_timer(self):
         now = self.get_clock().now().nanoseconds or None
