@@ -47,7 +47,7 @@ MESSAGES = {  # event kind: (level, text); info lines are said once
     ClockEvent.RESUMED: (WARN, 'lock-step: answers are back, the clock waits for them again'),
 }
 REFUSED = (PlantEvent.REFUSED_COMMAND, PlantEvent.REFUSED_OVERFLOW, PlantEvent.REFUSED_WHEELS)
-LATE_TICKS = 10  # at most this many overdue ticks are published at once; older ones are skipped
+LATE_TICKS = 25  # at most this many overdue ticks are published at once; older ones are skipped
 
 
 class SimulatorNode(Node):
