@@ -64,9 +64,11 @@ def test_feedforward_on_the_reference():
     for k in range(1, 20):
         t = S + k * 20 * MS
         eta, _ = CIRCLE.sample((t - tr.start_time) * 1e-9)
-        out = tr.odometry(tuple(eta), (speed, 0.0, rate), t, t)
-        assert out.error == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
+        assert tr.odometry(tuple(eta), (speed, 0.0, rate), t, t) == ()
         out = tr.tick(t, 1)
+        robots, stamps, errors = out.errors  # each sample's error, at its stamp
+        assert robots == [0] and stamps == [t]
+        assert errors[0] == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
         assert out.command[0] == pytest.approx((speed, 0.0, rate), rel=1e-9, abs=1e-12)
 
 
@@ -109,9 +111,8 @@ def test_loop_reports_each_lap():
     laps = []
     for k in range(1, 26):
         t = S + k * 100 * MS
-        out = tr.odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), t, t)
-        laps += [e for e in out.events if e.kind == TrackerEvent.LAP]
-        tr.tick(t, 1)
+        tr.odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), t, t)
+        laps += [e for e in tr.tick(t, 1).events if e.kind == TrackerEvent.LAP]
     assert len(laps) == 2 and tr.state is State.TRACKING
     assert [lap.value['samples'] for lap in laps] == [9, 10]  # the start tick had none
 
@@ -156,9 +157,10 @@ def test_bad_odometry_refused():
     """A NaN odometry or a bad stamp is refused and changes nothing; older odometry is ignored."""
     tr = started()
     for eta, stamp in (((math.nan, 0.0, 0.0), 2 * S), ((0.0, 0.0, 0.0), None)):
-        out = tr.odometry(eta, (0.0, 0.0, 0.0), stamp, 2 * S)
-        assert kinds(out) == [TrackerEvent.REFUSED_ODOMETRY] and out.error is None
-    assert tr.odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), S // 2, 2 * S).error is None
+        assert kinds(tr.odometry(eta, (0.0, 0.0, 0.0), stamp, 2 * S)) == [
+            TrackerEvent.REFUSED_ODOMETRY]
+    assert tr.odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), S // 2, 2 * S) == ()
+    assert tr.tick(2 * S, 1).errors is None  # nothing was measured
 
 
 def test_absurd_odometry_gives_a_zero_command():

@@ -103,8 +103,8 @@ def test_a_restarted_simulator_restarts_the_run():
         fleet.odometry(tuple(grid(2)[i]), (0.0, 0.0, 0.0), 100 * S, 100 * S, i)
     fleet.tick(100 * S, 1)
     assert fleet.state is State.TRACKING
-    assert fleet.odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 100 * S - 400 * MS, 0).events == []
-    events = fleet.odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1 * S, 1 * S).events
+    assert fleet.odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 100 * S - 400 * MS, 0) == ()
+    events = fleet.odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1 * S, 1 * S)
     assert kinds(events) == [TrackerEvent.CLOCK_BACK] and events[0].robot == 0
     assert fleet.state is State.WAITING_FOR_ODOMETRY and fleet.start_time is None
     fleet.odometry(tuple(grid(2)[1]), (0.0, 0.0, 0.0), 1 * S, 1 * S, 1)
@@ -115,7 +115,7 @@ def test_a_restarted_simulator_restarts_the_run():
 def test_refused_odometry_names_its_robot():
     """A NaN pose from robot 2 is refused and counted against robot 2 only."""
     fleet = Tracker(TrackerConfig(), FIGURE8, grid(3))
-    events = fleet.odometry((math.nan, 0.0, 0.0), (0.0, 0.0, 0.0), S, S, 2).events
+    events = fleet.odometry((math.nan, 0.0, 0.0), (0.0, 0.0, 0.0), S, S, 2)
     assert kinds(events) == [TrackerEvent.REFUSED_ODOMETRY] and events[0].robot == 2
     assert fleet.stamp[2] == -1
 
@@ -227,3 +227,25 @@ def test_goal_hold_is_per_robot():
     summary = fleet.summaries[-1]
     assert [r['goal'] for r in summary['per_robot']] == ['reached', 'reached']
     assert summary['goal'] == 'reached' and summary['duration'] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize('n', [3, tracker.VECTOR_MIN + 4])
+def test_every_sample_is_measured_at_its_stamp(n):
+    """Two samples a tick from each robot: both measured, at their stamps, for few or many rows."""
+    fleet = Tracker(TrackerConfig(dt=0.1, start_delay=0.0, loop=True), FIGURE8, grid(n, 2.0))
+    for i in range(n):
+        fleet.odometry(tuple(grid(n, 2.0)[i]), (0.0, 0.0, 0.0), S, S, i)
+    fleet.tick(S, 1)
+    assert fleet.start_time == S
+    for k in range(1, 6):
+        t = S + k * 100 * MS
+        for stamp in (t - 50 * MS, t):
+            for i in range(n):
+                eta_d, _ = fleet.reference_one(i, (stamp - S) * 1e-9)
+                fleet.odometry((eta_d[0] + 0.01, eta_d[1], eta_d[2]), (0.0, 0.0, 0.0), stamp, t, i)
+        robots, stamps, errors = fleet.tick(t, 1).errors
+        assert sorted(zip(robots, stamps)) == [(i, s) for i in range(n) for s in (t - 50 * MS, t)]
+        assert np.allclose(np.hypot(*np.array(errors)[:, :2].T), 0.01, rtol=0, atol=1e-12)
+    summary = fleet.summary()
+    assert summary['samples'] == 10 * n and summary['rms'] == pytest.approx(0.01, abs=1e-12)
+    assert [robot['samples'] for robot in summary['per_robot']] == [10] * n

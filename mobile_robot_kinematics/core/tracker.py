@@ -5,11 +5,11 @@ One robot is a fleet of one; robot i tracks the trajectory translated to start a
 pose. ``State``: waiting for odometry -> waiting for a listener -> settling (``start_delay`` of
 zeros) -> tracking -> finished. The start waits for every robot's odometry and listener; one
 still silent ``odom_timeout`` after the others are ready is lost (it joins when it reports).
-The error is taken at each sample's stamp; feedforward and heading at the middle of the
-interval the command is held. Per robot: outage (zeros) past ``odom_timeout``, goal hold past
-the end until within ``goal_tolerance`` or ``goal_timeout``; the run finishes when every robot
-not lost is done. Plain math per robot below ``VECTOR_MIN`` robots, numpy from there. Nothing
-here logs or reads a clock: ``odometry`` and ``tick`` return an ``Output``.
+Each sample's error is taken at its stamp (at the next tick); feedforward and heading at the
+middle of the interval the command is held. Per robot: outage (zeros) past ``odom_timeout``,
+goal hold past the end until within ``goal_tolerance`` or ``goal_timeout``; the run finishes
+when every robot not lost is done. Plain math per robot below ``VECTOR_MIN`` robots, numpy from
+there. Nothing here logs or reads a clock: ``odometry`` and ``tick`` return what happened.
 """
 
 from dataclasses import dataclass, field
@@ -25,6 +25,7 @@ import numpy as np
 
 VECTOR_MIN = 16  # robots from which one numpy evaluation of the law beats plain math per robot
 NONE = -1        # no odometry (stamp), or no time
+NO_EVENTS = ()
 
 
 class State(enum.Enum):
@@ -37,9 +38,6 @@ class State(enum.Enum):
     OUTAGE = 'odometry outage'
     FINISHED = 'finished'
     STOPPED = 'stopped'
-
-
-_MEASURING = frozenset((State.TRACKING, State.OUTAGE))  # states in which samples are measured
 
 
 @dataclass(frozen=True)
@@ -64,12 +62,11 @@ class TrackerConfig:
 
 @dataclass(slots=True)
 class Output:
-    """What one input produced: commands (N, 3) to send, references, an error, events."""
+    """What a tick produced: commands (N, 3) to send, references, the samples' errors, events."""
 
-    command: Optional[np.ndarray] = None    # (N, 3) body twists, one row a robot
-    reference: Optional[tuple] = None       # (eta_d (N, 3), zeta_d (N, 3) body twist) now
-    error: Optional[tuple] = None           # body-frame (x, y, yaw) error at the sample's stamp
-    errors: Optional[dict] = None           # from tick, VECTOR_MIN robots on: {i: error}
+    command: Optional[np.ndarray] = None  # (N, 3) body twists, one row a robot
+    reference: Optional[tuple] = None     # (eta_d (N, 3), zeta_d (N, 3) body twist) now
+    errors: Optional[tuple] = None        # (robots, stamps, body-frame (x, y, yaw) errors)
     events: list = field(default_factory=list)
 
 
@@ -86,13 +83,8 @@ class Tracker:
         self._rows = self.eta.reshape(-1), self.zeta.reshape(-1)
         self.stamp = np.full(n, NONE, dtype=np.int64)
         self.received = np.full(n, NONE, dtype=np.int64)
-        self.heard = np.zeros(n, dtype=bool)   # has odometry
-        self.lost = np.zeros(n, dtype=bool)
-        self.outage = np.zeros(n, dtype=bool)
-        self._heard_count = self._lost_count = 0
-        self._any_out = False
-        self._no_hold = np.zeros(n, dtype=bool)
-        self._fresh = np.zeros(n, dtype=bool)  # samples not yet measured (VECTOR_MIN on)
+        self._no_hold = np.zeros(n, dtype=bool)  # shared, never written
+        self._forget()
         self._sent, self._sent_ns = np.zeros((n, 3)), None
         self.summaries = []
         self.state = State.WAITING_FOR_ODOMETRY if config.autostart else State.STOPPED
@@ -108,9 +100,17 @@ class Tracker:
             start, _ = trajectory.sample_one(0.0)
             self.shift[:, :2] = self.start_poses[:, :2] - start[:2]
         self._shift_rows = self.shift.tolist()
+        self._sampled = None, None  # (tau, sample): lock-step samples one time thrice a tick
         self._restart()
         if not keep_state and (self.state is not State.STOPPED or self.config.autostart):
             self.state = self._waiting_state()
+
+    def _forget(self):
+        """Forget every robot's odometry: at the start, and on a new time base."""
+        self.stamp[:] = self.received[:] = NONE
+        self.heard, self.lost = np.zeros(self.count, dtype=bool), np.zeros(self.count, dtype=bool)
+        self.outage = self._no_hold  # no robot: the one shared empty mask
+        self._heard_count = self._lost_count = 0
 
     def _restart(self):
         n = self.count
@@ -123,7 +123,7 @@ class Tracker:
 
     def _restart_stats(self):
         n = self.count
-        self._fresh[:] = False
+        self._pending = []  # (robot, stamp, eta) of the samples since the last tick
         self._sum_sq, self._samples = np.zeros(n), np.zeros(n, dtype=np.int64)
         self._max, self._final = np.zeros(n), np.full(n, math.nan)
         self._tau = 0.0
@@ -152,6 +152,8 @@ class Tracker:
         """Hold: zero commands for every robot, and the run's summary if it had samples."""
         out = Output(command=np.zeros((self.count, 3)))
         self._sent = out.command
+        if self._pending:
+            self._measure(out)
         if self.running and self._samples.any():
             out.events.append(self._summary(TrackerEvent.STOPPED))
         self.state = State.STOPPED
@@ -167,9 +169,14 @@ class Tracker:
 
     def reference_one(self, i, tau):
         """Return robot i's shifted reference pose and rate (3-tuples) at trajectory time tau."""
-        (x, y, psi), eta_dot = self.trajectory.sample_one(tau)
+        (x, y, psi), eta_dot = self._sample(tau)
         dx, dy, _ = self._shift_rows[i]
         return (x + dx, y + dy, psi), eta_dot
+
+    def _sample(self, tau):
+        if tau != self._sampled[0]:
+            self._sampled = tau, self.trajectory.sample_one(tau)
+        return self._sampled[1]
 
     def reference(self, tau, rows=slice(None)):
         """Return the shifted references (rows, 3) at trajectory time(s) tau, and their rates."""
@@ -213,23 +220,18 @@ class Tracker:
     # Inputs -----------------------------------------------------------------------------------
 
     def odometry(self, eta, zeta, stamp_ns, now_ns, robot=0):
-        """Take robot's odometry sample (eta, zeta stamped stamp_ns) received at now_ns."""
-        out, i = Output(), robot
-        finite = math.isfinite
+        """Take robot's sample (eta, zeta stamped stamp_ns) received at now_ns; return events."""
+        i, finite = robot, math.isfinite
         if stamp_ns is None or not (finite(eta[0]) and finite(eta[1]) and finite(eta[2]) and
                                     finite(zeta[0]) and finite(zeta[1]) and finite(zeta[2])):
-            out.events.append(Event(TrackerEvent.REFUSED_ODOMETRY, i, (eta, zeta)))
-            return out
-        last = self.stamp.item(i)
+            return [Event(TrackerEvent.REFUSED_ODOMETRY, i, (eta, zeta))]
+        events, last = NO_EVENTS, self.stamp.item(i)
         if stamp_ns < last:
             if last - stamp_ns <= self.config.odom_timeout * 1e9:
-                return out  # older than what we have
+                return events  # older than what we have
             # Far older: a new time base (a restarted simulator): the run starts again.
-            out.events.append(Event(TrackerEvent.CLOCK_BACK, i, (last - stamp_ns) * 1e-9))
-            self.stamp[:] = self.received[:] = NONE
-            self.heard[:] = self.lost[:] = self.outage[:] = False
-            self._heard_count = self._lost_count = 0
-            self._any_out = False
+            events = [Event(TrackerEvent.CLOCK_BACK, i, (last - stamp_ns) * 1e-9)]
+            self._forget()
             self._restart()
             if self.running:
                 self.state = State.WAITING_FOR_ODOMETRY
@@ -240,39 +242,15 @@ class Tracker:
         if not self.heard.item(i):
             self.heard[i] = True
             self._heard_count += 1
+            if self.state is State.WAITING_FOR_ODOMETRY and self._heard_count == self.count:
+                self.state = State.WAITING_FOR_LISTENER
         if self.lost.item(i):
             self.lost[i] = False
             self._lost_count -= 1
-        if self.state is State.WAITING_FOR_ODOMETRY and self._heard_count == self.count:
-            self.state = State.WAITING_FOR_LISTENER
-        if self.start_time is None or self.state not in _MEASURING:
-            return out
-        if self.count >= VECTOR_MIN:  # measured at the next tick, every robot at once
-            self._fresh[i] = True
-            return out
-        tau = (stamp_ns - self.start_time) * 1e-9
-        if tau < 0.0:
-            return out  # measured before the start
-        duration = self.trajectory.duration
-        if self.config.loop and duration > 0.0:
-            lap = int(tau // duration)
-            if lap > self._lap:
-                out.events.append(self._summary(TrackerEvent.LAP))
-                self._lap = lap
-                self._restart_stats()
-            tau %= duration
-        if tau > duration + 1e-9:
-            return out  # past the end, before the tick finishes: not part of the run
-        eta_d, _ = self.reference_one(i, tau)
-        out.error = body_error(eta_d, eta)
-        error = math.hypot(out.error[0], out.error[1])
-        self._sum_sq[i] += error * error
-        self._samples[i] += 1
-        if error > self._max[i]:
-            self._max[i] = error
-        self._final[i] = error
-        self._tau = max(self._tau, tau)
-        return out
+        if self.start_time is not None and (self.state is State.TRACKING or
+                                            self.state is State.OUTAGE):
+            self._pending.append((i, stamp_ns, tuple(eta)))  # measured at the next tick
+        return events
 
     def tick(self, now_ns, listeners, references=True):
         """Return the commands for now_ns; ``listeners``: each robot's command subscribers."""
@@ -285,55 +263,48 @@ class Tracker:
         out = Output()
         if now_ns is None or not self.running or not self._heard_count:
             return out
-        cfg = self.config
-        heard = self.heard
-        if not self._outage(now_ns, heard, out):
+        if not self._outage(now_ns, out) or (
+                self.start_time is None and not self._started(now_ns, listeners, out)):
             return out
-        if self.start_time is None and not self._started(now_ns, heard, listeners, out):
-            return out
-        if self.count >= VECTOR_MIN and self._fresh.any():
+        if self._pending:
             self._measure(out)
+        if references:  # before the law: in lock-step it samples the same time
+            out.reference = self._references(now_ns)
         hold = self._no_hold
-        if not cfg.loop:
+        if not self.config.loop:
             end = self.start_time + self.trajectory.duration * 1e9
-            if self.count < VECTOR_MIN:  # plain reads per robot: cheaper than numpy for few
-                past = [h and t >= end for h, t in zip(self.heard.tolist(), self.stamp.tolist())]
-                hold = np.array(past) if any(past) else hold
-            else:
-                hold = heard & (self.stamp >= end)
-            if hold is not self._no_hold and hold.any():
+            hold = self._rows_where(self.stamp, end, True)
+            if hold is not self._no_hold:
                 self._goals(hold)
                 if (self.done | self.lost).all():
                     self.state = State.FINISHED
-                    out.command = np.zeros((self.count, 3))
+                    out.command, out.reference = np.zeros((self.count, 3)), None
                     out.events.append(self._summary(TrackerEvent.FINISHED))
                     return out
         out.command = self._commands(now_ns, hold, out)
-        if self._heard_count < self.count or self._any_out or self._done_count:
-            out.command[~heard | self.outage | self.done] = 0.0
-        if references:
-            out.reference = self._references(now_ns)
+        if self._heard_count < self.count or self.outage is not self._no_hold or \
+                self._done_count:
+            out.command[~self.heard | self.outage | self.done] = 0.0
         return out
 
-    def _outage(self, now_ns, heard, out):
+    def _rows_where(self, times, limit, at_or_after):
+        """Return the heard robots whose times are at/after (or before) limit: _no_hold if none."""
+        if self.count < VECTOR_MIN:  # plain reads: cheaper than numpy for a few robots
+            rows = [h and (t >= limit) is at_or_after
+                    for h, t in zip(self.heard.tolist(), times.tolist())]
+            return np.array(rows) if any(rows) else self._no_hold
+        rows = self.heard & ((times >= limit) if at_or_after else (times < limit))
+        return rows if rows.any() else self._no_hold
+
+    def _outage(self, now_ns, out):
         """Mark the robots without recent odometry; return False when every one is out."""
-        limit = now_ns - self.config.odom_timeout * 1e9
-        if self.count < VECTOR_MIN:  # plain reads per robot
-            rows = [h and r < limit for h, r in zip(heard.tolist(), self.received.tolist())]
-            if not any(rows) and not self._any_out:
-                if self.state is State.OUTAGE:
-                    self.state = self._waiting_state()
-                return True
-            out_now = np.array(rows)
-        else:
-            out_now = heard & (self.received < limit)
-        if (out_now != self.outage).any():
-            for i in np.flatnonzero(out_now & ~self.outage).tolist():
-                out.events.append(Event(TrackerEvent.OUTAGE, i, self.config.odom_timeout))
-            for i in np.flatnonzero(self.outage & ~out_now).tolist():
-                out.events.append(Event(TrackerEvent.RESUMED, i))
-        self.outage, self._any_out = out_now, bool(out_now.any())
-        if self._any_out and out_now[heard].all():
+        out_now = self._rows_where(self.received, now_ns - self.config.odom_timeout * 1e9, False)
+        if out_now is not self.outage and (out_now != self.outage).any():
+            for i in np.flatnonzero(out_now != self.outage).tolist():
+                out.events.append(Event(TrackerEvent.OUTAGE, i, self.config.odom_timeout)
+                                  if out_now[i] else Event(TrackerEvent.RESUMED, i))
+            self.outage = out_now
+        if out_now is not self._no_hold and out_now[self.heard].all():
             self.state = State.OUTAGE
             out.command = np.zeros((self.count, 3))
             return False
@@ -341,8 +312,9 @@ class Tracker:
             self.state = self._waiting_state()
         return True
 
-    def _started(self, now_ns, heard, listeners, out):
+    def _started(self, now_ns, listeners, out):
         """Wait for listeners, for lost robots and start_delay; return True once started."""
+        heard = self.heard
         live = heard & ~self.outage
         ready = live & (np.broadcast_to(np.asarray(listeners), (self.count,)) > 0)
         if not ready[live].all():
@@ -372,31 +344,43 @@ class Tracker:
         return True
 
     def _measure(self, out):
-        """Take the errors of the samples that came since the last tick, all robots at once."""
-        rows = np.flatnonzero(self._fresh)
-        self._fresh[:] = False
-        tau = (self.stamp[rows] - self.start_time) * 1e-9
-        rows, tau = rows[tau >= 0.0], tau[tau >= 0.0]  # measured before the start: not counted
+        """Take the error of each sample since the last tick at its stamp, into the stats."""
+        samples, self._pending = self._pending, []
         duration = self.trajectory.duration
-        if self.config.loop and duration > 0.0 and rows.size:
-            lap = int(tau.max() // duration)
+        if self.config.loop and duration > 0.0:
+            lap = int((max(stamp for _, stamp, _ in samples) - self.start_time) * 1e-9 // duration)
             if lap > self._lap:
                 out.events.append(self._summary(TrackerEvent.LAP))
                 self._lap = lap
                 self._restart_stats()
-            tau = np.mod(tau, duration)
-        rows, tau = rows[tau <= duration + 1e-9], tau[tau <= duration + 1e-9]
-        if not rows.size:
+        taus = [self.trajectory_time(stamp) for _, stamp, _ in samples]
+        # Measured before the start, or past the end before the tick finished: not in the run.
+        kept = [k for k, tau in enumerate(taus) if 0.0 <= tau <= duration + 1e-9]
+        if not kept:
             return
-        eta_d, _ = self.reference(tau, rows)
-        error = np.stack(body_error(eta_d.T, self.eta[rows].T), axis=-1)
-        size = np.hypot(error[:, 0], error[:, 1])
-        self._sum_sq[rows] += size * size
-        self._samples[rows] += 1
-        self._max[rows] = np.maximum(self._max[rows], size)
-        self._final[rows] = size
-        self._tau = max(self._tau, float(tau.max()))
-        out.errors = dict(zip(rows.tolist(), map(tuple, error.tolist())))
+        rows, stamps = [samples[k][0] for k in kept], [samples[k][1] for k in kept]
+        if len(kept) < VECTOR_MIN:
+            errors = []
+            for k, i in zip(kept, rows):
+                error = body_error(self.reference_one(i, taus[k])[0], samples[k][2])
+                size = math.hypot(error[0], error[1])
+                self._sum_sq[i] += size * size
+                self._samples[i] += 1
+                self._max[i] = max(self._max.item(i), size)
+                self._final[i] = size
+                errors.append(error)
+        else:
+            eta_d, _ = self.reference(np.array([taus[k] for k in kept]), rows)
+            eta = np.array([samples[k][2] for k in kept])
+            errors = np.stack(body_error(eta_d.T, eta.T), axis=-1)
+            size = np.hypot(errors[:, 0], errors[:, 1])
+            np.add.at(self._sum_sq, rows, size * size)
+            np.add.at(self._samples, rows, 1)
+            np.maximum.at(self._max, rows, size)
+            self._final[rows] = size  # numpy assigns the last of repeated rows
+            errors = errors.tolist()
+        self._tau = max(self._tau, max(taus[k] for k in kept))
+        out.errors = rows, stamps, errors
 
     def _goals(self, past):
         """Past the end: record each robot's goal error; mark it done once reached or late."""
@@ -479,9 +463,8 @@ class Tracker:
 
     def _references(self, now_ns):
         """Return every robot's reference now: pose (N, 3) and body twist J^T eta_dot (N, 3)."""
-        tau = self.trajectory_time(now_ns)
-        (x, y, psi), (x_dot, y_dot, psi_dot) = self.trajectory.sample_one(tau)
+        (x, y, psi), (x_dot, y_dot, psi_dot) = self._sample(self.trajectory_time(now_ns))
         c, s = math.cos(psi), math.sin(psi)
-        zeta = body_to_world_cs(c, -s, x_dot, y_dot, psi_dot)
-        eta = np.array([(x + dx, y + dy, psi) for dx, dy, _ in self._shift_rows])
-        return eta, np.array([zeta] * self.count)
+        eta, zeta = self.shift + (x, y, psi), np.empty((self.count, 3))
+        zeta[:] = body_to_world_cs(c, -s, x_dot, y_dot, psi_dot)
+        return eta, zeta

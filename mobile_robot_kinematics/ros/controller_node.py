@@ -210,8 +210,8 @@ class ControllerNode(Node):
         if self._feedback is not None:
             if out.reference is not None:
                 self._publish_references(out.reference, now_ns)
-            for i, error in (out.errors or {}).items():
-                self._publish_error(i, error, conversions.ns_to_stamp(int(self.tracker.stamp[i])))
+            for i, stamp_ns, error in zip(*(out.errors or ((), (), ()))):
+                self._publish_error(i, error, conversions.ns_to_stamp(stamp_ns))
         for event in out.events:
             self._report(event)
         return command is not None
@@ -266,13 +266,10 @@ class ControllerNode(Node):
         # Answering odometry, its stamp is the time: the run does not depend on /clock's arrival.
         now = stamp if by_odometry and stamp else self.get_clock().now().nanoseconds
         previous = self.tracker.stamp.item(i)
-        out = self.tracker.odometry(eta, zeta, stamp, now, i)
-        for event in out.events:
+        for event in self.tracker.odometry(eta, zeta, stamp, now, i):
             if event.kind is TrackerEvent.CLOCK_BACK:  # a new simulator: start as the first
                 self._answering = self._answered = None
             self._report(event)
-        if out.error is not None and self._feedback is not None:
-            self._publish_error(i, out.error, msg.header.stamp)
         if by_odometry and stamp and self.tracker.stamp.item(i) == stamp:
             self._answer(stamp, fresh=previous != stamp)
 
