@@ -20,13 +20,14 @@ def command_rows(rounds=15, calls=2000):
     from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
     from rclpy.context import Context
     from rclpy.parameter import Parameter
+    from rclpy.serialization import serialize_message
     context = Context()
     rclpy.init(context=context)
     node = SimulatorNode(context=context, parameter_overrides=[
         Parameter('dt', value=0.02), Parameter('cmd_timeout', value=0.0)])
     node.set_clock(100_000_000_000)
-    valid = Twist(linear=Vector3(x=0.5), angular=Vector3(z=0.2))
-    refused = Twist(linear=Vector3(x=math.nan))
+    valid = serialize_message(Twist(linear=Vector3(x=0.5), angular=Vector3(z=0.2)))
+    refused = serialize_message(Twist(linear=Vector3(x=math.nan)))  # the node takes raw CDR
     clock = [100_000_000_000]
 
     def commands(msg):

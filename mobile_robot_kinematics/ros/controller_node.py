@@ -93,8 +93,9 @@ class ControllerNode(Node):
         self.create_service(Trigger, '~/stop', self._on_stop)
         kind = command_type(cfg.cmd_vel_stamped)
         self._cmd = [publisher(self, kind, scoped(n, 'cmd_vel')) for n in names]
-        self._msgs = [conversions.make_command((0.0, 0.0, 0.0), cfg.cmd_vel_stamped, None,
-                                               scoped(n, cfg.base_frame_id)) for n in names]
+        self._writers = [conversions.CdrWriter('twist_stamped', scoped(n, cfg.base_frame_id))
+                         if cfg.cmd_vel_stamped else conversions.CdrWriter('twist')
+                         for n in names]
         self._wheels = None
         if self.drive is not None:
             self._wheels = [publisher(self, Float64MultiArray, scoped(n, 'wheel_cmd'))
@@ -107,8 +108,8 @@ class ControllerNode(Node):
         self._confirmed = np.zeros(len(names), dtype=bool)  # a subscriber acknowledged one
         self._sent_any, self._all_sent = np.zeros(len(names), dtype=bool), False
         for i, name in enumerate(names):
-            self.create_subscription(Odometry, scoped(name, 'odom'),
-                                     lambda msg, i=i: self._on_odom(msg, i), QOS)
+            self.create_subscription(Odometry, scoped(name, 'odom'),  # raw: conversions' CDR
+                                     lambda data, i=i: self._on_odom(data, i), QOS, raw=True)
         # Answering odometry, its stamp is the time: with sim time the clock follows the stamps
         # (set on each odometry) rather than waking for /clock as well each tick.
         self._clock_from_odometry = cfg.trigger == 'odometry' and drop_clock_subscription(self)
@@ -188,20 +189,14 @@ class ControllerNode(Node):
 
     def _send(self, out, now_ns):
         """Publish commands (zeros to robots not yet confirmed), feedback; return if sent."""
-        cfg, stamp = self.config, None
         command = out.command
         if command is None and self._timer is not None and not self._confirmed.all() and \
                 self.tracker.state is State.WAITING_FOR_LISTENER:
             command = np.zeros((len(self.names), 3))  # zeros until each robot confirmed one
         if command is not None:  # before the log lines, which can take milliseconds
-            if cfg.cmd_vel_stamped:
-                stamp = conversions.ns_to_stamp(now_ns or 0)
-            rows = command.tolist()
-            for pub, msg, zeta in zip(self._cmd, self._msgs, rows):
-                if stamp is not None:
-                    msg.header.stamp = stamp
-                conversions.zeta_to_twist(zeta, msg.twist if stamp is not None else msg)
-                pub.publish(msg)
+            stamp = now_ns or 0
+            for pub, writer, zeta in zip(self._cmd, self._writers, command.tolist()):
+                pub.publish(writer.message(zeta, stamp_ns=stamp))
             if self._wheels is not None:
                 for pub, speeds in zip(self._wheels, self.drive.to_wheels(command).tolist()):
                     pub.publish(conversions.make_wheel_command(speeds))
@@ -257,9 +252,9 @@ class ControllerNode(Node):
 
     # Callbacks --------------------------------------------------------------------------------
 
-    def _on_odom(self, msg, i=0):
-        eta, zeta = conversions.odometry_to_state(msg)
-        stamp = conversions.stamp_to_ns(msg.header.stamp)
+    def _on_odom(self, data, i=0):
+        """Take robot i's serialized Odometry."""
+        eta, zeta, stamp = conversions.odometry_from_cdr(data)
         by_odometry = self._timer is None
         if self._clock_from_odometry and stamp:
             self.get_clock().set_ros_time_override(Time(nanoseconds=stamp))

@@ -11,7 +11,7 @@ events it returns into log lines.
 
 import sys
 
-from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
+from geometry_msgs.msg import PoseWithCovarianceStamped
 from mobile_robot_kinematics.core import plant
 from mobile_robot_kinematics.core.events import ClockEvent, PlantEvent
 from mobile_robot_kinematics.ros import conversions
@@ -68,11 +68,11 @@ class SimulatorNode(Node):
         self._joint_names = []
         if self.plant.drive is not None:
             self._joint_names = [cfg.wheel_joint_prefix + n for n in self.plant.drive.wheel_names]
-        self._command_subs = []
+        self._command_subs, self._stamped = [], cfg.cmd_vel_stamped
         for i, name in enumerate(names):  # each callback knows its robot by index
-            self._command_subs.append(self.create_subscription(
+            self._command_subs.append(self.create_subscription(  # raw: see conversions' CDR
                 command_type(cfg.cmd_vel_stamped), scoped(name, 'cmd_vel'),
-                lambda msg, i=i: self._on_cmd_vel(msg, i), QOS))
+                lambda data, i=i: self._on_cmd_vel(data, i), QOS, raw=True))
             if self.plant.drive is not None:
                 self._command_subs.append(self.create_subscription(
                     Float64MultiArray, scoped(name, 'wheel_cmd'),
@@ -194,7 +194,7 @@ class SimulatorNode(Node):
         self._timer.reset()
 
     def _publish(self, robots=None):
-        self._outputs.publish(conversions.ns_to_stamp(self.plant.time_ns or 0), robots)
+        self._outputs.publish(self.plant.time_ns or 0, robots)
 
     # Callbacks --------------------------------------------------------------------------------
 
@@ -219,20 +219,17 @@ class SimulatorNode(Node):
         """Return 'name: ' of robot i in a fleet, '' for the single robot (log lines)."""
         return f'{self.names[i]}: ' if self.names[i] else ''
 
-    def _on_cmd_vel(self, msg, i=0):
-        stamp = None
-        if isinstance(msg, TwistStamped):
-            stamp = conversions.stamp_to_ns(msg.header.stamp)
-            if stamp is None:
-                self.refused_commands += 1
-                self.get_logger().warning(
-                    f'{self._who(i)}refused cmd_vel with a negative stamp: stopping',
-                    throttle_duration_sec=1.0)
-                self._report(self.plant.command(i, plant.ZETA_ZERO, self._time()))
-                return
-            msg = msg.twist
-        events = self.plant.command(i, conversions.twist_to_zeta(msg), self._time(),
-                                    stamp or None)
+    def _on_cmd_vel(self, data, i=0):
+        """Take robot i's serialized Twist (or TwistStamped)."""
+        zeta, stamp = conversions.twist_from_cdr(data, self._stamped)
+        if self._stamped and stamp is None:
+            self.refused_commands += 1
+            self.get_logger().warning(
+                f'{self._who(i)}refused cmd_vel with a negative stamp: stopping',
+                throttle_duration_sec=1.0)
+            self._report(self.plant.command(i, plant.ZETA_ZERO, self._time()))
+            return
+        events = self.plant.command(i, zeta, self._time(), stamp or None)
         if events:
             self._report(events)
         self._answered(stamp or None)

@@ -5,8 +5,8 @@ odom, ground_truth, joint_states and one TFMessage of every robot's odom -> base
 
 Robot i's topics and frames are scoped by its name (``scoped``): '' for the single robot (the
 plain names), else ``<name>/odom`` and frames ``<name>/odom`` -> ``<name>/base_link``. The
-Odometry messages are made once and refilled, which keeps a fleet's tick near the cost of
-publishing.
+odom messages are written as bytes (``conversions.CdrWriter``), which keeps a fleet's tick near
+the cost of publishing.
 """
 
 from mobile_robot_kinematics.ros import conversions
@@ -25,8 +25,7 @@ class Outputs:
         # The frames are read-only: each robot's messages are made once, with them.
         self.frames = [(scoped(n, cfg.odom_frame_id), scoped(n, cfg.base_frame_id))
                        for n in names]
-        self._msgs = [conversions.make_odometry((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), None, *f)
-                      for f in self.frames]
+        self._writers = [conversions.CdrWriter('odometry', *f) for f in self.frames]
         self._truth_msgs = None
         self._joints = self._truth = self._tf = None
         self._joint_names = joint_names
@@ -39,8 +38,8 @@ class Outputs:
         """Take the covariances from the config; create ground_truth and TF once they are on."""
         self._pose_cov = conversions.diagonal_covariance(cfg.pose_covariance_diagonal)
         self._twist_cov = conversions.diagonal_covariance(cfg.twist_covariance_diagonal)
-        for msg in self._msgs:
-            msg.pose.covariance, msg.twist.covariance = self._pose_cov, self._twist_cov
+        for writer in self._writers:
+            writer.covariances(self._pose_cov, self._twist_cov)
         if self._truth is None and (cfg.publish_ground_truth or self._plant.noisy):
             self._truth = [publisher(self._node, Odometry, scoped(n, 'ground_truth'))
                            for n in self.names]
@@ -50,22 +49,22 @@ class Outputs:
             self._tf_on = cfg.publish_tf
             self._tf = tf_broadcaster(self._node, cfg.publish_tf)
 
-    def publish(self, stamp, robots=None):
-        """Publish the tick of every robot (or of the robots given) stamped ``stamp``."""
+    def publish(self, stamp_ns, robots=None):
+        """Publish the tick of every robot (or of the robots given) stamped ``stamp_ns``."""
         plant = self._plant
         robots = range(len(self.names)) if robots is None else robots
         eta, zeta = plant.odom_eta.tolist(), plant.odom_zeta.tolist()
-        noisy = plant.noisy
+        noisy, writers, odom = plant.noisy, self._writers, self._odom
         for i in robots:
-            msg = self._msgs[i]
-            conversions.fill_odometry(msg, eta[i], zeta[i], stamp)
             if noisy:
                 pose_block, twist_block = plant.odom_covariance(i)
-                msg.pose.covariance = conversions.planar_covariance(
-                    self._pose_cov, pose_block, add=True)
-                msg.twist.covariance = conversions.planar_covariance(
-                    self._twist_cov, twist_block, add=False)
-            self._odom[i].publish(msg)
+                writers[i].covariances(
+                    conversions.planar_covariance(self._pose_cov, pose_block, add=True),
+                    conversions.planar_covariance(self._twist_cov, twist_block, add=False))
+            odom[i].publish(writers[i].message(zeta[i], eta[i], stamp_ns))
+        if self._truth is None and self._tf is None and self._joints is None:
+            return
+        stamp = conversions.ns_to_stamp(stamp_ns)
         if self._truth is not None:
             truth_eta, truth_zeta = plant.eta.tolist(), plant.zeta.tolist()
             for i in robots:
