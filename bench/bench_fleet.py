@@ -18,6 +18,7 @@ installed executables as processes.
 import json
 import os
 import re
+import statistics
 import subprocess
 import sys
 import time
@@ -204,34 +205,48 @@ def startup_rows(count=1000, repeats=3):
                                   f'{sorted(times)[len(times) // 2]:.2f}']])
 
 
-def closed_loop_rows(count=100, dt=0.05):
-    """100 robots at 20 Hz, simulator and controller processes: the controller's summary."""
+def _lap(count, dt, period, busy):
+    """One real-time lap of ``count`` robots, with ``busy`` spinning processes beside it."""
     common = ['--ros-args', '-p', f'robot_count:={count}', '-p', f'dt:={dt!r}', '-p',
               'formation_spacing:=3.0']
+    load = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(busy)]
     sim = subprocess.Popen([executable_path('simulator'), *common, '-p', 'publish_tf:=false', '-p',
                             'integration_method:=exact'], env=ros_environment(),
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ctl = subprocess.Popen([executable_path('controller'), *common], env=ros_environment(),
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    line, deadline = '', time.monotonic() + 90
-    while time.monotonic() < deadline:
-        line = ctl.stderr.readline()
-        if 'finished:' in line or not line:
-            break
-    for process in (ctl, sim):
-        process.terminate()
-        process.wait()
+    ctl = subprocess.Popen([executable_path('controller'), *common, '-p', f'period:={period!r}'],
+                           env=ros_environment(), stdout=subprocess.DEVNULL,
+                           stderr=subprocess.PIPE, text=True)
+    line, deadline = '', time.monotonic() + period + 90
+    try:
+        while time.monotonic() < deadline:
+            line = ctl.stderr.readline()
+            if 'finished:' in line or not line:
+                break
+    finally:
+        for process in (ctl, sim, *load):
+            process.terminate()
+            process.wait()
     match = re.search(r'RMS ([\d.]+) mm over the fleet, max ([\d.]+) mm, worst (\S+) '
                       r'\(RMS ([\d.]+) mm\); (\d+) of (\d+)', line)
     if not match:
         raise RuntimeError(f'no fleet summary from the controller: {line!r}')
-    rms, worst_max, worst, worst_rms, reached, robots = match.groups()
-    print(f'  closed loop {count} robots: RMS {rms} mm, worst {worst} {worst_rms} mm',
-          file=sys.stderr)
-    return table(['robots', 'Hz', 'fleet RMS [mm]', 'max [mm]', 'worst robot (its RMS)',
-                  'within goal_tolerance'],
-                 [[robots, f'{1 / dt:g}', rms, worst_max, f'{worst} ({worst_rms} mm)',
-                   f'{reached} of {robots}']])
+    return match.groups()
+
+
+def closed_loop_rows(count=100, dt=0.05, period=10.0, repeats=3):
+    """100 robots at 20 Hz in real time, quiet and beside a busy loop, alternately: RMS."""
+    rows, quiet, loaded = [], [], []
+    for k in range(repeats):
+        for busy, runs in ((0, quiet), (1, loaded)):
+            rms, worst_max, worst, worst_rms, reached, robots = _lap(count, dt, period, busy)
+            runs.append(float(rms))
+            rows.append([f'{k + 1}', 'one busy loop' if busy else 'quiet', rms, worst_max,
+                         f'{worst} ({worst_rms} mm)', f'{reached} of {robots}'])
+            print(f'  closed loop {count} robots, busy {busy}: RMS {rms} mm', file=sys.stderr)
+    q, b = statistics.median(quiet), statistics.median(loaded)
+    rows.append(['median', 'loaded / quiet', f'{q:.3f} / {b:.3f}', '', f'**{b / q:.2f}**', ''])
+    return table(['run', 'machine', 'fleet RMS [mm]', 'max [mm]', 'worst robot (its RMS)',
+                  'within goal_tolerance'], rows)
 
 
 def tf_rows(count=1000, repeats=20):
@@ -273,7 +288,7 @@ def fleet_rows():
         ('8a. 1000 robots at 10 Hz and 100 at 100 Hz for 20 s, beside the floor', floor_rows),
         ('8b. Scaling at 20 Hz (5 s per run)', scaling_rows),
         ('8c. Start-up of 1000 robots (the installed simulator as a process)', startup_rows),
-        ('8d. Closed loop: 100 robots at 20 Hz, simulator and controller processes',
+        ('8d. Closed loop: 100 robots at 20 Hz (10 s laps), quiet and beside one busy loop',
          closed_loop_rows),
         ('8e. What TF would add for 1000 robots (tf2_ros is not on these machines)', tf_rows),
     ]

@@ -3,7 +3,8 @@
 import math
 
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
-from helpers import call, spin_for, spin_until
+from helpers import call, spin_until
+from mobile_robot_kinematics.core.control import body_error
 from mobile_robot_kinematics.core.kinematics import world_to_body
 from mobile_robot_kinematics.core.tracker import State
 from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
@@ -43,17 +44,24 @@ class Plant:
                                         'odom', 'base_link'))
 
 
-def feed_until(executor, plant, predicate, eta=(0.0, 0.0, 0.0), timeout=5.0):
-    """Publish odometry at 50 Hz until ``predicate()`` holds."""
-    def step():
-        plant.publish_odom(eta)
-        spin_for(executor, 0.02)
-        return predicate()
-    deadline = plant.node.get_clock().now().nanoseconds + int(timeout * 1e9)
-    while plant.node.get_clock().now().nanoseconds < deadline:
-        if step():
-            return
-    raise AssertionError('condition never held')
+def odometry(sim, eta, zeta=(0.0, 0.0, 0.0)):
+    """Return an Odometry of the plant the test plays, stamped with the simulated time."""
+    return make_odometry(eta, zeta, Time(nanoseconds=ns(sim)).to_msg(), 'odom', 'base_link')
+
+
+def ns(sim):
+    """Return the kit's simulated time in integer nanoseconds."""
+    return int(round(sim.time * 1e9))
+
+
+def play(sim, seconds, eta=(0.0, 0.0, 0.0), until=None):
+    """Play a plant standing at eta in the kit: one odometry a tick; stop early once until()."""
+    for _ in range(int(round(seconds / sim.dt))):
+        sim.publish('odom', odometry(sim, eta))
+        sim.advance(sim.dt)
+        if until is not None and until():
+            return True
+    return until is None
 
 
 def quiet(executor, plant, ctl, samples=10):
@@ -62,6 +70,15 @@ def quiet(executor, plant, ctl, samples=10):
         stamp = plant.node.get_clock().now().nanoseconds
         plant.publish_odom((0.0, 0.0, 0.0), stamp_ns=stamp)
         assert spin_until(executor, lambda: ctl.tracker.stamp[0] == stamp)
+
+
+def feed_until(executor, plant, ctl, predicate):
+    """Publish odometry stamped now, each spun until taken, until ``predicate()`` holds."""
+    for _ in range(500):
+        quiet(executor, plant, ctl, samples=1)
+        if spin_until(executor, predicate, timeout=0.02):
+            return
+    raise AssertionError('condition never held')
 
 
 def test_feedforward_on_the_reference(sim):
@@ -88,67 +105,89 @@ def test_feedforward_on_the_reference(sim):
         assert c.angular.z == pytest.approx(rate, rel=1e-6)
 
 
-def test_reference_error_and_desired_path(make_node, probe, executor):
-    """~/reference carries eta_d and the body twist; ~/desired_path is latched for RViz."""
+def test_reference_and_tracking_error(sim):
+    """~/reference carries eta_d and the body twist; ~/tracking_error the error at each stamp."""
+    sim.dt = 0.05
+    ctl = sim.add_node(ControllerNode, trajectory='figure8', size=1.0, period=20.0, dt=0.05)
+    sim.record('cmd_vel', Twist)  # a listener: the controller starts
+    reference = sim.record('/controller/reference', Odometry)
+    errors = sim.record('/controller/tracking_error', Vector3Stamped)
+    eta = (0.0, 0.0, math.pi / 4)
+    assert play(sim, 2.0, eta, until=lambda: len(errors) >= 5)
+    traj = AnalyticTrajectory('figure8', 1.0, 20.0)
+    ref = reference[-1]
+    assert ref.header.frame_id == 'odom' and ref.child_frame_id == 'base_link'
+    tau = (Time.from_msg(ref.header.stamp).nanoseconds - ctl.start_time) * 1e-9
+    eta_d, eta_dot_d = traj.sample(tau)
+    assert (ref.pose.pose.position.x, ref.pose.pose.position.y) == pytest.approx(
+        tuple(eta_d[:2]), abs=1e-12)
+    u, v, r = world_to_body(eta_d[2], eta_dot_d)  # the body twist J^T(psi_d) eta_dot_d
+    twist = ref.twist.twist
+    assert (twist.linear.x, twist.linear.y, twist.angular.z) == pytest.approx(
+        (u, v, r), abs=1e-12)
+    for err in errors:  # each at its odometry's stamp, against the reference there
+        assert err.header.frame_id == 'base_link'
+        tau = (Time.from_msg(err.header.stamp).nanoseconds - ctl.start_time) * 1e-9
+        expected = body_error(tuple(traj.sample(tau)[0]), eta)
+        assert (err.vector.x, err.vector.y, err.vector.z) == pytest.approx(expected, abs=1e-12)
+    # The plant stands still at the start while the reference moves on: the error grows ahead.
+    assert errors[-1].vector.x > 0.0
+
+
+def test_desired_path_is_latched(make_node, probe, executor):
+    """~/desired_path: the whole trajectory, latched, so a late RViz still gets it."""
     make_node(ControllerNode, trajectory='figure8', size=1.0, period=20.0, dt=0.05)
     plant = Plant(probe)
-    feed_until(executor, plant, lambda: plant.reference and plant.errors and plant.paths,
-               eta=(0.0, 0.0, math.pi / 4))
+    assert spin_until(executor, lambda: plant.paths)
     path = plant.paths[-1]
     assert path.header.frame_id == 'odom' and len(path.poses) == 400
     xs = [p.pose.position.x for p in path.poses]
     assert max(xs) == pytest.approx(1.0, abs=1e-3) and min(xs) == pytest.approx(-1.0, abs=1e-3)
-    ref = plant.reference[-1]
-    assert ref.header.frame_id == 'odom' and ref.child_frame_id == 'base_link'
-    traj = AnalyticTrajectory('figure8', 1.0, 20.0)
-    speed = math.hypot(ref.twist.twist.linear.x, ref.twist.twist.linear.y)
-    assert ref.twist.twist.linear.y == pytest.approx(0.0, abs=1e-12)  # tangent heading
-    assert 0.9 * 2 * math.pi / 20 < speed < 1.01 * math.sqrt(2) * 2 * math.pi / 20
-    assert traj.duration == 20.0
-    err = plant.errors[-1]
-    assert err.header.frame_id == 'base_link'
-    # The plant stands still at the start while the reference moves on: the error grows ahead.
-    assert err.vector.x > 0.0
 
 
-def test_odom_timeout_sends_zero_and_resumes(make_node, probe, executor):
-    """No odometry for odom_timeout: zero commands, one warning per outage, then resume."""
-    ctl = make_node(ControllerNode, trajectory='line', size=10.0, period=10.0, dt=0.02,
-                    odom_timeout=0.2)
-    plant = Plant(probe)
-    feed_until(executor, plant, lambda: plant.cmd and plant.cmd[-1].linear.x > 0.5)
-    assert spin_until(executor, lambda: ctl.tracker.state is State.OUTAGE and
-                      plant.cmd[-1].linear.x == 0.0 and plant.cmd[-1].angular.z == 0.0)
-    feed_until(executor, plant, lambda: ctl.tracker.state is not State.OUTAGE
-               and plant.cmd[-1].linear.x > 0.5)
+def test_odom_timeout_sends_zero_and_resumes(sim):
+    """No odometry for odom_timeout: zero commands from the first tick past it, then resume."""
+    sim.dt = 0.02
+    ctl = sim.add_node(ControllerNode, trajectory='line', size=10.0, period=10.0, dt=0.02,
+                       odom_timeout=0.2)
+    cmd = sim.record('cmd_vel', Twist)
+    assert play(sim, 2.0, until=lambda: cmd and cmd[-1].linear.x > 0.5)
+    last = ctl.tracker.received[0]
+    sim.run_until(lambda: ctl.tracker.state is State.OUTAGE, timeout=1.0)
+    assert 0.2 < (ns(sim) - last) * 1e-9 <= 0.2 + 0.02 + 1e-9
+    assert (cmd[-1].linear.x, cmd[-1].angular.z) == (0.0, 0.0)
+    count = len(cmd)
+    sim.advance(0.2)
+    assert len(cmd) == count + 10 and all(c.linear.x == 0.0 for c in cmd[count:])
+    assert play(sim, 0.2, until=lambda: ctl.tracker.state is State.TRACKING and
+                cmd[-1].linear.x > 0.5)
 
 
-def test_non_finite_odometry_ignored(make_node, probe, executor):
+def test_non_finite_odometry_ignored(sim):
     """Odometry with NaN is ignored and counted; no NaN command is ever sent."""
-    ctl = make_node(ControllerNode, dt=0.02)
-    plant = Plant(probe)
-    feed_until(executor, plant, lambda: len(plant.cmd) > 2)
-    for bad in ((math.nan, 0.0, 0.0), (0.0, math.inf, 0.0)):
-        count = ctl.refused_odometry
-        plant.publish_odom(bad)
-        assert spin_until(executor, lambda: ctl.refused_odometry == count + 1)
-    plant.publish_odom((0.0, 0.0, 0.0), zeta=(math.nan, 0.0, 0.0))
-    assert spin_until(executor, lambda: ctl.refused_odometry == 3)
-    count = len(plant.cmd)
-    assert spin_until(executor, lambda: len(plant.cmd) > count + 2)  # commands go on
-    assert all(math.isfinite(c.linear.x) and math.isfinite(c.angular.z) for c in plant.cmd)
+    sim.dt = 0.02
+    ctl = sim.add_node(ControllerNode, dt=0.02)
+    cmd = sim.record('cmd_vel', Twist)
+    assert play(sim, 1.0, until=lambda: len(cmd) > 2)
+    for k, (eta, zeta) in enumerate((((math.nan, 0.0, 0.0), (0.0, 0.0, 0.0)),
+                                     ((0.0, math.inf, 0.0), (0.0, 0.0, 0.0)),
+                                     ((0.0, 0.0, 0.0), (math.nan, 0.0, 0.0)))):
+        sim.publish('odom', odometry(sim, eta, zeta))
+        assert ctl.refused_odometry == k + 1
+    count = len(cmd)
+    play(sim, 0.1)
+    assert len(cmd) == count + 5  # commands go on, one a tick
+    assert all(math.isfinite(c.linear.x) and math.isfinite(c.angular.z) for c in cmd)
 
 
 def test_stop_and_start_services(make_node, probe, executor):
     """With autostart false it waits for ~/start; ~/stop sends one zero command and holds."""
     ctl = make_node(ControllerNode, dt=0.02, autostart=False)
     plant = Plant(probe)
-    for _ in range(20):
-        plant.publish_odom((0.0, 0.0, 0.0))
-        spin_for(executor, 0.02)
+    quiet(executor, plant, ctl, samples=20)
     assert not plant.cmd and ctl.tracker.state is State.STOPPED
     assert call(probe, executor, '/controller/start').success
-    feed_until(executor, plant, lambda: len(plant.cmd) > 3)
+    feed_until(executor, plant, ctl, lambda: len(plant.cmd) > 3)
     assert call(probe, executor, '/controller/stop').success
     assert spin_until(executor, lambda: plant.cmd[-1].linear.x == 0.0 and
                       plant.cmd[-1].angular.z == 0.0)
@@ -157,33 +196,37 @@ def test_stop_and_start_services(make_node, probe, executor):
     assert len(plant.cmd) == count
 
 
-def test_end_of_trajectory_publishes_zero_and_summary(make_node, probe, executor):
-    """At the end: one zero Twist, a summary, then nothing more."""
-    ctl = make_node(ControllerNode, trajectory='line', size=0.1, period=0.3, dt=0.02)
-    plant = Plant(probe)
-    feed_until(executor, plant, lambda: ctl.tracker.state is State.FINISHED)
-    assert plant.cmd and spin_until(executor, lambda: plant.cmd[-1].linear.x == 0.0)
+def test_end_of_trajectory_publishes_zero_and_summary(sim):
+    """At the end: one zero Twist, a summary of every sample, then nothing more."""
+    sim.dt = 0.02
+    ctl = sim.add_node(ControllerNode, trajectory='line', size=0.1, period=0.3, dt=0.02)
+    cmd = sim.record('cmd_vel', Twist)
+    assert play(sim, 3.0, until=lambda: ctl.tracker.state is State.FINISHED)
+    assert (cmd[-1].linear.x, cmd[-1].angular.z) == (0.0, 0.0)
     summary = ctl.tracker.summaries[-1]
-    assert summary['samples'] > 5 and summary['max'] > 0.05  # the plant never moved
-    count = len(plant.cmd)
-    quiet(executor, plant, ctl)
-    assert len(plant.cmd) == count
+    # The plant never moved: the error is the line's progress, 0.1 m at its end (tau = 0.3 s).
+    assert summary['samples'] == 16 and summary['final'] == pytest.approx(0.1, abs=1e-12)
+    assert summary['max'] == pytest.approx(0.1, abs=1e-12)
+    count = len(cmd)
+    play(sim, 0.5)
+    assert len(cmd) == count
 
 
-def test_stamped_commands(make_node, probe, executor):
-    """cmd_vel_stamped: TwistStamped in the base frame, stamped by the node clock."""
-    make_node(ControllerNode, dt=0.02, cmd_vel_stamped=True)
-    plant = Plant(probe, stamped=True)
-    feed_until(executor, plant, lambda: len(plant.cmd) > 2)
-    assert plant.cmd[-1].header.frame_id == 'base_link'
-    assert plant.cmd[-1].header.stamp.sec > 0
+def test_stamped_commands(sim):
+    """cmd_vel_stamped: TwistStamped in the base frame, stamped with the tick's time."""
+    sim.dt = 0.02
+    sim.add_node(ControllerNode, dt=0.02, cmd_vel_stamped=True)
+    cmd = sim.record('cmd_vel', TwistStamped)
+    assert play(sim, 1.0, until=lambda: len(cmd) > 2)
+    assert cmd[-1].header.frame_id == 'base_link'
+    assert Time.from_msg(cmd[-1].header.stamp).nanoseconds == ns(sim)
 
 
 def test_path_topic_replaces_the_trajectory(make_node, probe, executor):
     """A Path with zero stamps is timed by arc length at path_speed; bad paths are refused."""
     ctl = make_node(ControllerNode, dt=0.02, path_speed=0.5)
     plant = Plant(probe)
-    feed_until(executor, plant, lambda: len(plant.cmd) > 0)
+    feed_until(executor, plant, ctl, lambda: len(plant.cmd) > 0)
     eta = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, math.pi / 2]])
     stamp = probe.get_clock().now().to_msg()
     short = make_path(eta[:1], stamp, 'odom')
@@ -290,11 +333,13 @@ def test_trajectory_parameters_change_at_run_time(make_node):
     np.testing.assert_allclose(eta, (0.0, -3.0, 0.0), atol=1e-12)
 
 
-def test_loop_logs_a_summary_per_lap(make_node, probe, executor):
+def test_loop_logs_a_summary_per_lap(sim):
     """With loop true the trajectory repeats and each lap gets its own summary."""
-    ctl = make_node(ControllerNode, trajectory='circle', size=0.1, period=0.4, dt=0.02,
-                    loop=True)
-    plant = Plant(probe)
-    feed_until(executor, plant, lambda: len(ctl.tracker.summaries) >= 2, timeout=10.0)
-    assert ctl.tracker.state is not State.FINISHED
-    assert all(s['samples'] > 5 for s in ctl.tracker.summaries)
+    sim.dt = 0.02
+    ctl = sim.add_node(ControllerNode, trajectory='circle', size=0.1, period=0.4, dt=0.02,
+                       loop=True)
+    sim.record('cmd_vel', Twist)
+    assert play(sim, 5.0, until=lambda: len(ctl.tracker.summaries) >= 3)
+    assert ctl.tracker.state is State.TRACKING
+    # 20 samples a lap (0.4 s at 50 Hz); the first lap's start tick measured none.
+    assert [s['samples'] for s in ctl.tracker.summaries] == [20, 20, 20]

@@ -82,7 +82,8 @@ def test_controller_killed_and_restarted(make_node, probe, executor):
         assert sim.timeouts == 1
         # cmd_timeout (0.5 s of sim time) after its last command, a tick or a few before the kill
         assert 0.4e9 <= sim.plant.time_ns - killed_at <= 0.52e9
-        spin_for(executor, 0.5)  # free-running at speed_factor 1: 25 ticks, no more warnings
+        free = sim.plant.time_ns  # free-running at speed_factor 1: 25 ticks, no more warnings
+        assert spin_until(executor, lambda: sim.plant.time_ns >= free + 25 * 20 * 10 ** 6)
         assert sum('no answer within lockstep_timeout' in w for w in warnings) == 1
         controller = start('controller', '--ros-args', *CONTROLLER)
         assert spin_until(executor, lambda: any('answers are back' in w for w in warnings),

@@ -106,7 +106,7 @@ def test_lockstep_loop_equals_the_offline_loop(make_node, probe, executor):
         Odometry, 'odom', lambda m: odom.setdefault(Time.from_msg(m.header.stamp).nanoseconds,
                                                     m.pose.pose), 2000)
     assert spin_until(executor, lambda: ctl.tracker.state is State.FINISHED, timeout=60.0)
-    spin_for(executor, 0.1)
+    assert spin_until(executor, lambda: len(odom) > 1000)  # the last ones still in flight
     offline = offline_run(20 * MS, 1100)
     assert ctl.tracker.summaries[-1]['samples'] == 1000
     assert min(odom) == START and len(odom) > 1000
@@ -138,9 +138,10 @@ def test_speed_factor_sets_the_wall_period_and_changes_live(make_node, probe, ex
     assert spin_until(executor, lambda: sim.ticks > 10)
     for factor, rate in ((20.0, 200), (5.0, 50)):
         sim.set_parameters([Parameter('speed_factor', value=factor)])
-        spin_for(executor, 0.2)
+        settled = sim.ticks
+        assert spin_until(executor, lambda: sim.ticks >= settled + rate // 10)
         before, start = sim.ticks, time.monotonic()
-        spin_for(executor, 1.0)
+        assert spin_until(executor, lambda: sim.ticks >= before + rate // 2)  # half a second
         measured = (sim.ticks - before) / (time.monotonic() - start)
         assert 0.6 * rate <= measured <= 1.1 * rate, (factor, measured)
 

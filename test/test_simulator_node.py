@@ -4,7 +4,7 @@ import math
 import time
 
 from geometry_msgs.msg import PoseWithCovarianceStamped, Twist, TwistStamped, Vector3
-from helpers import SimClock, spin_for, spin_until
+from helpers import SimClock, spin_until
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.conversions import quaternion_to_yaw
 from mobile_robot_kinematics.ros.parameters import ParameterError
@@ -217,8 +217,7 @@ def test_clock_jumps(make_node, probe, executor):
     clock.advance(20.5)
     x = sim.eta[0]
     assert x == pytest.approx(0.5, abs=1e-9)
-    clock.advance(5.0)     # sim restarted
-    spin_for(executor, 0.05)
+    clock.advance(5.0)     # sim restarted: advance() ran what the jump back causes
     assert sim.eta[0] == x
     clock.advance(5.2)
     assert sim.eta[0] == pytest.approx(x + 0.2, abs=1e-9)
@@ -353,7 +352,8 @@ def test_stalled_executor(make_node, probe, executor, max_catchup, skipped):
                     integration_method='exact')
     io = Probe(probe)
     send_until(executor, io, sim, twist(0.5, 0.0, 0.3), (0.5, 0.0, 0.3))
-    spin_for(executor, 0.2)
+    ticking = len(io.odom)
+    assert spin_until(executor, lambda: len(io.odom) >= ticking + 5)
     time.sleep(2.0)  # a stalled executor: nothing runs
 
     def stall_pair():

@@ -20,6 +20,7 @@ COUNT, SPACING, DT, PERIOD = 100, 3.0, 0.05, 10.0
 def _record(count, deadline, controller_log):
     """Hear robot_i/odom for every robot until the controller's summary; return paths, line."""
     import rclpy
+    from mobile_robot_kinematics.ros.conversions import odometry_from_cdr
     from mobile_robot_kinematics.ros.node_main import make_executor
     from nav_msgs.msg import Odometry
     from rclpy.context import Context
@@ -29,9 +30,9 @@ def _record(count, deadline, controller_log):
     executor = make_executor('events', context)
     executor.add_node(node)
     paths = [[] for _ in range(count)]
-    for i in range(count):
-        node.create_subscription(Odometry, f'/robot_{i}/odom', lambda msg, i=i: paths[i].append(
-            (msg.pose.pose.position.x, msg.pose.pose.position.y)), 100)
+    for i in range(count):  # raw: a hundred Odometry objects a tick would load the lap it watches
+        node.create_subscription(Odometry, f'/robot_{i}/odom', lambda data, i=i: paths[i].append(
+            odometry_from_cdr(data)[0][:2]), 100, raw=True)
     summary = ''
     try:
         while time.monotonic() < deadline and not summary:
