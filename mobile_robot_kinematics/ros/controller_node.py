@@ -19,8 +19,8 @@ from mobile_robot_kinematics.core.events import TrackerEvent
 from mobile_robot_kinematics.core.tracker import State, Tracker
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.node_common import (
-    command_type, drop_clock_subscription, on_clock_jump_back, publisher, QOS, replace_timer,
-    scoped)
+    command_type, drop_clock_subscription, EventLog, INFO, on_clock_jump_back, ONCE, publisher,
+    QOS, replace_timer, scoped, WARN)
 from mobile_robot_kinematics.ros.node_main import run
 from mobile_robot_kinematics.ros.node_parameters import (
     CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
@@ -35,16 +35,22 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 PATH_SAMPLES = 400
-MESSAGES = {  # event kind: (severity, text) of the events logged as they are
-    TrackerEvent.STARTED: ('info', 'trajectory started'),
-    TrackerEvent.RESUMED: ('info', 'odometry is back: tracking resumed'),
-    TrackerEvent.LOST: ('warning', 'no odometry {value:g} s (odom_timeout) after the others '
-                        'were ready: starting without it'),
-    TrackerEvent.OUTAGE: ('warning', 'no odometry for {value:g} s (odom_timeout): sending zero '
+MESSAGES = {  # event kind: (level, text) of the events logged as they are
+    TrackerEvent.STARTED: (INFO, 'trajectory started'),
+    TrackerEvent.RESUMED: (INFO, 'odometry is back: tracking resumed'),
+    TrackerEvent.WAITING: (ONCE, 'waiting for a cmd_vel (or wheel_cmd) subscriber to start'),
+    TrackerEvent.LOST: (WARN, 'no odometry {value:g} s (odom_timeout) after the others were '
+                        'ready: starting without it'),
+    TrackerEvent.OUTAGE: (WARN, 'no odometry for {value:g} s (odom_timeout): sending zero '
                           'commands until it returns'),
-    TrackerEvent.CLOCK_BACK: ('warning', 'odometry jumped back by {value:.3f} s (a new time '
-                              'base): the trajectory starts again'),
+    TrackerEvent.CLOCK_BACK: (WARN, 'odometry jumped back by {value:.3f} s (a new time base): '
+                              'the trajectory starts again'),
+    TrackerEvent.REFUSED_ODOMETRY: (WARN, 'ignored odometry with a non-finite value or a bad '
+                                    'stamp'),
+    TrackerEvent.REFUSED_COMMAND: (WARN, 'the tracking error is beyond floating-point range: '
+                                   'sending zero'),
 }
+SUMMARIES = (TrackerEvent.LAP, TrackerEvent.FINISHED, TrackerEvent.STOPPED)
 ACK_WAIT = 0.02  # s a tick may wait, all robots together, for acknowledgements at the start
 
 
@@ -83,6 +89,7 @@ class ControllerNode(Node):
         self.refused_odometry = self.refused_paths = self.refused_commands = 0
         self.executor_name = 'events'  # main()'s default: see the README's Performance
         names = self.names = cfg.robot_names()
+        self._log = EventLog(self, MESSAGES, names)
         self.tracker = Tracker(cfg.tracker_config(self.drive), cfg.make_trajectory(),
                                cfg.start_poses() if cfg.fleet else None)
         self._warn_heading(None)
@@ -207,8 +214,7 @@ class ControllerNode(Node):
                 self._publish_references(out.reference, now_ns)
             for i, stamp_ns, error in zip(*(out.errors or ((), (), ()))):
                 self._publish_error(i, error, conversions.ns_to_stamp(stamp_ns))
-        for event in out.events:
-            self._report(event)
+        self._report(out.events)
         return command is not None
 
     def _publish_references(self, reference, now_ns):
@@ -226,29 +232,18 @@ class ControllerNode(Node):
             pub.publish(conversions.make_vector3_stamped(
                 error, stamp, scoped(self.names[i], self.config.base_frame_id)))
 
-    def _report(self, event):
-        log, kind, names = self.get_logger(), event.kind, self.names
-        who = f'{names[event.robot]}: ' if event.robot >= 0 and names[event.robot] else ''
-        if kind in (TrackerEvent.LAP, TrackerEvent.FINISHED, TrackerEvent.STOPPED):
-            what = f'lap {len(self.tracker.summaries)}' if kind is TrackerEvent.LAP else kind.value
-            log.info(summary_line(what, event.value, names))
-        elif kind is TrackerEvent.WAITING:
-            log.info('waiting for a cmd_vel (or wheel_cmd) subscriber to start', once=True)
-        elif kind is TrackerEvent.REFUSED_ODOMETRY:
-            self.refused_odometry += 1
-            log.warning(f'{who}ignored odometry with a non-finite value or a bad stamp (ignored '
-                        f'so far: {self.refused_odometry})', throttle_duration_sec=1.0)
-        elif kind is TrackerEvent.REFUSED_COMMAND:
-            self.refused_commands += 1
-            log.error(f'{who}the tracking error is beyond floating-point range: sending zero',
-                      throttle_duration_sec=1.0)
-        elif kind in MESSAGES:
-            level, text = MESSAGES[kind]
-            text = who + text.format(value=event.value)
-            if level == 'info':  # one call site per severity, as rclpy requires
-                log.info(text)
-            else:
-                log.warning(text)
+    def _report(self, events):
+        """Count the refused inputs, log the summaries and the events of the table."""
+        for event in events:
+            if event.kind is TrackerEvent.REFUSED_ODOMETRY:
+                self.refused_odometry += 1
+            elif event.kind is TrackerEvent.REFUSED_COMMAND:
+                self.refused_commands += 1
+            elif event.kind in SUMMARIES:
+                what = f'lap {len(self.tracker.summaries)}' if event.kind is TrackerEvent.LAP \
+                    else event.kind.value
+                self.get_logger().info(summary_line(what, event.value, self.names))
+        self._log.log(events)
 
     # Callbacks --------------------------------------------------------------------------------
 
@@ -261,10 +256,11 @@ class ControllerNode(Node):
         # Answering odometry, its stamp is the time: the run does not depend on /clock's arrival.
         now = stamp if by_odometry and stamp else self.get_clock().now().nanoseconds
         previous = self.tracker.stamp.item(i)
-        for event in self.tracker.odometry(eta, zeta, stamp, now, i):
-            if event.kind is TrackerEvent.CLOCK_BACK:  # a new simulator: start as the first
-                self._answering = self._answered = None
-            self._report(event)
+        events = self.tracker.odometry(eta, zeta, stamp, now, i)
+        if events:
+            if any(event.kind is TrackerEvent.CLOCK_BACK for event in events):
+                self._answering = self._answered = None  # a new simulator: start as the first
+            self._report(events)
         if by_odometry and stamp and self.tracker.stamp.item(i) == stamp:
             self._answer(stamp, fresh=previous != stamp)
 

@@ -57,11 +57,11 @@ def command_type(stamped):
     return TwistStamped if stamped else Twist
 
 
-INFO, WARN = 'info', 'warning'
+INFO, ONCE, WARN = 'info', 'once', 'warning'  # ONCE: info, the first time only
 
 
 class EventLog:
-    """Log the core's events by a table {kind: (level, text)}: info once, warnings throttled."""
+    """Log the core's events by a table {kind: (level, text)}: warnings throttled by kind."""
 
     def __init__(self, node, messages, names=('',), throttle=1.0):
         """Log through ``node``'s logger the texts of ``messages``, robot i named names[i]."""
@@ -77,11 +77,11 @@ class EventLog:
                 continue
             now = time.monotonic()
             last = self._last.get(event.kind)
-            if last is None or (level == WARN and now - last >= self._throttle):
+            if last is None or level == INFO or (level == WARN and now - last >= self._throttle):
                 self._last[event.kind] = now
                 if event.robot >= 0 and self._names[event.robot]:
                     text = f'{self._names[event.robot]}: {text}'
-                if level == INFO:  # one call site per severity, as rclpy requires
+                if level != WARN:  # one call site per severity, as rclpy requires
                     self._logger.info(text.format(value=event.value))
                 else:
                     self._logger.warning(text.format(value=event.value))

@@ -17,7 +17,7 @@ from mobile_robot_kinematics.core.events import ClockEvent, PlantEvent
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.clock_driver import ClockDriver
 from mobile_robot_kinematics.ros.node_common import (
-    command_type, EventLog, INFO, on_clock_jump_back, QOS, replace_timer, scoped, WARN)
+    command_type, EventLog, on_clock_jump_back, ONCE, QOS, replace_timer, scoped, WARN)
 from mobile_robot_kinematics.ros.node_main import run
 from mobile_robot_kinematics.ros.node_parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
 from mobile_robot_kinematics.ros.parameters import ParameterError, ParameterTable
@@ -37,10 +37,10 @@ MESSAGES = {  # event kind: (level, text); info lines are said once
     PlantEvent.REFUSED_OVERFLOW: (WARN, 'the command {value} would move the pose out of '
                                   'floating-point range: stopping, pose kept'),
     PlantEvent.REFUSED_POSE: (WARN, 'refused initialpose with a non-finite value {value}'),
-    PlantEvent.LATERAL_DROPPED: (INFO, 'holonomic is false: ignoring the lateral velocity '
+    PlantEvent.LATERAL_DROPPED: (ONCE, 'holonomic is false: ignoring the lateral velocity '
                                  'linear.y'),
-    PlantEvent.PROJECTED: (INFO, 'the drive cannot make {value[0]}: projecting onto {value[1]}'),
-    ClockEvent.WAITING: (INFO, 'lock-step: the clock stands at clock_start until a controller '
+    PlantEvent.PROJECTED: (ONCE, 'the drive cannot make {value[0]}: projecting onto {value[1]}'),
+    ClockEvent.WAITING: (ONCE, 'lock-step: the clock stands at clock_start until a controller '
                          'answers the odometry'),
     ClockEvent.TIMED_OUT: (WARN, 'lock-step: no answer within lockstep_timeout ({value:g} s): '
                            'the clock runs on at speed_factor'),
