@@ -123,7 +123,7 @@ class Tracker:
 
     def _restart_stats(self):
         n = self.count
-        self._pending = []  # (robot, stamp, eta) of the samples since the last tick
+        self._pending = [], [], []  # robots, stamps, etas of the samples since the last tick
         self._sum_sq, self._samples = np.zeros(n), np.zeros(n, dtype=np.int64)
         self._max, self._final = np.zeros(n), np.full(n, math.nan)
         self._tau = 0.0
@@ -152,7 +152,7 @@ class Tracker:
         """Hold: zero commands for every robot, and the run's summary if it had samples."""
         out = Output(command=np.zeros((self.count, 3)))
         self._sent = out.command
-        if self._pending:
+        if self._pending[0]:
             self._measure(out)
         if self.running and self._samples.any():
             out.events.append(self._summary(TrackerEvent.STOPPED))
@@ -249,7 +249,9 @@ class Tracker:
             self._lost_count -= 1
         if self.start_time is not None and (self.state is State.TRACKING or
                                             self.state is State.OUTAGE):
-            self._pending.append((i, stamp_ns, tuple(eta)))  # measured at the next tick
+            self._pending[0].append(i)  # measured at the next tick
+            self._pending[1].append(stamp_ns)
+            self._pending[2].append(tuple(eta))
         return events
 
     def tick(self, now_ns, listeners, references=True):
@@ -266,7 +268,7 @@ class Tracker:
         if not self._outage(now_ns, out) or (
                 self.start_time is None and not self._started(now_ns, listeners, out)):
             return out
-        if self._pending:
+        if self._pending[0]:
             self._measure(out)
         if references:  # before the law: in lock-step it samples the same time
             out.reference = self._references(now_ns)
@@ -345,42 +347,47 @@ class Tracker:
 
     def _measure(self, out):
         """Take the error of each sample since the last tick at its stamp, into the stats."""
-        samples, self._pending = self._pending, []
+        (rows, stamps, etas), self._pending = self._pending, ([], [], [])
         duration = self.trajectory.duration
         if self.config.loop and duration > 0.0:
-            lap = int((max(stamp for _, stamp, _ in samples) - self.start_time) * 1e-9 // duration)
+            lap = int((max(stamps) - self.start_time) * 1e-9 // duration)
             if lap > self._lap:
                 out.events.append(self._summary(TrackerEvent.LAP))
                 self._lap = lap
                 self._restart_stats()
-        taus = [self.trajectory_time(stamp) for _, stamp, _ in samples]
-        # Measured before the start, or past the end before the tick finished: not in the run.
-        kept = [k for k, tau in enumerate(taus) if 0.0 <= tau <= duration + 1e-9]
-        if not kept:
-            return
-        rows, stamps = [samples[k][0] for k in kept], [samples[k][1] for k in kept]
-        if len(kept) < VECTOR_MIN:
-            errors = []
-            for k, i in zip(kept, rows):
-                error = body_error(self.reference_one(i, taus[k])[0], samples[k][2])
+        if len(rows) < VECTOR_MIN:
+            kept, errors = [], []
+            for i, stamp, eta in zip(rows, stamps, etas):
+                tau = self.trajectory_time(stamp)
+                if not 0.0 <= tau <= duration + 1e-9:
+                    continue  # before the start, or past the end before the tick finished
+                error = body_error(self.reference_one(i, tau)[0], eta)
                 size = math.hypot(error[0], error[1])
                 self._sum_sq[i] += size * size
                 self._samples[i] += 1
                 self._max[i] = max(self._max.item(i), size)
                 self._final[i] = size
+                self._tau = max(self._tau, tau)
+                kept.append((i, stamp))
                 errors.append(error)
-        else:
-            eta_d, _ = self.reference(np.array([taus[k] for k in kept]), rows)
-            eta = np.array([samples[k][2] for k in kept])
-            errors = np.stack(body_error(eta_d.T, eta.T), axis=-1)
-            size = np.hypot(errors[:, 0], errors[:, 1])
-            np.add.at(self._sum_sq, rows, size * size)
-            np.add.at(self._samples, rows, 1)
-            np.maximum.at(self._max, rows, size)
-            self._final[rows] = size  # numpy assigns the last of repeated rows
-            errors = errors.tolist()
-        self._tau = max(self._tau, max(taus[k] for k in kept))
-        out.errors = rows, stamps, errors
+            if kept:
+                out.errors = [i for i, _ in kept], [stamp for _, stamp in kept], errors
+            return
+        stamps = np.array(stamps)
+        tau = self.trajectory_time(stamps)
+        kept = (tau >= 0.0) & (tau <= duration + 1e-9)
+        if not kept.any():
+            return
+        rows, stamps, tau = np.array(rows)[kept], stamps[kept], tau[kept]
+        eta_d, _ = self.reference(tau, rows)
+        errors = np.stack(body_error(eta_d.T, np.array(etas)[kept].T), axis=-1)
+        size = np.hypot(errors[:, 0], errors[:, 1])
+        np.add.at(self._sum_sq, rows, size * size)
+        np.add.at(self._samples, rows, 1)
+        np.maximum.at(self._max, rows, size)
+        self._final[rows] = size  # numpy assigns the last of repeated rows
+        self._tau = max(self._tau, float(tau.max()))
+        out.errors = rows.tolist(), stamps.tolist(), errors.tolist()
 
     def _goals(self, past):
         """Past the end: record each robot's goal error; mark it done once reached or late."""
