@@ -26,7 +26,6 @@ class Outputs:
         self.frames = [(scoped(n, cfg.odom_frame_id), scoped(n, cfg.base_frame_id))
                        for n in names]
         self._writers = [conversions.CdrWriter('odometry', *f) for f in self.frames]
-        self._truth_msgs = None
         self._joints = self._truth = self._tf = None
         self._joint_names = joint_names
         if plant.drive is not None:
@@ -43,8 +42,7 @@ class Outputs:
         if self._truth is None and (cfg.publish_ground_truth or self._plant.noisy):
             self._truth = [publisher(self._node, Odometry, scoped(n, 'ground_truth'))
                            for n in self.names]
-            self._truth_msgs = [conversions.make_odometry(
-                (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), None, *f) for f in self.frames]
+            self._truth_writers = [conversions.CdrWriter('odometry', *f) for f in self.frames]
         if cfg.publish_tf != self._tf_on:
             self._tf_on = cfg.publish_tf
             self._tf = tf_broadcaster(self._node, cfg.publish_tf)
@@ -62,15 +60,14 @@ class Outputs:
                     conversions.planar_covariance(self._pose_cov, pose_block, add=True),
                     conversions.planar_covariance(self._twist_cov, twist_block, add=False))
             odom[i].publish(writers[i].message(zeta[i], eta[i], stamp_ns))
-        if self._truth is None and self._tf is None and self._joints is None:
-            return
-        stamp = conversions.ns_to_stamp(stamp_ns)
         if self._truth is not None:
             truth_eta, truth_zeta = plant.eta.tolist(), plant.zeta.tolist()
             for i in robots:
-                msg = self._truth_msgs[i]
-                conversions.fill_odometry(msg, truth_eta[i], truth_zeta[i], stamp)
-                self._truth[i].publish(msg)
+                self._truth[i].publish(self._truth_writers[i].message(
+                    truth_zeta[i], truth_eta[i], stamp_ns))
+        if self._tf is None and self._joints is None:
+            return
+        stamp = conversions.ns_to_stamp(stamp_ns)
         if self._tf is not None:
             self._tf.sendTransform([conversions.make_transform(eta[i], stamp, *self.frames[i])
                                     for i in robots])
