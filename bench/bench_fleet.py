@@ -233,7 +233,7 @@ def _lap(count, dt, period, busy):
     return match.groups()
 
 
-def closed_loop_rows(count=100, dt=0.05, period=10.0, repeats=3):
+def closed_loop_rows(count=100, dt=0.05, period=10.0, repeats=5):
     """100 robots at 20 Hz in real time, quiet and beside a busy loop, alternately: RMS."""
     rows, quiet, loaded = [], [], []
     for k in range(repeats):
