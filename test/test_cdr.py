@@ -76,3 +76,18 @@ def test_big_endian_is_read_too():
     """The encapsulation header says the byte order; a big-endian Twist reads the same."""
     data = b'\x00\x00\x00\x00' + struct.pack('>6d', 1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
     assert conversions.twist_from_cdr(data) == ((1.0, 2.0, 6.0), None)
+
+
+def test_xcdr2_is_read_through_rclpy():
+    """Another encapsulation (XCDR2: 8-byte values aligned to 4) is not misread as CDR."""
+    msg = conversions.make_odometry((1.0, -2.0, 0.5), (0.25, 0.0, -0.5),
+                                    conversions.ns_to_stamp(7 * 10**9 + 3), 'odom', 'base_link')
+    cdr = serialize_message(msg)
+    # 'base_link' ends at payload byte 34: CDR pads the pose to 40, XCDR2 to 36.
+    xcdr2 = b'\x00\x07\x00\x00' + cdr[4:40] + cdr[44:]
+    assert deserialize_message(xcdr2, type(msg)) == msg
+    eta, zeta, stamp = conversions.odometry_from_cdr(xcdr2)
+    assert eta == pytest.approx((1.0, -2.0, 0.5), abs=1e-12) and zeta == (0.25, 0.0, -0.5)
+    assert stamp == 7 * 10**9 + 3
+    twist = b'\x00\x07\x00\x00' + serialize_message(conversions.zeta_to_twist(zeta))[4:]
+    assert conversions.twist_from_cdr(twist) == (zeta, None)

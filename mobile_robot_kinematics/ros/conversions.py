@@ -17,6 +17,7 @@ from geometry_msgs.msg import (
 from mobile_robot_kinematics.core.trajectories import SampledTrajectory, times_by_arc_length
 from nav_msgs.msg import Odometry, Path
 import numpy as np
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -218,7 +219,8 @@ def make_wheel_command(omega):
 # builds a tree of some twenty Python objects for each Odometry it takes or sends, these are bytes
 # (rclpy publishes bytes as they are; a raw subscription hands them over). CDR as the rmw sends
 # it: a 4-byte encapsulation header (byte 1: 1 little-endian, 0 big-endian), then every field
-# aligned to its own size counted from the end of that header.
+# aligned to its own size counted from the end of that header. Any other encapsulation (XCDR2,
+# which another DDS may send) is read by rclpy's deserializer instead.
 
 CDR_LE = b'\x00\x01\x00\x00'
 _POSE = struct.Struct('<7d')    # position x, y, z; orientation x, y, z, w
@@ -242,6 +244,9 @@ def _stamp(sec, nanosec):
 
 def odometry_from_cdr(data):
     """Return (eta, zeta, stamp ns or None) of a serialized nav_msgs/Odometry."""
+    if data[0] or data[1] > 1:  # not plain CDR
+        msg = deserialize_message(data, Odometry)
+        return (*odometry_to_state(msg), stamp_to_ns(msg.header.stamp))
     order = _order(data)
     sec, nanosec = struct.unpack_from(order + 'iI', data, 4)
     offset = _after_string(data, _after_string(data, 8, order), order)  # the two frame ids
@@ -254,6 +259,10 @@ def odometry_from_cdr(data):
 
 def twist_from_cdr(data, stamped=False):
     """Return (zeta, stamp ns or None) of a serialized Twist, or TwistStamped when stamped."""
+    if data[0] or data[1] > 1:  # not plain CDR
+        msg = deserialize_message(data, TwistStamped if stamped else Twist)
+        return twist_to_zeta(msg.twist if stamped else msg), (
+            stamp_to_ns(msg.header.stamp) if stamped else None)
     order, offset, stamp = _order(data), 0, None
     if stamped:
         stamp = _stamp(*struct.unpack_from(order + 'iI', data, 4))
