@@ -15,6 +15,8 @@ find_package(geometry_msgs REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(action_msgs REQUIRED)
 
+# The dependencies' configs register the C++ generators too: rclpy needs none of them.
+list(FILTER AMENT_EXTENSIONS_rosidl_generate_idl_interfaces EXCLUDE REGEX "_cpp:")
 file(GLOB_RECURSE definitions RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} msg/*.msg srv/*.srv action/*.action)
 list(SORT definitions)
 rosidl_generate_interfaces(${PROJECT_NAME} ${definitions}
