@@ -31,9 +31,29 @@ $(VENV)/.installed: requirements.txt
 	$(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/python -m pip install --quiet --upgrade pip
 	$(VENV)/bin/python -m pip install --quiet -r requirements.txt
+	# rosidl_parser pulls lark-parser 0.12, which shares the import `lark`: lark 1.x on top
+	$(VENV)/bin/python -m pip install --quiet --force-reinstall --no-deps lark==1.3.1
 	touch $@
 
-install/.built: $(ENV_STAMP) $(SOURCES)
+# simulation_interfaces: on a ROS 2 Jazzy install it comes from rosdep; on the pip route it is
+# not on PyPI, so interfaces/simulation_interfaces (release 1.5.1, field for field) is built here
+# with the rosidl wheels: the C and Python generators only, again only when its files change.
+INTERFACES := interfaces/simulation_interfaces
+ifeq ($(USE_SYSTEM_ROS),yes)
+  INTERFACES_STAMP :=
+else
+  INTERFACES_STAMP := install/simulation_interfaces/.built
+endif
+
+install/simulation_interfaces/.built: $(ENV_STAMP) $(shell find $(INTERFACES) -type f)
+	$(BIN)python3 interfaces/patch_wheel_cmake.py $(VENV)
+	AMENT_PREFIX_PATH=$(CURDIR)/$(VENV) CMAKE_PREFIX_PATH=$(CURDIR)/$(VENV) \
+	  $(BIN)colcon build --paths $(INTERFACES) --event-handlers console_cohesion- summary+ \
+	  --cmake-args -DPython3_EXECUTABLE=$(CURDIR)/$(VENV)/bin/python -DBUILD_TESTING=OFF \
+	  2>&1 | tail -n 5
+	touch $@
+
+install/.built: $(ENV_STAMP) $(SOURCES) $(INTERFACES_STAMP)
 	$(BIN)colcon build --paths . --event-handlers console_cohesion- summary+ 2>&1 | tail -n 5
 	touch $@
 
