@@ -32,6 +32,8 @@
   <!-- mobile_robot_kinematics.testing, the pytest kit for users' own tests -->
   <exec_depend>python3-pytest</exec_depend>
 
+  <!-- on the pip route interfaces/simulation_interfaces is built instead (see the Makefile) -->
+  <test_depend>simulation_interfaces</test_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-hypothesis</test_depend>

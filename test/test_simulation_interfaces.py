@@ -7,12 +7,14 @@ else. Message hashes are read as DDS announces them (a publisher's endpoint info
 built against the real package matches ours; service and action hashes from the build's JSON.
 """
 
-import importlib
 import json
 import os
 
 from ament_index_python.packages import get_package_share_directory
 import pytest
+import simulation_interfaces.action
+import simulation_interfaces.msg
+import simulation_interfaces.srv
 
 HASHES = {
     'action/SimulateSteps':
@@ -228,7 +230,7 @@ def _type(name):
     """Return the Python class of 'msg/Name' (or 'srv/Name.Request' ...)."""
     kind, rest = name.split('/')
     base, _, part = rest.partition('.')
-    cls = getattr(importlib.import_module(f'simulation_interfaces.{kind}'), base)
+    cls = getattr(getattr(simulation_interfaces, kind), base)
     return getattr(cls, part) if part else cls
 
 
