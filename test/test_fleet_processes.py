@@ -31,8 +31,10 @@ def test_two_simulators_and_one_controller_track_every_robot(probe, executor):
         assert spin_until(executor, lambda: all(paths.values()), timeout=30.0)
         processes.append(start('controller', *NAMESPACE, *FLEET, '-p', f'robot_count:={COUNT}',
                                '-p', 'size:=0.3', '-p', 'period:=4.0',
-                               # the two simulators may come up a second apart when busy
-                               '-p', 'odom_timeout:=2.0'))
+                               # DDS may match one of the six odom subscriptions seconds late
+                               # on a busy machine: a robot not heard in odom_timeout starts
+                               # late (lost, then joins), off its curve
+                               '-p', 'odom_timeout:=6.0'))
         starts = {i: paths[i][-1] for i in paths}
         assert spin_until(executor, lambda: all(
             len(paths[i]) > 200 and np.hypot(*np.subtract(paths[i][-1], starts[i])) > 0.1
