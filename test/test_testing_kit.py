@@ -189,16 +189,20 @@ def test_teardown_runs_no_callback_on_a_destroyed_entity(executor_name):
     """Worlds torn down mid-run, a timer due at every tick: close() never raises InvalidHandle."""
     import rclpy
     from rclpy.context import Context
-    for k in range(20):
-        context = Context()
-        rclpy.init(context=context)
-        world = SimWorld(context, executor_name)
-        try:
-            world.add_robot(dt=0.05)
-            world.add_node(TimerDriver)
-            world.add_node(GoToGoal)
-            world.advance(0.05 * (k % 4))
-        finally:
-            world.close()
-            world.close()  # twice: harmless
-            context.try_shutdown()
+    # One context (one DDS participant) for all: Fast DDS can hang destroying a participant
+    # while its discovery listener runs, which twenty contexts in a row made likely here.
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        for k in range(20):
+            world = SimWorld(context, executor_name)
+            try:
+                world.add_robot(dt=0.05)
+                world.add_node(TimerDriver)
+                world.add_node(GoToGoal)
+                world.advance(0.05 * (k % 4))
+            finally:
+                world.close()
+                world.close()  # twice: harmless
+    finally:
+        context.try_shutdown()
