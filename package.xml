@@ -20,6 +20,8 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <!-- on the pip route interfaces/simulation_interfaces is built instead (see the Makefile) -->
+  <exec_depend>simulation_interfaces</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
@@ -32,8 +34,6 @@
   <!-- mobile_robot_kinematics.testing, the pytest kit for users' own tests -->
   <exec_depend>python3-pytest</exec_depend>
 
-  <!-- on the pip route interfaces/simulation_interfaces is built instead (see the Makefile) -->
-  <test_depend>simulation_interfaces</test_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -36,6 +36,7 @@
     odom_noise: [0.0, 0.0, 0.0]
     wheel_noise: 0.0
     noise_seed: 0
+    entity_name: 'robot'
     publish_ground_truth: false
     robot_count: 1
     robot_prefix: 'robot_'

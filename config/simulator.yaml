@@ -89,6 +89,9 @@
     # Seed of the odometry noise: the same seed gives the same run. Read-only: set it at start-
     # up.
     noise_seed: 0
+    # Name of the single robot as an entity of the simulation services (a fleet's robots are
+    # named by robot_prefix); its topics keep their names. Read-only: set it at start-up.
+    entity_name: 'robot'
     # Publish ground_truth (the true pose and twist) also without noise; with noise it is
     # always published. Read-only: set it at start-up.
     publish_ground_truth: false

@@ -116,6 +116,35 @@ class Plant:
             self._real = Realism(self)
         self._deadline_bound = min(self._deadline_bound, self._earliest_deadline())
 
+    ROWS = ('eta', 'zeta', '_t_robot', '_cmd_time', 'omega', 'wheel_angles', '_eta0')
+
+    def add(self, eta0):
+        """Add a robot at eta0 (also its reset pose), stopped, at the plant's time; its row."""
+        eta0 = tuple(float(c) for c in eta0)
+        if len(eta0) != 3 or not _finite(eta0):
+            raise ValueError(f'eta0 must be 3 finite numbers (got {list(eta0)})')
+        i = self.count
+        self._resize(lambda a: np.concatenate((a, np.zeros((1,) + a.shape[1:], a.dtype))))
+        self.eta[i] = self._eta0[i] = (eta0[0], eta0[1], wrap_angle_scalar(eta0[2]))
+        self._t_robot[i] = self._t or 0
+        self._cmd_time[i] = NO_COMMAND
+        if self._real is not None:
+            self._real.add_row(self.eta[i])
+        return i
+
+    def remove(self, i):
+        """Remove robot i: the rows after it move up by one."""
+        self._resize(lambda a: np.delete(a, i, axis=0))
+        if self._real is not None:
+            self._real.remove_row(i)
+        self._deadline_bound = self._earliest_deadline()
+
+    def _resize(self, change):
+        for name in self.ROWS:
+            setattr(self, name, change(getattr(self, name)))
+        self.count = self.eta.shape[0]
+        self._eta_flat = self.eta.reshape(-1)
+
     def set_initial_poses(self, eta0):
         """Replace the poses that ``reset`` returns to (same shape as the constructor's)."""
         eta0 = np.array(eta0, dtype=float).reshape(self.count, 3)
@@ -184,11 +213,7 @@ class Plant:
             return False
         if t_ns < self._t:
             events.append(Event(PlantEvent.CLOCK_BACK, value=(self._t - t_ns) * 1e-9))
-            self._t = t_ns
-            self._t_robot[:] = t_ns
-            later = self._cmd_time > t_ns
-            self._cmd_time[later] = t_ns
-            self._deadline_bound = self._earliest_deadline()
+            self.rebase(t_ns)
             return False
         if t_ns - self._t > self._max_gap_ns:
             events.append(Event(PlantEvent.GAP_SKIPPED, value=(t_ns - self._t) * 1e-9))
@@ -197,6 +222,14 @@ class Plant:
             return False
         self._t = t_ns
         return True
+
+    def rebase(self, t_ns):
+        """Make t_ns the time base without moving any robot (the clock went back to it)."""
+        self._t = t_ns
+        self._t_robot[:] = t_ns
+        later = self._cmd_time > t_ns
+        self._cmd_time[later] = t_ns
+        self._deadline_bound = self._earliest_deadline()
 
     def _start(self, t_ns):
         self._t = t_ns

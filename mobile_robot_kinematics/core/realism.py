@@ -84,6 +84,22 @@ class Realism:
         self._cells[cell] = noise, wheel_noise
         return noise, wheel_noise
 
+    ROWS = ('target_zeta', 'target_omega', 'eta', 'zeta', 'omega', 'wheel_angles',
+            'covariance', '_cross', '_cross_cell')
+
+    def add_row(self, eta):
+        """Add a robot's row at the true pose eta, stopped, without drift."""
+        for name in self.ROWS:
+            rows = getattr(self, name)
+            setattr(self, name, np.concatenate((rows, np.zeros((1,) + rows.shape[1:],
+                                                               rows.dtype))))
+        self.eta[-1], self._cross_cell[-1] = eta, -1
+
+    def remove_row(self, i):
+        """Remove robot i's row."""
+        for name in self.ROWS:
+            setattr(self, name, np.delete(getattr(self, name), i, axis=0))
+
     def place(self, rows, eta):
         """Put rows' odometry on the (true) pose eta, their covariance to zero: no drift yet."""
         self.eta[rows] = eta

@@ -15,6 +15,8 @@ from mobile_robot_kinematics.core.wheels import make_drive
 
 WHEEL_WIDTH = 0.5   # of the wheel radius
 BODY_SIZE = (0.3, 0.2, 0.1)  # a box for drive 'body' (m)
+GEOMETRY_TAG = 'mobile_robot_kinematics'
+GEOMETRY = ('wheel_radius', 'track_width', 'half_length', 'half_width', 'base_radius')
 
 
 def rolling_direction(drive, i):
@@ -46,6 +48,12 @@ def urdf(drive='body', wheel_radius=0.05, track_width=0.3, half_length=0.15, hal
          base_frame_id='base_link', name='mobile_robot'):
     """Return the URDF (an XML string) of a robot with the simulator's geometry parameters."""
     robot = ElementTree.Element('robot', name=name)
+    # The simulator's own parameters, read back when the URDF spawns a robot (URDF parsers
+    # ignore elements they do not know).
+    ElementTree.SubElement(robot, GEOMETRY_TAG, drive=drive, wheel_radius=_fmt(wheel_radius),
+                           track_width=_fmt(track_width), half_length=_fmt(half_length),
+                           half_width=_fmt(half_width), base_radius=_fmt(base_radius),
+                           omni_angles=_fmt(*omni_angles))
     if drive == 'body':
         _link(robot, base_frame_id, 'box', {'size': _fmt(*BODY_SIZE)})
         return _text(robot)
@@ -79,3 +87,29 @@ def urdf(drive='body', wheel_radius=0.05, track_width=0.3, half_length=0.15, hal
 def _text(robot):
     ElementTree.indent(robot)
     return '<?xml version="1.0"?>\n' + ElementTree.tostring(robot, encoding='unicode') + '\n'
+
+
+def read_geometry(text):
+    """
+    Return (robot name, {drive and geometry parameters}) of a URDF that ``urdf`` made.
+
+    ValueError says why the text is not such a URDF.
+    """
+    try:
+        robot = ElementTree.fromstring(text)
+    except ElementTree.ParseError as error:
+        raise ValueError(f'not XML: {error}') from None
+    element = robot.find(GEOMETRY_TAG)
+    if robot.tag != 'robot' or element is None:
+        raise ValueError(f'a URDF made by robot_description has a <{GEOMETRY_TAG}> element '
+                         'with the drive and its geometry; this one has none')
+    values = {'drive': element.get('drive', '')}
+    try:
+        for key in GEOMETRY:
+            if key in element.attrib:
+                values[key] = float(element.get(key))
+        if 'omni_angles' in element.attrib:
+            values['omni_angles'] = [float(v) for v in element.get('omni_angles').split()]
+    except ValueError:
+        raise ValueError(f'<{GEOMETRY_TAG} {key}="{element.get(key)}">: not a number') from None
+    return robot.get('name', ''), values

@@ -59,3 +59,15 @@ class SimulatedClock:
             self.free_running = False
             return True, [Event(ClockEvent.RESUMED)]
         return True, []
+
+    def rearm(self, wall_ns):
+        """Restart the wait for answers at wall_ns (after a pause: the pause is no timeout)."""
+        self._deadline = wall_ns + self.timeout_ns
+
+    def restart(self, start_ns):
+        """Stand at start_ns again as at construction (a reset of simulated time)."""
+        self.time_ns = start_ns
+        self.started = not self.lockstep
+        self.free_running = False
+        self.answers = 0
+        self._deadline = None

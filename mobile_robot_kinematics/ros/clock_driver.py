@@ -20,9 +20,12 @@ from rosgraph_msgs.msg import Clock as ClockMessage
 class ClockDriver:
     """Publishes /clock for ``node`` and calls ``on_tick(t_ns, stepped)`` at each tick."""
 
-    def __init__(self, node, config, on_tick, on_events):
+    def __init__(self, node, config, on_tick, on_events, may_step=lambda: True):
         """Create the /clock publisher and the wall timer; nothing is published yet."""
         self._node, self._on_tick, self._on_events = node, on_tick, on_events
+        self._may_step = may_step  # False while the simulation is paused
+        self._owed = False  # every answer came while paused: step when time runs again
+        self._start_ns = int(round(config.clock_start * 1e9))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._clock = SimulatedClock(int(round(config.clock_start * 1e9)),
                                      int(round(config.dt * 1e9)), config.lockstep,
@@ -51,8 +54,34 @@ class ClockDriver:
         """Count a command answering the current tick; step at once when all answered."""
         step, events = self._clock.answer(stamp_ns, expected)
         self._on_events(events)
-        if step:
+        if step and not self._may_step():
+            self._owed = True
+        elif step:
             self._step()
+
+    @property
+    def answer_driven(self):
+        """Return True when the controllers' answers step the clock (lock-step, answered)."""
+        clock = self._clock
+        return clock.lockstep and clock.started and not clock.free_running
+
+    def resume(self):
+        """Time runs again (playing or stepping): a tick answered while paused steps now."""
+        self._clock.rearm(self._wall_ns())
+        if self._owed and self._may_step():
+            self._owed = False
+            self._step()
+
+    def step_now(self):
+        """Make one step at once (stepping while paused, when no answers drive the clock)."""
+        self._owed = False
+        self._step()
+
+    def restart(self):
+        """Put simulated time back to clock_start: the start is published again."""
+        self._clock.restart(self._start_ns)
+        self._owed = False
+        self._publish_and_tick(stepped=False)
 
     def _wall_ns(self):
         return time.monotonic_ns()  # the steady clock of the timer (CLOCK_MONOTONIC)
@@ -62,6 +91,8 @@ class ClockDriver:
             self._first = False
             self._publish_and_tick(stepped=False)
             return
+        if not self._may_step():
+            return
         step, events = self._clock.wall_tick(self._wall_ns())
         self._on_events(events)
         if step:
@@ -70,6 +101,7 @@ class ClockDriver:
             self._publish_and_tick(stepped=False)  # the start again, for controllers joining
 
     def _step(self):
+        self._owed = False
         self._clock.step(self._wall_ns())
         self._publish_and_tick(stepped=True)
 

@@ -63,14 +63,14 @@ def _ignore_signals(handler=_ignore):
     signal.signal(signal.SIGTERM, handler)
 
 
-def spin(executor, context):
+def spin(executor, context, done=lambda: False):
     """
-    Spin until the context shuts down or a signal came (checked at least every 0.1 s).
+    Spin until the context shuts down, a signal came or ``done()`` (a node asked to quit).
 
     ``EventsExecutor.spin()`` in the Jazzy wheels never runs timers; ``spin_once`` with a
     timeout, in a loop, does, for either executor.
     """
-    while context.ok() and not _stopping:
+    while context.ok() and not _stopping and not done():
         executor.spin_once(timeout_sec=0.1)
 
 
@@ -118,7 +118,7 @@ def run(node_class, executable, args=None):
         executor = make_executor(executor_name or getattr(node, 'executor_name',
                                                           'single_threaded'))
         executor.add_node(node)
-        spin(executor, node.context)
+        spin(executor, node.context, lambda: getattr(node, 'quit_requested', False))
     except ParameterError as error:
         print(f'{executable}: {error}', file=sys.stderr)
         code = 2

@@ -5,6 +5,8 @@ From these rows come the nodes' descriptors and frozen configs (``SimulatorConfi
 ``ControllerConfig``), config/*.yaml and the README tables (``parameter_docs``).
 """
 
+import re
+
 from mobile_robot_kinematics.core.integrators import METHODS
 from mobile_robot_kinematics.core.plant import PlantConfig
 from mobile_robot_kinematics.core.tracker import TrackerConfig
@@ -13,6 +15,15 @@ from mobile_robot_kinematics.core.trajectories import (
 from mobile_robot_kinematics.ros.parameters import (
     core_config, core_defaults, drive_specs, DriveConfig, fleet_specs, FleetConfig, frame_specs,
     make_config, Spec, speed_limit_specs)
+
+ENTITY_NAME = re.compile(r'[A-Za-z][A-Za-z0-9_]*\Z')  # a name token: also a namespace
+
+
+def _entity_name(value):
+    if not ENTITY_NAME.match(value):
+        return f'must start with a letter and hold only letters, digits and _ (got {value!r})'
+    return None
+
 
 COVARIANCE = [1e-6, 1e-6, 1e12, 1e12, 1e12, 1e-6]
 PLANT, TRACKER = core_defaults(PlantConfig), core_defaults(TrackerConfig)  # the core's defaults
@@ -82,6 +93,9 @@ SIMULATOR_SPECS = (
     Spec('noise_seed', PLANT['noise_seed'],
          'Seed of the odometry noise: the same seed gives the same run.',
          0, 2 ** 31 - 1, read_only=True),
+    Spec('entity_name', 'robot', 'Name of the single robot as an entity of the simulation '
+         "services (a fleet's robots are named by robot_prefix); its topics keep their names.",
+         read_only=True, check=_entity_name),
     Spec('publish_ground_truth', False, 'Publish ground_truth (the true pose and twist) also '
          'without noise; with noise it is always published.', read_only=True),
 ) + fleet_specs()

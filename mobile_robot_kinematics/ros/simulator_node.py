@@ -9,6 +9,7 @@ this node gives it the node clock's time (sim time aware; 0 means no clock yet) 
 events it returns into log lines.
 """
 
+from dataclasses import replace
 import sys
 
 from geometry_msgs.msg import PoseWithCovarianceStamped
@@ -22,6 +23,7 @@ from mobile_robot_kinematics.ros.node_main import run
 from mobile_robot_kinematics.ros.node_parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
 from mobile_robot_kinematics.ros.parameters import ParameterError, ParameterTable
 from mobile_robot_kinematics.ros.simulator_outputs import Outputs
+from mobile_robot_kinematics.ros.world_control import WorldControl
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -50,7 +52,39 @@ REFUSED = (PlantEvent.REFUSED_COMMAND, PlantEvent.REFUSED_OVERFLOW, PlantEvent.R
 LATE_TICKS = 25  # at most this many overdue ticks are published at once; older ones are skipped
 
 
-class SimulatorNode(Node):
+class Robot:
+    """An entity: a robot of a group (its row), its name, its topic scope, its subscriptions."""
+
+    def __init__(self, name, scope, group, row, spawned, start):
+        """A robot called ``name`` whose topics and frames are scoped by ``scope``."""
+        self.name, self.scope, self.group, self.row = name, scope, group, row
+        self.spawned, self.start, self.subscriptions = spawned, start, []
+
+
+class Group:
+    """Robots of one configuration: one plant of N rows, their publishers and log names."""
+
+    def __init__(self, node, config, overrides, scopes, poses, labels):
+        """Make the plant of robots starting at ``poses`` and their publishers."""
+        self.config, self.overrides = config, overrides
+        self.plant = plant.Plant(config.plant_config(), poses)
+        drive = self.plant.drive
+        self.joint_names = ([config.wheel_joint_prefix + n for n in drive.wheel_names]
+                            if drive is not None else [])
+        self.robots, self.labels = [], list(labels)
+        self.outputs = Outputs(node, scopes, self.plant, self.joint_names, config)
+        self.outputs.configure(config)
+        self.log = EventLog(node, MESSAGES, self.labels)
+
+    def configure(self, base):
+        """Take the simulator's new parameters, with this group's own values over them."""
+        self.config = replace(base, **self.overrides)
+        self.plant.configure(self.config.plant_config())
+        self.plant.set_initial_poses([robot.start for robot in self.robots])
+        self.outputs.configure(self.config)
+
+
+class SimulatorNode(WorldControl, Node):
     """A kinematic robot: integrates eta_dot = J(psi) zeta for the commanded zeta."""
 
     def __init__(self, **kwargs):
@@ -60,27 +94,18 @@ class SimulatorNode(Node):
         cfg = self.config = SimulatorConfig(**self._param_table.values())
         if cfg.check():
             raise ParameterError(cfg.check())
-        self.plant = plant.Plant(cfg.plant_config(), cfg.start_poses(cfg.initial_pose))
         self.refused_commands = self.refused_poses = self.timeouts = self.ticks = 0
         self.executor_name = 'events'  # main()'s default: see the README's Performance
         names = self.names = cfg.robot_names()
-        self._log = EventLog(self, MESSAGES, names)
-        self._joint_names = []
-        if self.plant.drive is not None:
-            self._joint_names = [cfg.wheel_joint_prefix + n for n in self.plant.drive.wheel_names]
-        self._command_subs, self._stamped = [], cfg.cmd_vel_stamped
-        for i, name in enumerate(names):  # each callback knows its robot by index
-            self._command_subs.append(self.create_subscription(  # raw: see conversions' CDR
-                command_type(cfg.cmd_vel_stamped), scoped(name, 'cmd_vel'),
-                lambda data, i=i: self._on_cmd_vel(data, i), QOS, raw=True))
-            if self.plant.drive is not None:
-                self._command_subs.append(self.create_subscription(
-                    Float64MultiArray, scoped(name, 'wheel_cmd'),
-                    lambda msg, i=i: self._on_wheel_cmd(msg, i), QOS))
-            self.create_subscription(PoseWithCovarianceStamped, scoped(name, 'initialpose'),
-                                     lambda msg, i=i: self._on_initial_pose(msg, i), QOS)
-        self._outputs = Outputs(self, names, self.plant, self._joint_names, cfg)
-        self._outputs.configure(cfg)
+        self.groups, self.entities, self._command_subs = [], {}, []
+        self._stamped = cfg.cmd_vel_stamped
+        poses = cfg.start_poses(cfg.initial_pose)
+        base = self._base = Group(self, cfg, {}, names, poses, names)
+        self.groups.append(base)
+        self.plant, self._outputs = base.plant, base.outputs
+        for i, name in enumerate(names):
+            self._attach(base, name or cfg.entity_name, name, i, False, poses[i].tolist())
+        self._first = base.robots[0]
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(  # also the first log line, which costs a few milliseconds
             (f'{len(names)} robots {names[0]} .. {names[-1]}, ' if cfg.fleet else '')
@@ -89,8 +114,10 @@ class SimulatorNode(Node):
                                      f' at speed_factor {cfg.speed_factor:g}')
                if cfg.publish_clock else 'the node clock'))
         self._driver = self._external_ns = self._expected = None
+        self._init_world_control()
         if cfg.publish_clock:  # the simulator owns time: it steps it and publishes /clock
-            self._driver = ClockDriver(self, cfg, self._on_clock_tick, self._report)
+            self._driver = ClockDriver(self, cfg, self._on_clock_tick, self._report,
+                                       self._may_tick)
             return
         self._next_tick = None  # on the timer's schedule: t0 + k dt (see _catch_up)
         self._timer = replace_timer(self, None, cfg.dt, self._on_timer)
@@ -116,12 +143,34 @@ class SimulatorNode(Node):
 
     # Set-up -----------------------------------------------------------------------------------
 
+    def _attach(self, group, name, scope, row, spawned, start):
+        """Make robot ``name`` of group's row ``row`` an entity and subscribe its commands."""
+        robot = Robot(name, scope, group, row, spawned, start)
+        group.robots.insert(row, robot)
+        self.entities[name] = robot
+        subs = robot.subscriptions
+        subs.append(self.create_subscription(  # raw: see conversions' CDR
+            command_type(self._stamped), scoped(scope, 'cmd_vel'),
+            lambda data: self._on_cmd_vel(data, robot), QOS, raw=True))
+        if group.plant.drive is not None:
+            subs.append(self.create_subscription(
+                Float64MultiArray, scoped(scope, 'wheel_cmd'),
+                lambda msg: self._on_wheel_cmd(msg, robot), QOS))
+        self._command_subs += subs
+        subs.append(self.create_subscription(
+            PoseWithCovarianceStamped, scoped(scope, 'initialpose'),
+            lambda msg: self._on_initial_pose(msg, robot), QOS))
+        return robot
+
     def _on_parameters_changed(self, names):
         old, cfg = self.config, SimulatorConfig(**self._param_table.values())
         self.config = cfg
-        self.plant.configure(cfg.plant_config())
-        self.plant.set_initial_poses(cfg.start_poses(cfg.initial_pose))
-        self._outputs.configure(cfg)
+        starts = cfg.start_poses(cfg.initial_pose).tolist()
+        for robot in self.entities.values():
+            if not robot.spawned:
+                robot.start = starts[self.names.index(robot.scope)]
+        for group in self.groups:
+            group.configure(cfg)
         if self._driver is not None:
             self._driver.configure(cfg)
         elif cfg.dt != old.dt:
@@ -136,7 +185,9 @@ class SimulatorNode(Node):
             return self._driver.time_ns
         if self._external_ns is not None:
             return self._external_ns
-        return self.get_clock().now().nanoseconds or None
+        if self._frozen_ns is not None:  # paused: the time base stands
+            return self._frozen_ns
+        return (self.get_clock().now().nanoseconds - self._offset_ns) or None
 
     _dt_ns = property(lambda self: int(round(self.config.dt * 1e9)))
 
@@ -175,7 +226,7 @@ class SimulatorNode(Node):
                 self._expected = sum(sub.get_publisher_count() for sub in self._command_subs)
             self._driver.answer(stamp_ns, self._expected)
 
-    def _report(self, events):
+    def _report(self, events, group=None):
         """Count the plant's events and log them (warnings throttled; some only once)."""
         for event in events:
             if event.kind in REFUSED:
@@ -184,23 +235,27 @@ class SimulatorNode(Node):
                 self.refused_poses += 1
             elif event.kind == PlantEvent.TIMEOUT:
                 self.timeouts += 1
-        self._log.log(events)
+        (group or self._base).log.log(events)
 
     def _on_clock_jump(self, jump):
         now = self._now()
         if now is not None:
-            self._report(self.plant.advance(now))
+            for group in self.groups:
+                self._report(group.plant.advance(now), group)
         self._next_tick = None
         self._timer.reset()
 
-    def _publish(self, robots=None):
-        self._outputs.publish(self.plant.time_ns or 0, robots)
+    def _publish(self, robot=None):
+        """Publish every robot's tick, or only ``robot``'s."""
+        for group in self.groups if robot is None else (robot.group,):
+            group.outputs.publish(group.plant.time_ns or 0,
+                                  None if robot is None else [robot.row])
 
     # Callbacks --------------------------------------------------------------------------------
 
     def _on_timer(self):
         now = self._now()
-        if now is None:
+        if now is None or self._frozen_ns is not None:
             return
         if self._next_tick is None:  # the time this call was due: the grid's origin
             until = self._timer.time_until_next_call()
@@ -208,65 +263,75 @@ class SimulatorNode(Node):
         self._catch_up(now)
 
     def _on_clock_tick(self, t_ns, stepped):
-        events = self.plant.advance(t_ns)
-        if events:
-            self._report(events)
+        for group in self.groups:
+            events = group.plant.advance(t_ns)
+            if events:
+                self._report(events, group)
         self._expected = None
         self.ticks += stepped
         self._publish()
+        if stepped and self._stepping is not None:
+            self._stepped()
 
-    def _who(self, i):
-        """Return 'name: ' of robot i in a fleet, '' for the single robot (log lines)."""
-        return f'{self.names[i]}: ' if self.names[i] else ''
+    def _who(self, robot):
+        """Return 'name: ' of a fleet's or a spawned robot, '' for the single robot (logs)."""
+        return f'{robot.name}: ' if robot.scope else ''
 
-    def _on_cmd_vel(self, data, i=0):
-        """Take robot i's serialized Twist (or TwistStamped)."""
+    def _on_cmd_vel(self, data, robot=None):
+        """Take a robot's serialized Twist (or TwistStamped); the first robot's by default."""
+        robot = robot or self._first
         zeta, stamp = conversions.twist_from_cdr(data, self._stamped)
+        group = robot.group
         if self._stamped and stamp is None:
             self.refused_commands += 1
             self.get_logger().warning(
-                f'{self._who(i)}refused cmd_vel with a negative stamp: stopping',
+                f'{self._who(robot)}refused cmd_vel with a negative stamp: stopping',
                 throttle_duration_sec=1.0)
-            self._report(self.plant.command(i, plant.ZETA_ZERO, self._time()))
+            self._report(group.plant.command(robot.row, plant.ZETA_ZERO, self._time()), group)
             return
-        events = self.plant.command(i, zeta, self._time(), stamp or None)
+        events = group.plant.command(robot.row, zeta, self._time(), stamp or None)
         if events:
-            self._report(events)
+            self._report(events, group)
         self._answered(stamp or None)
 
-    def _on_wheel_cmd(self, msg, i=0):
-        events = self.plant.command_wheels(i, msg.data, self._time())
+    def _on_wheel_cmd(self, msg, robot=None):
+        robot = robot or self._first
+        group = robot.group
+        events = group.plant.command_wheels(robot.row, msg.data, self._time())
         if events and events[-1].kind == PlantEvent.REFUSED_WHEELS:
             self.get_logger().warning(
-                f'{self._who(i)}refused wheel_cmd {list(msg.data)[:8]}: need '
-                f'{len(self._joint_names)} finite wheel speeds '
-                f'({", ".join(self._joint_names)}): stopping',
+                f'{self._who(robot)}refused wheel_cmd {list(msg.data)[:8]}: need '
+                f'{len(group.joint_names)} finite wheel speeds '
+                f'({", ".join(group.joint_names)}): stopping',
                 throttle_duration_sec=1.0)
-        self._report(events)
+        self._report(events, group)
         self._answered(None)
 
-    def _on_initial_pose(self, msg, i=0):
-        frame, odom = msg.header.frame_id, self._outputs.frames[i][0]
+    def _on_initial_pose(self, msg, robot=None):
+        robot = robot or self._first
+        group = robot.group
+        frame, odom = msg.header.frame_id, group.outputs.frames[robot.row][0]
         if frame != odom:
             self.refused_poses += 1
             self.get_logger().warning(
-                f"{self._who(i)}refused initialpose in frame '{frame}': poses must be in "
+                f"{self._who(robot)}refused initialpose in frame '{frame}': poses must be in "
                 f"'{odom}'", throttle_duration_sec=1.0)
             return
-        events = self.plant.set_pose(i, conversions.pose_to_eta(msg.pose.pose), self._time())
-        self._report(events)
+        events = group.plant.set_pose(robot.row, conversions.pose_to_eta(msg.pose.pose),
+                                      self._time())
+        self._report(events, group)
         if not events or events[-1].kind != PlantEvent.REFUSED_POSE:
-            x, y, psi = self.plant.pose(i)
-            self.get_logger().info(f'{self._who(i)}pose set to x={x:.3g} y={y:.3g} '
+            x, y, psi = group.plant.pose(robot.row)
+            self.get_logger().info(f'{self._who(robot)}pose set to x={x:.3g} y={y:.3g} '
                                    f'psi={psi:.3f}', throttle_duration_sec=1.0)
-            self._publish([i])
+            self._publish(robot)
 
     def _on_reset(self, request, response):
-        self.plant.reset(self._time())
+        self.reset_state(self._time())
         self._publish()
         response.success = True
-        response.message = (f'{self.plant.count} robots reset to their initial poses, commands '
-                            'cleared' if self.config.fleet else
+        response.message = (f'{len(self.entities)} robots reset to their initial poses, '
+                            'commands cleared' if len(self.entities) > 1 else
                             f'pose reset to {list(self.eta)}, command cleared')
         return response
 

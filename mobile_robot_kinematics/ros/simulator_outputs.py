@@ -16,22 +16,49 @@ from sensor_msgs.msg import JointState
 
 
 class Outputs:
-    """The publishers of the robots of a plant, named by ``names``."""
+    """The publishers of the robots of a plant, by row: robot i's topics are scoped names[i]."""
 
     def __init__(self, node, names, plant, joint_names, cfg):
         """Create odom (and joint_states for a wheeled drive) publishers for every robot."""
-        self._node, self.names, self._plant = node, names, plant
-        self._odom = [publisher(node, Odometry, scoped(n, 'odom')) for n in names]
-        # The frames are read-only: each robot's messages are made once, with them.
-        self.frames = [(scoped(n, cfg.odom_frame_id), scoped(n, cfg.base_frame_id))
-                       for n in names]
-        self._writers = [conversions.CdrWriter('odometry', *f) for f in self.frames]
-        self._joints = self._truth = self._tf = None
+        self._node, self._plant, self._cfg = node, plant, cfg
         self._joint_names = joint_names
-        if plant.drive is not None:
-            self._joints = [publisher(node, JointState, scoped(n, 'joint_states'))
-                            for n in names]
-        self._tf_on = None
+        self.names, self.frames, self._odom, self._writers = [], [], [], []
+        self._joints = [] if plant.drive is not None else None
+        self._truth = self._tf = self._tf_on = self._pose_cov = None
+        for name in names:
+            self.add(name)
+
+    def add(self, name):
+        """Add the publishers of a robot scoped by ``name``, as the last row."""
+        node, cfg = self._node, self._cfg
+        self.names.append(name)
+        self._odom.append(publisher(node, Odometry, scoped(name, 'odom')))
+        # The frames are read-only: each robot's messages are made once, with them.
+        frames = (scoped(name, cfg.odom_frame_id), scoped(name, cfg.base_frame_id))
+        self.frames.append(frames)
+        self._writers.append(conversions.CdrWriter('odometry', *frames))
+        if self._joints is not None:
+            self._joints.append(publisher(node, JointState, scoped(name, 'joint_states')))
+        if self._truth is not None:
+            self._add_truth(len(self.names) - 1)
+        if self._pose_cov is not None:
+            self._writers[-1].covariances(self._pose_cov, self._twist_cov)
+
+    def remove(self, i):
+        """Destroy robot i's publishers; the rows after it move up."""
+        node = self._node
+        for publishers in (self._odom, self._joints, self._truth):
+            if publishers is not None:
+                node.destroy_publisher(publishers.pop(i))
+        for rows in (self.names, self.frames, self._writers):
+            rows.pop(i)
+        if self._truth is not None:
+            self._truth_writers.pop(i)
+
+    def _add_truth(self, i):
+        self._truth.append(publisher(self._node, Odometry, scoped(self.names[i],
+                                                                  'ground_truth')))
+        self._truth_writers.append(conversions.CdrWriter('odometry', *self.frames[i]))
 
     def configure(self, cfg):
         """Take the covariances from the config; create ground_truth and TF once they are on."""
@@ -39,10 +66,11 @@ class Outputs:
         self._twist_cov = conversions.diagonal_covariance(cfg.twist_covariance_diagonal)
         for writer in self._writers:
             writer.covariances(self._pose_cov, self._twist_cov)
+        self._cfg = cfg
         if self._truth is None and (cfg.publish_ground_truth or self._plant.noisy):
-            self._truth = [publisher(self._node, Odometry, scoped(n, 'ground_truth'))
-                           for n in self.names]
-            self._truth_writers = [conversions.CdrWriter('odometry', *f) for f in self.frames]
+            self._truth, self._truth_writers = [], []
+            for i in range(len(self.names)):
+                self._add_truth(i)
         if cfg.publish_tf != self._tf_on:
             self._tf_on = cfg.publish_tf
             self._tf = tf_broadcaster(self._node, cfg.publish_tf)

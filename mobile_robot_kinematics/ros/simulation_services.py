@@ -1,0 +1,308 @@
+"""
+The simulator's services and action of the ROS 2 simulation standard (simulation_interfaces).
+
+Under the node, as Gazebo's are under its own: ``/simulator/spawn_entity``, ...,
+``/simulator/simulate_steps``. Each callback turns the request into a call of ``WorldControl``
+and its (result, message) into the standard's ``Result``. ``step_simulation`` answers when its
+ticks are done without blocking the node: its response is sent later (``Later``), as rclcpp's
+deferred service responses are.
+"""
+
+import math
+import re
+
+from mobile_robot_kinematics.ros import spawning
+from mobile_robot_kinematics.ros.conversions import ns_to_stamp
+
+try:
+    from simulation_interfaces import action as sim_action, msg as sim_msg, srv as sim_srv
+except ImportError:
+    sim_msg = None
+
+SERVICES = ('get_simulator_features', 'spawn_entity', 'spawn_entities', 'delete_entity',
+            'get_entities', 'get_entity_state', 'get_entities_states', 'set_entity_state',
+            'get_entity_info', 'get_spawnables', 'get_simulation_state', 'set_simulation_state',
+            'step_simulation', 'reset_simulation')
+FEATURES = ('SPAWNING', 'DELETING', 'ENTITY_CATEGORIES', 'SPAWNING_RESOURCE_STRING',
+            'ENTITY_STATE_GETTING', 'ENTITY_STATE_SETTING', 'ENTITY_INFO_GETTING', 'SPAWNABLES',
+            'SIMULATION_RESET', 'SIMULATION_RESET_TIME', 'SIMULATION_RESET_STATE',
+            'SIMULATION_RESET_SPAWNED', 'SIMULATION_STATE_GETTING', 'SIMULATION_STATE_SETTING',
+            'SIMULATION_STATE_PAUSE', 'STEP_SIMULATION_SINGLE', 'STEP_SIMULATION_MULTIPLE',
+            'STEP_SIMULATION_ACTION', 'SPAWNING_ENTITIES')
+
+
+class Later:
+    """A response sent after the callback returned: ``send(response)`` when it is ready."""
+
+    def __init__(self):
+        """Nothing to send yet, nowhere to send it yet."""
+        self._send = self._response = None
+
+    def bind(self, send):
+        """Take the function that sends the response (with the request's header)."""
+        self._send = send
+        if self._response is not None:
+            send(self._response)
+
+    def send(self, response):
+        """Send the response now, or as soon as the executor bound it."""
+        if self._send is None:
+            self._response = response
+        else:
+            self._send(response)
+
+
+def deferred_service(node, srv_type, name, callback):
+    """Create a service whose callback returns the response or a ``Later``."""
+    service = node.create_service(srv_type, name, callback)
+    send = service.send_response
+
+    def send_response(response, header):
+        if isinstance(response, Later):
+            response.bind(lambda ready: send(ready, header))
+        else:
+            send(response, header)
+    service.send_response = send_response  # both executors call it through the attribute
+    return service
+
+
+def _result(result, code, message=''):
+    """Fill a simulation_interfaces Result from a code name ('OK', 'NAME_INVALID', ...)."""
+    value = getattr(sim_msg.Result, 'RESULT_' + code, None)
+    if value is None:
+        for holder in (sim_srv.SpawnEntity.Response, sim_srv.SetSimulationState.Response,
+                       sim_srv.SetEntityState.Response):
+            value = getattr(holder, code, None)
+            if value is not None:
+                break
+    result.result = value
+    result.error_message = message
+    return result
+
+
+def _position(pose):
+    return (pose.position.x, pose.position.y, pose.position.z)
+
+
+def _orientation(pose):
+    q = pose.orientation
+    return (q.x, q.y, q.z, q.w)
+
+
+class SimulationServices:
+    """The services and the action of a SimulatorNode (a ``WorldControl``)."""
+
+    @classmethod
+    def create(cls, node):
+        """Return the services of ``node``, or None when simulation_interfaces is missing."""
+        if sim_msg is None:
+            node.get_logger().info('simulation_interfaces is not installed: the world-control '
+                                   'services (spawn, pause, step, ...) are off')
+            return None
+        return cls(node)
+
+    def __init__(self, node):
+        """Create every service and the action under the node (~/)."""
+        self._node = node
+        for name in SERVICES:
+            srv_type = getattr(sim_srv, ''.join(p.title() for p in name.split('_')))
+            deferred_service(node, srv_type, '~/' + name, getattr(self, '_on_' + name))
+        from rclpy.action import ActionServer, CancelResponse
+        self._cancel = CancelResponse.ACCEPT
+        self._action = ActionServer(node, sim_action.SimulateSteps, '~/simulate_steps',
+                                    execute_callback=self._on_simulate_steps,
+                                    cancel_callback=self._on_cancel)
+
+    # Features, spawnables ---------------------------------------------------------------------
+
+    def _on_get_simulator_features(self, request, response):
+        features = [f for f in FEATURES if f != 'SIMULATION_RESET_TIME'
+                    or self._node._driver is not None]
+        response.features.features = [getattr(sim_msg.SimulatorFeatures, f) for f in features]
+        response.features.spawn_formats = list(spawning.SPAWN_FORMATS)
+        response.features.custom_info = (
+            'mobile_robot_kinematics: kinematic robots (eta_dot = J(psi) zeta); spawn a '
+            f'{spawning.URI_PREFIX}<drive> uri, or a YAML map of per-robot parameters ('
+            + ', '.join(spawning.PER_ROBOT) + ') or a URDF of robot_description as '
+            'resource_string')
+        return response
+
+    def _on_get_spawnables(self, request, response):
+        for uri, description in spawning.spawnables():
+            response.spawnables.append(sim_msg.Spawnable(uri=uri, description=description))
+        unknown = [source for source in request.sources]
+        _result(response.result, 'OK', ('sources not searched (only built-in drives): '
+                                        + ', '.join(unknown)) if unknown else '')
+        return response
+
+    # Spawn and delete -------------------------------------------------------------------------
+
+    def _spawn(self, request):
+        pose = request.initial_pose
+        return self._node.spawn(
+            request.name, request.allow_renaming, request.uri, request.resource_string,
+            request.entity_namespace, _position(pose.pose), _orientation(pose.pose),
+            pose.header.frame_id)
+
+    def _on_spawn_entity(self, request, response):
+        code, message, response.entity_name = self._spawn(request)
+        _result(response.result, code, message)
+        return response
+
+    def _on_spawn_entities(self, request, response):
+        failed = 0
+        for spawn in request.spawn_requests:
+            code, message, name = self._spawn(spawn)
+            result = sim_msg.SpawnResult(entity_name=name)
+            _result(result.result, code, message)
+            response.results.append(result)
+            failed += code != 'OK'
+        response.result.result = (sim_msg.Result.RESULT_OK if not failed
+                                  else sim_srv.SpawnEntities.Response.ENTITIES_SPAWN_FAILED)
+        if failed:
+            response.result.error_message = (f'{failed} of {len(request.spawn_requests)} '
+                                             'spawn requests failed: see results')
+        return response
+
+    def _on_delete_entity(self, request, response):
+        _result(response.result, *self._node.delete(request.entity))
+        return response
+
+    # Entities ---------------------------------------------------------------------------------
+
+    def _matching(self, filters, result):
+        """Return the robots the filters select, or None (and result says why)."""
+        if filters.tags.tags:
+            _result(result, 'FEATURE_UNSUPPORTED', 'entity tags are not supported')
+            return None
+        if filters.bounds.type != sim_msg.Bounds.TYPE_EMPTY:
+            _result(result, 'FEATURE_UNSUPPORTED', 'bounds filters are not supported')
+            return None
+        try:
+            pattern = re.compile(filters.filter)
+        except re.error as error:
+            _result(result, 'OPERATION_FAILED', f'filter {filters.filter[:100]!r}: {error}')
+            return None
+        robots = list(self._node.entities.values())
+        categories = [c.category for c in filters.categories]
+        if categories and sim_msg.EntityCategory.CATEGORY_ROBOT not in categories:
+            robots = []
+        _result(result, 'OK')
+        return [robot for robot in robots if pattern.search(robot.name)]
+
+    def _on_get_entities(self, request, response):
+        robots = self._matching(request.filters, response.result)
+        response.entities = [robot.name for robot in robots or ()]
+        return response
+
+    def _state(self, robot):
+        stamp, (x, y, psi), (vx, vy, r) = self._node.entity_state(robot)
+        state = sim_msg.EntityState()
+        state.header.frame_id = 'world'
+        state.header.stamp = ns_to_stamp(stamp)
+        state.pose.position.x, state.pose.position.y = x, y
+        state.pose.orientation.z, state.pose.orientation.w = math.sin(psi / 2), math.cos(psi / 2)
+        state.twist.linear.x, state.twist.linear.y, state.twist.angular.z = vx, vy, r
+        return state
+
+    def _on_get_entities_states(self, request, response):
+        robots = self._matching(request.filters, response.result) or ()
+        response.entities = [robot.name for robot in robots]
+        response.states = [self._state(robot) for robot in robots]
+        return response
+
+    def _robot(self, name, result):
+        robot = self._node.find(name)
+        if robot is None:
+            _result(result, 'NOT_FOUND', f'no entity {name[:100]!r}')
+        return robot
+
+    def _on_get_entity_state(self, request, response):
+        robot = self._robot(request.entity, response.result)
+        if robot is not None:
+            response.state = self._state(robot)
+            _result(response.result, 'OK')
+        return response
+
+    def _on_set_entity_state(self, request, response):
+        robot = self._robot(request.entity, response.result)
+        if robot is not None:
+            state = request.state
+            twist = (state.twist.linear.x, state.twist.linear.y, state.twist.angular.z)
+            _result(response.result, *self._node.set_entity_state(
+                robot, _position(state.pose), _orientation(state.pose), state.header.frame_id,
+                twist))
+        return response
+
+    def _on_get_entity_info(self, request, response):
+        robot = self._robot(request.entity, response.result)
+        if robot is not None:
+            cfg = robot.group.config
+            frames = robot.group.outputs.frames[robot.row]
+            response.info.category.category = sim_msg.EntityCategory.CATEGORY_ROBOT
+            response.info.description = (
+                f"drive {cfg.drive}; topics {robot.scope or '(the plain names)'} cmd_vel, "
+                f'odom; frames {frames[0]} -> {frames[1]}'
+                + ('; spawned' if robot.spawned else ''))
+            _result(response.result, 'OK')
+        return response
+
+    # Simulation state, step, reset ------------------------------------------------------------
+
+    def _on_get_simulation_state(self, request, response):
+        response.state.state = self._node.sim_state
+        _result(response.result, 'OK')
+        return response
+
+    def _on_set_simulation_state(self, request, response):
+        _result(response.result, *self._node.set_state(request.state.state))
+        return response
+
+    def _on_step_simulation(self, request, response):
+        later = Later()
+
+        def done(canceled):
+            _result(response.result, 'OPERATION_FAILED' if canceled else 'OK',
+                    'stepping ended early: the simulation state changed' if canceled else '')
+            later.send(response)
+        code, message = self._node.step(request.steps, on_done=done)
+        if code != 'OK':
+            _result(response.result, code, message)
+            return response
+        return later
+
+    def _on_reset_simulation(self, request, response):
+        _result(response.result, *self._node.reset(request.scope))
+        return response
+
+    def _on_cancel(self, goal_handle):
+        self._node.cancel_steps()
+        return self._cancel
+
+    async def _on_simulate_steps(self, goal_handle):
+        from rclpy.task import Future
+        action = sim_action.SimulateSteps
+        result, finished = action.Result(), Future()
+
+        def progress(completed, remaining):
+            goal_handle.publish_feedback(action.Feedback(completed_steps=completed,
+                                                         remaining_steps=remaining))
+        code, message = self._node.step(goal_handle.request.steps, progress,
+                                        lambda canceled: finished.set_result(canceled))
+        if code != 'OK':
+            _result(result.result, code, message)
+            goal_handle.abort()
+            return result
+        canceled = await finished
+        if canceled and goal_handle.is_cancel_requested:
+            _result(result.result, 'OK', 'canceled')
+            goal_handle.canceled()
+        elif canceled:
+            _result(result.result, 'OPERATION_FAILED',
+                    'stepping ended early: the simulation state changed')
+            goal_handle.abort()
+        else:
+            _result(result.result, 'OK')
+            goal_handle.succeed()
+        return result
+

@@ -1,0 +1,142 @@
+"""
+What a spawn request describes: a built-in drive (its uri), a YAML map of parameters, or a URDF.
+
+A spawned robot takes the simulator's per-robot parameters (``PER_ROBOT``: drive, geometry,
+limits) from its resource, the rest from the simulator. Every value is checked by the same
+``Spec`` as the parameter itself, so a resource is refused with the same words as a
+``ros2 param set``.
+"""
+
+from mobile_robot_kinematics.core.robot_description import read_geometry
+from mobile_robot_kinematics.core.wheels import DRIVES
+from mobile_robot_kinematics.ros.node_parameters import ENTITY_NAME, SIMULATOR_SPECS
+import yaml
+
+URI_PREFIX = 'model://mobile_robot_kinematics/'
+SPAWN_FORMATS = ('yaml', 'urdf')
+MAX_RESOURCE_BYTES = 1 << 20
+PER_ROBOT = ('drive', 'wheel_radius', 'track_width', 'half_length', 'half_width',
+             'base_radius', 'omni_angles', 'holonomic', 'max_linear_speed', 'max_angular_speed',
+             'max_wheel_speed', 'max_linear_accel', 'max_angular_accel', 'max_wheel_accel')
+SPECS = {spec.name: spec for spec in SIMULATOR_SPECS if spec.name in PER_ROBOT}
+DESCRIPTIONS = {
+    'body': 'a rigid body commanded by its twist (u, v, r)',
+    'differential': 'two wheels on one axle, track_width apart',
+    'skid_steer': 'four wheels, skid steering',
+    'mecanum': 'four mecanum wheels in the X arrangement',
+    'omni': 'omni wheels on a circle of base_radius',
+}
+
+
+class SpawnError(ValueError):
+    """A resource that cannot be spawned: ``code`` is the SpawnEntity result code's name."""
+
+    def __init__(self, code, message):
+        """Keep the result code's name (e.g. 'RESOURCE_PARSE_ERROR') with the message."""
+        super().__init__(message)
+        self.code = code
+
+
+def spawnables():
+    """Return (uri, description) of each built-in drive, with the default geometry."""
+    defaults = ', '.join(f'{name} {SPECS[name].default}' for name in
+                         ('wheel_radius', 'track_width', 'half_length', 'half_width',
+                          'base_radius'))
+    return [(URI_PREFIX + drive, f'{drive}: {DESCRIPTIONS[drive]} ({defaults})')
+            for drive in DRIVES]
+
+
+def parse_resource(uri, resource_string):
+    """
+    Return (the name the resource gives or '', {parameter: value}) for a spawn request.
+
+    The uri wins when both are given (as SpawnEntity says). SpawnError otherwise.
+    """
+    if uri:
+        if not uri.startswith(URI_PREFIX):
+            raise SpawnError('UNSUPPORTED_FORMAT', f'uri {uri[:200]!r}: the spawnable uris are '
+                             f'{URI_PREFIX}<drive> (see get_spawnables); a resource goes in '
+                             'resource_string as YAML or URDF')
+        drive = uri[len(URI_PREFIX):]
+        if drive not in DRIVES:
+            raise SpawnError('RESOURCE_PARSE_ERROR', f'uri {uri[:200]!r}: no drive {drive!r} '
+                             f"(one of {', '.join(DRIVES)})")
+        return '', {'drive': drive}
+    if not resource_string:
+        raise SpawnError('NO_RESOURCE', 'both uri and resource_string are empty')
+    size = len(resource_string.encode())
+    if size > MAX_RESOURCE_BYTES:
+        raise SpawnError('RESOURCE_PARSE_ERROR', f'resource_string of {size} bytes is over '
+                         f'the limit of {MAX_RESOURCE_BYTES} bytes')
+    if resource_string.lstrip().startswith('<'):
+        try:
+            name, values = read_geometry(resource_string)
+        except ValueError as error:
+            raise SpawnError('RESOURCE_PARSE_ERROR', f'URDF: {error}') from None
+        return name, _checked(values, 'URDF')
+    try:
+        values = yaml.safe_load(resource_string)
+    except yaml.YAMLError as error:
+        raise SpawnError('RESOURCE_PARSE_ERROR',
+                         f"not YAML: {str(error).splitlines()[0]}") from None
+    if not isinstance(values, dict):
+        raise SpawnError('UNSUPPORTED_FORMAT', 'resource_string must be a YAML map of '
+                         f"parameters ({', '.join(PER_ROBOT)}) or a URDF made by "
+                         f'robot_description (got {type(values).__name__})')
+    name = values.pop('name', '')
+    if not isinstance(name, str):
+        raise SpawnError('RESOURCE_PARSE_ERROR', f"'name' must be a string (got {name!r})")
+    return name, _checked(values, 'YAML')
+
+
+def _checked(values, where):
+    """Check each value by its parameter's Spec; return them typed as the parameters are."""
+    checked = {}
+    for key, value in values.items():
+        spec = SPECS.get(key)
+        if spec is None:
+            raise SpawnError('RESOURCE_PARSE_ERROR', f'{where}: {key!r} is not a per-robot '
+                             f"parameter (one of {', '.join(PER_ROBOT)})")
+        value = _typed(spec, value)
+        reason = 'has the wrong type' if value is None else spec.reason(value)
+        if reason:
+            raise SpawnError('RESOURCE_PARSE_ERROR', f'{where}: {key} {reason}')
+        checked[key] = value
+    return checked
+
+
+def _typed(spec, value):
+    """Return value as the type of spec's default (int to float, list items to float)."""
+    default = spec.default
+    if isinstance(default, bool):
+        return value if isinstance(value, bool) else None
+    if isinstance(default, float):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        return float(value) if ok else None
+    if isinstance(default, list):
+        if not isinstance(value, list) or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            return None
+        return [float(v) for v in value]
+    return value if isinstance(value, type(default)) else None
+
+
+def check_name(name):
+    """Return why ``name`` cannot name an entity (it is also its default namespace), or None."""
+    if not ENTITY_NAME.match(name):
+        return (f'entity name {name[:100]!r} must start with a letter and hold only letters, '
+                'digits and underscores (it is also the default namespace)')
+    return None
+
+
+def check_namespace(namespace):
+    """Return why ``namespace`` cannot hold a robot's topics, or None."""
+    from rclpy.exceptions import InvalidNamespaceException
+    from rclpy.validate_namespace import validate_namespace
+    try:
+        validate_namespace(namespace if namespace.startswith('/') else '/' + namespace)
+    except InvalidNamespaceException as error:
+        return f'entity_namespace {namespace[:100]!r}: ' + str(error).splitlines()[0]
+    if namespace in ('/', ''):
+        return 'entity_namespace must not be the root namespace'
+    return None
