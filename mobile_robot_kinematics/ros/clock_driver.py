@@ -59,11 +59,8 @@ class ClockDriver:
         elif step:
             self._step()
 
-    @property
-    def answer_driven(self):
-        """Return True when the controllers' answers step the clock (lock-step, answered)."""
-        clock = self._clock
-        return clock.lockstep and clock.started and not clock.free_running
+    started = property(lambda self: self._clock.started,
+                       doc='True once lock-step has had its first answer (always free-running).')
 
     def resume(self):
         """Time runs again (playing or stepping): a tick answered while paused steps now."""

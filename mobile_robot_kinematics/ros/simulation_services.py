@@ -66,15 +66,11 @@ def deferred_service(node, srv_type, name, callback):
     return service
 
 
-def _result(result, code, message=''):
-    """Fill a simulation_interfaces Result from a code name ('OK', 'NAME_INVALID', ...)."""
+def _result(result, code, message='', holder=None):
+    """Fill a Result from a code name ('OK', 'NAME_INVALID', ...): Result's or holder's."""
     value = getattr(sim_msg.Result, 'RESULT_' + code, None)
     if value is None:
-        for holder in (sim_srv.SpawnEntity.Response, sim_srv.SetSimulationState.Response,
-                       sim_srv.SetEntityState.Response):
-            value = getattr(holder, code, None)
-            if value is not None:
-                break
+        value = getattr(getattr(holder, 'Response', holder), code)
     result.result = value
     result.error_message = message
     return result
@@ -130,31 +126,31 @@ class SimulationServices:
     def _on_get_spawnables(self, request, response):
         for uri, description in spawning.spawnables():
             response.spawnables.append(sim_msg.Spawnable(uri=uri, description=description))
-        unknown = [source for source in request.sources]
+        unknown = list(request.sources)
         _result(response.result, 'OK', ('sources not searched (only built-in drives): '
                                         + ', '.join(unknown)) if unknown else '')
         return response
 
     # Spawn and delete -------------------------------------------------------------------------
 
-    def _spawn(self, request):
+    def _spawn(self, request, resource):
         pose = request.initial_pose
         return self._node.spawn(
-            request.name, request.allow_renaming, request.uri, request.resource_string,
+            request.name, request.allow_renaming, resource.uri, resource.resource_string,
             request.entity_namespace, _position(pose.pose), _orientation(pose.pose),
             pose.header.frame_id)
 
     def _on_spawn_entity(self, request, response):
-        code, message, response.entity_name = self._spawn(request)
-        _result(response.result, code, message)
+        code, message, response.entity_name = self._spawn(request, request)
+        _result(response.result, code, message, sim_srv.SpawnEntity)
         return response
 
     def _on_spawn_entities(self, request, response):
         failed = 0
         for spawn in request.spawn_requests:
-            code, message, name = self._spawn(spawn)
+            code, message, name = self._spawn(spawn, spawn.entity_resource)
             result = sim_msg.SpawnResult(entity_name=name)
-            _result(result.result, code, message)
+            _result(result.result, code, message, sim_msg.SpawnResult)
             response.results.append(result)
             failed += code != 'OK'
         response.result.result = (sim_msg.Result.RESULT_OK if not failed
@@ -229,9 +225,10 @@ class SimulationServices:
         if robot is not None:
             state = request.state
             twist = (state.twist.linear.x, state.twist.linear.y, state.twist.angular.z)
-            _result(response.result, *self._node.set_entity_state(
+            code, message = self._node.set_entity_state(
                 robot, _position(state.pose), _orientation(state.pose), state.header.frame_id,
-                twist))
+                twist)
+            _result(response.result, code, message, sim_srv.SetEntityState)
         return response
 
     def _on_get_entity_info(self, request, response):
@@ -255,7 +252,8 @@ class SimulationServices:
         return response
 
     def _on_set_simulation_state(self, request, response):
-        _result(response.result, *self._node.set_state(request.state.state))
+        code, message = self._node.set_state(request.state.state)
+        _result(response.result, code, message, sim_srv.SetSimulationState)
         return response
 
     def _on_step_simulation(self, request, response):
@@ -305,4 +303,3 @@ class SimulationServices:
             _result(result.result, 'OK')
             goal_handle.succeed()
         return result
-

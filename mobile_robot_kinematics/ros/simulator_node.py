@@ -56,7 +56,7 @@ class Robot:
     """An entity: a robot of a group (its row), its name, its topic scope, its subscriptions."""
 
     def __init__(self, name, scope, group, row, spawned, start):
-        """A robot called ``name`` whose topics and frames are scoped by ``scope``."""
+        """Make robot ``name``, its topics and frames scoped by ``scope``."""
         self.name, self.scope, self.group, self.row = name, scope, group, row
         self.spawned, self.start, self.subscriptions = spawned, start, []
 

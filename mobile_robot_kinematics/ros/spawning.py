@@ -8,7 +8,6 @@ limits) from its resource, the rest from the simulator. Every value is checked b
 """
 
 from mobile_robot_kinematics.core.robot_description import read_geometry
-from mobile_robot_kinematics.core.wheels import DRIVES
 from mobile_robot_kinematics.ros.node_parameters import ENTITY_NAME, SIMULATOR_SPECS
 import yaml
 
@@ -19,6 +18,7 @@ PER_ROBOT = ('drive', 'wheel_radius', 'track_width', 'half_length', 'half_width'
              'base_radius', 'omni_angles', 'holonomic', 'max_linear_speed', 'max_angular_speed',
              'max_wheel_speed', 'max_linear_accel', 'max_angular_accel', 'max_wheel_accel')
 SPECS = {spec.name: spec for spec in SIMULATOR_SPECS if spec.name in PER_ROBOT}
+DRIVES = SPECS['drive'].choices  # body and the wheeled drives
 DESCRIPTIONS = {
     'body': 'a rigid body commanded by its twist (u, v, r)',
     'differential': 'two wheels on one axle, track_width apart',
@@ -78,7 +78,7 @@ def parse_resource(uri, resource_string):
         values = yaml.safe_load(resource_string)
     except yaml.YAMLError as error:
         raise SpawnError('RESOURCE_PARSE_ERROR',
-                         f"not YAML: {str(error).splitlines()[0]}") from None
+                         f'not YAML: {str(error).splitlines()[0]}') from None
     if not isinstance(values, dict):
         raise SpawnError('UNSUPPORTED_FORMAT', 'resource_string must be a YAML map of '
                          f"parameters ({', '.join(PER_ROBOT)}) or a URDF made by "

@@ -195,9 +195,11 @@ class WorldControl:
         return self._external_ns is None
 
     def _freeze(self):
+        """Stop the time base at the latest time the robots were given (no tick owed)."""
         if self._driver is None and self._frozen_ns is None:
             now = self._time()
-            self._frozen_ns = now if now is not None else 0
+            latest = [g.plant.time_ns for g in self.groups if g.plant.time_ns is not None]
+            self._frozen_ns = max(latest) if latest else (now or 0)
             self._next_tick = None
 
     def _run(self):
@@ -242,20 +244,32 @@ class WorldControl:
         if self.sim_state not in (PAUSED, STOPPED):
             return 'OPERATION_FAILED', (f'the simulation is {STATE_NAMES[self.sim_state]}: '
                                         'steps are taken only while paused')
+        if steps < 1:
+            return 'OPERATION_FAILED', f'steps must be at least 1 (got {steps})'
         if self._stepping is not None:
             return 'OPERATION_FAILED', 'already stepping (one step request at a time)'
         if not self._own_time():
             return 'OPERATION_FAILED', 'the test kit gives this simulator its time'
-        if steps < 1:
-            return 'OPERATION_FAILED', f'steps must be at least 1 (got {steps})'
         self.sim_state = PAUSED
         self._stepping = Stepping(steps, on_progress or (lambda done, left: None),
                                   on_done or (lambda canceled: None))
         if self._driver is not None:
             self._driver.resume()
-        if self._stepping is not None:
+        if not self._answers_step():
             self._step_timer = self.create_timer(0.0, self._on_step_timer)
         return 'OK', ''
+
+    def _answers_step(self):
+        """
+        Return True when the controllers' answers step the clock while stepping (lock-step).
+
+        As when playing: once a controller answered, or while one that could is on cmd_vel
+        (the start is published until it answers). With nobody to answer, steps run at once.
+        """
+        if self._driver is None or not self.config.lockstep:
+            return False
+        return self._driver.started or any(sub.get_publisher_count()
+                                           for sub in self._command_subs)
 
     def cancel_steps(self):
         """Stop stepping after the tick in progress."""
@@ -265,9 +279,6 @@ class WorldControl:
         if self._stepping is None:
             return
         if self._driver is not None:
-            if self._driver.answer_driven:  # the answers (or lockstep_timeout) step from here
-                self._drop_step_timer()
-                return
             self._driver.step_now()
         else:
             self._frozen_ns += self._dt_ns
@@ -328,4 +339,3 @@ class WorldControl:
             self._publish()
         note = '' if time_too or not scope & SCOPE_TIME else 'time not reset: the node clock'
         return 'OK', note
-
