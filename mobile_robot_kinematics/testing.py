@@ -109,16 +109,22 @@ class Robot:
     def __init__(self, name, node, index=0):
         """Wrap row ``index`` of ``node``; rows of the history are added each tick."""
         self.name, self.node, self.index, self._rows = name, node, index, []
+        self._entity = node._base.robots[index]  # its row moves when a robot before it goes
+
+    @property
+    def deleted(self):
+        """Return True once the robot was deleted (simulation services): history ends."""
+        return self.node.entities.get(self._entity.name) is not self._entity
 
     @property
     def pose(self):
         """Return eta = (x, y, psi) now."""
-        return self.node.plant.pose(self.index)
+        return self._entity.group.plant.pose(self._entity.row)
 
     @property
     def twist(self):
         """Return zeta = (u, v, r) being applied now."""
-        return self.node.plant.twist(self.index)
+        return self._entity.group.plant.twist(self._entity.row)
 
     @property
     def history(self):
@@ -126,7 +132,8 @@ class Robot:
         return History(self._rows)
 
     def _record(self, t):
-        self._rows.append((t, *self.pose))
+        if not self.deleted:
+            self._rows.append((t, *self.pose))
 
 
 class SimWorld:

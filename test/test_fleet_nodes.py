@@ -149,3 +149,24 @@ def test_a_thousand_robots_in_one_node(sim):
     # 32 per row (ceil(sqrt(1000))): 999 = 31 x 32 + 7.
     assert (odom[-1].pose.pose.position.x, odom[-1].pose.pose.position.y) == (7.0, 31.0)
     assert len(list(fleet.publishers)) >= 1000 and len(list(fleet.subscriptions)) >= 2000
+
+
+def test_a_deleted_robot_is_lost_to_its_controller(sim):
+    """Deleting robot_1 (simulation services): an odometry outage to its controller, alone."""
+    robots = sim.add_robot(robot_count=3, dt=0.02)
+    fleet = robots[0].node
+    controller = sim.add_node(ControllerNode, robot_count=3, dt=0.02, period=4.0, size=0.5,
+                              odom_timeout=0.2)
+    sim.run_until(lambda: controller.tracker.state is State.TRACKING, timeout=2.0)
+    sim.advance(0.5)
+    assert fleet.delete('robot_1') == ('OK', '')
+    assert robots[1].deleted and not robots[2].deleted
+    deleted_at, rows = sim.time, len(robots[1].history.t)
+    sim.run_until(lambda: controller.tracker.outage[1], timeout=1.0)
+    assert 0.2 < sim.time - deleted_at <= 0.2 + 2 * 0.02 + 1e-9
+    assert not controller.tracker.outage[0] and not controller.tracker.outage[2]
+    assert controller.tracker.state is State.TRACKING
+    sim.advance(0.2)
+    assert len(robots[1].history.t) == rows  # its history ended
+    assert robots[2].pose == fleet.entities['robot_2'].group.plant.pose(1)  # row moved up
+    assert robots[2].twist != (0.0, 0.0, 0.0)  # robot_2 still tracks

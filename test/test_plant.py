@@ -254,3 +254,52 @@ def test_bad_start_poses_refused():
     """eta0 must be finite rows of three."""
     with pytest.raises(ValueError, match='eta0'):
         Plant(PlantConfig(), (0.0, math.nan, 0.0))
+
+
+def test_rows_added_and_removed():
+    """add() starts a robot at its pose, stopped, at the plant's time; remove() closes the gap."""
+    p = Plant(PlantConfig(dt=0.1, cmd_timeout=0.0), [(0.0, 0.0, 0.0), (1.0, 0.0, 0.0)])
+    p.advance(0)
+    p.command(0, (1.0, 0.0, 0.0), 0)
+    p.command(1, (0.0, 0.0, 1.0), 0)
+    p.advance(10 ** 9)
+    i = p.add((5.0, 5.0, 4.0))  # psi wrapped into (-pi, pi]
+    assert i == 2 and p.count == 3
+    assert p.pose(2) == (5.0, 5.0, 4.0 - 2 * math.pi) and p.twist(2) == (0.0, 0.0, 0.0)
+    p.command(2, (0.0, 1.0, 0.0), 10 ** 9)
+    p.advance(2 * 10 ** 9)
+    assert p.pose(2) == pytest.approx((5.0 + math.sin(4.0 - 2 * math.pi) * -1.0,
+                                       5.0 + math.cos(4.0 - 2 * math.pi), 4.0 - 2 * math.pi))
+    assert p.pose(0) == pytest.approx((2.0, 0.0, 0.0))
+    p.remove(0)
+    assert p.count == 2 and p.pose(1) == pytest.approx((5.0 - math.sin(4.0 - 2 * math.pi),
+                                                         5.0 + math.cos(4.0 - 2 * math.pi),
+                                                         4.0 - 2 * math.pi))
+    p.advance(3 * 10 ** 9)
+    assert p.pose(0)[2] == pytest.approx(math.remainder(3.0, 2 * math.pi))  # robot 1, now row 0
+    p.reset(3 * 10 ** 9)
+    assert p.pose(0) == (1.0, 0.0, 0.0) and p.pose(1) == (5.0, 5.0, 4.0 - 2 * math.pi)
+    with pytest.raises(ValueError, match='finite'):
+        p.add((math.nan, 0.0, 0.0))
+    assert p.count == 2
+
+
+def test_rows_added_and_removed_with_realism_and_wheels():
+    """The realism's rows and the wheel arrays follow add() and remove()."""
+    cfg = PlantConfig(dt=0.1, drive=differential(0.05, 0.3), odom_noise=(0.1, 0.0, 0.1),
+                      max_linear_accel=1.0)
+    p = Plant(cfg, [(0.0, 0.0, 0.0)] * 17)  # above VECTOR_MIN
+    p.advance(0)
+    for i in range(17):
+        p.command(i, (0.5, 0.0, 0.0), 0)
+    p.advance(10 ** 9)
+    i = p.add((0.0, 3.0, 0.0))
+    assert p.odom_eta[i].tolist() == [0.0, 3.0, 0.0] and not p.odom_covariance(i)[0].any()
+    assert p.omega.shape == (18, 2) and p.wheel_angles.shape == (18, 2)
+    p.remove(3)
+    assert p.count == 17 and p.odom_eta.shape == (17, 3) and p.omega.shape == (17, 2)
+    p.command(16, (0.5, 0.0, 0.0), 10 ** 9)
+    p.advance(2 * 10 ** 9)
+    assert p.pose(16)[0] > 0.0 and p.odom_covariance(16)[0].any()
+    assert np.all(np.isfinite(p.odom_eta))
+

@@ -138,3 +138,14 @@ def test_installed_tool_bad_input_exits_2_with_one_line(args, message):
     assert code == 2 and out == ''
     lines = err.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], err
+
+
+@pytest.mark.parametrize('drive', ('body',) + tuple(DRIVES))
+def test_geometry_read_back(drive):
+    """read_geometry gives back the drive and the geometry a URDF was made with."""
+    from mobile_robot_kinematics.core.robot_description import read_geometry
+    name, values = read_geometry(urdf(drive, name='r2', **GEOMETRY))
+    assert name == 'r2' and values == {'drive': drive, **GEOMETRY}
+    with pytest.raises(ValueError, match='none'):
+        read_geometry('<robot name="other"><link name="base_link"/></robot>')
+
