@@ -22,6 +22,7 @@
   <exec_depend>std_srvs</exec_depend>
   <!-- on the pip route interfaces/simulation_interfaces is built instead (see the Makefile) -->
   <exec_depend>simulation_interfaces</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

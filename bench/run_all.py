@@ -13,6 +13,7 @@ import bench_fleet
 import bench_latency
 import bench_nodes
 import bench_tracker
+import bench_world
 from common import machine
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -53,6 +54,10 @@ def main():
         ('7b. A tick of the pytest kit beside the one-process floor', bench_clock.kit_rows),
         ('8. Fleet: many robots in one simulator process (EventsExecutor)',
          bench_fleet.fleet_rows),
+        ('9a. Spawn and delete one robot (simulation_interfaces) beside a service round trip',
+         bench_world.spawn_rows),
+        ('9b. StepSimulation of 1000 ticks beside 1000 lock-step ticks played',
+         bench_world.step_rows),
     ]
     report = ['# Benchmark results', '',
               f"Measured {facts['date']} on {facts['cpu']} ({facts['cores']} cores); Python "

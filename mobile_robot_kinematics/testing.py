@@ -113,7 +113,7 @@ class Robot:
 
     @property
     def deleted(self):
-        """Return True once the robot was deleted (simulation services): history ends."""
+        """Return True once the robot was deleted through the simulation services."""
         return self.node.entities.get(self._entity.name) is not self._entity
 
     @property

@@ -272,9 +272,9 @@ def test_rows_added_and_removed():
                                        5.0 + math.cos(4.0 - 2 * math.pi), 4.0 - 2 * math.pi))
     assert p.pose(0) == pytest.approx((2.0, 0.0, 0.0))
     p.remove(0)
-    assert p.count == 2 and p.pose(1) == pytest.approx((5.0 - math.sin(4.0 - 2 * math.pi),
-                                                         5.0 + math.cos(4.0 - 2 * math.pi),
-                                                         4.0 - 2 * math.pi))
+    psi = 4.0 - 2 * math.pi
+    assert p.count == 2
+    assert p.pose(1) == pytest.approx((5.0 - math.sin(psi), 5.0 + math.cos(psi), psi))
     p.advance(3 * 10 ** 9)
     assert p.pose(0)[2] == pytest.approx(math.remainder(3.0, 2 * math.pi))  # robot 1, now row 0
     p.reset(3 * 10 ** 9)
@@ -302,4 +302,3 @@ def test_rows_added_and_removed_with_realism_and_wheels():
     p.advance(2 * 10 ** 9)
     assert p.pose(16)[0] > 0.0 and p.odom_covariance(16)[0].any()
     assert np.all(np.isfinite(p.odom_eta))
-

@@ -148,4 +148,3 @@ def test_geometry_read_back(drive):
     assert name == 'r2' and values == {'drive': drive, **GEOMETRY}
     with pytest.raises(ValueError, match='none'):
         read_geometry('<robot name="other"><link name="base_link"/></robot>')
-

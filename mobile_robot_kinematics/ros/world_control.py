@@ -208,8 +208,8 @@ class WorldControl:
             self._driver.resume()
         elif self._frozen_ns is not None:
             self._offset_ns = self.get_clock().now().nanoseconds - self._frozen_ns
+            self._next_tick = self._frozen_ns + self._dt_ns  # the grid goes on from there
             self._frozen_ns = None
-            self._next_tick = None
 
     def set_state(self, state):
         """Go to simulation ``state`` (the standard's numbers); return (result, message)."""
