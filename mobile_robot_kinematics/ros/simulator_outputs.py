@@ -78,6 +78,8 @@ class Outputs:
     def publish(self, stamp_ns, robots=None):
         """Publish the tick of every robot (or of the robots given) stamped ``stamp_ns``."""
         plant = self._plant
+        if not self.names:  # every robot of the group was deleted
+            return
         robots = range(len(self.names)) if robots is None else robots
         eta, zeta = plant.odom_eta.tolist(), plant.odom_zeta.tolist()
         noisy, writers, odom = plant.noisy, self._writers, self._odom
