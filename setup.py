@@ -31,6 +31,7 @@ setup(
             'simulator = mobile_robot_kinematics.tools.entry_points:simulator',
             'controller = mobile_robot_kinematics.tools.entry_points:controller',
             'demo = mobile_robot_kinematics.tools.entry_points:demo',
+            'record = mobile_robot_kinematics.tools.entry_points:record',
             'robot_description = mobile_robot_kinematics.tools.entry_points:robot_description',
         ],
     },

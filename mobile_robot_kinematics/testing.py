@@ -154,6 +154,7 @@ class SimWorld:
         self._clock_type, self._time_type = Clock, Time
         self._clock_pub = publisher(self._node, Clock, '/clock', 10)
         self._publishers = {}
+        self._sent = []  # (simulated ns, topic, message type, message or bytes) of every publish
         self._nodes = [self._node]
         self._clocks = []  # every world node's clock, set each tick
         self._stale = True  # an endpoint or timer was made or dropped since _instrument
@@ -240,6 +241,23 @@ class SimWorld:
         self._settled = False
         self._stale = True
         return node
+
+    def record_bag(self, path, topics=None):
+        """
+        Write every message published in the world since it was made (or on ``topics``) as a
+        rosbag2 bag (MCAP) at ``path``, stamped with simulated time; return the counts by topic.
+
+        Deterministic: the same run gives the same bag, byte for byte (CDR padding written as
+        zeros). ``bags.BagError`` when path exists or a type is not a ROS 2 Jazzy type.
+        """
+        from mobile_robot_kinematics.ros.bags import Bag, type_name
+        wanted = None if topics is None else {t if t.startswith('/') else '/' + t
+                                               for t in topics}
+        with Bag(path, canonical=True) as bag:
+            for t_ns, topic, msg_type, data in self._sent:
+                if wanted is None or topic in wanted:
+                    bag.write(topic, type_name(msg_type), t_ns, data)
+            return dict(bag.counts)
 
     def record(self, topic, msg_type, depth=1000):
         """Return a list that fills with every message on ``topic``."""
@@ -348,11 +366,15 @@ class SimWorld:
     def _counted_publish(self, publisher, publish):
         # The world's own subscriptions on the topic will each receive it; a subscriber
         # elsewhere in the domain (another process, a test's leftover node) is not waited for.
-        topic = publisher.topic_name
+        from rclpy.serialization import serialize_message
+        topic, msg_type, sent = publisher.topic_name, publisher.msg_type, self._sent
 
         def counted(msg):
             publish(msg)
             self._pending += self._receivers.get(topic, 0)
+            # Kept as bytes: a node may reuse and change the message object it published.
+            sent.append((self._t_ns, topic, msg_type, msg if isinstance(msg, bytes)
+                         else serialize_message(msg)))
         return counted
 
     def _counted_callback(self, callback):

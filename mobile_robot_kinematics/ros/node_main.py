@@ -103,7 +103,11 @@ def run(node_class, executable, args=None):
     signal.signal(signal.SIGINT, _on_signal)
     signal.signal(signal.SIGTERM, _on_signal)
     try:
-        rclpy.init(args=argv)
+        try:
+            rclpy.init(args=argv)
+        except RuntimeError as error:  # rcl could not parse the ROS arguments (-p x:=)
+            raise ParameterError('bad ROS arguments after --ros-args: '
+                                 + str(error).splitlines()[0]) from None
         _initialised.append(True)
         user_args = rclpy.utilities.remove_ros_args(argv)[1:]
         executor_name, extra = _executor_choice(user_args)
@@ -119,6 +123,7 @@ def run(node_class, executable, args=None):
                                                           'single_threaded'))
         executor.add_node(node)
         spin(executor, node.context, lambda: getattr(node, 'quit_requested', False))
+        code = getattr(node, 'exit_code', 0)  # a node that stopped itself on bad input
     except ParameterError as error:
         print(f'{executable}: {error}', file=sys.stderr)
         code = 2

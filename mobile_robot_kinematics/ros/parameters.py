@@ -85,7 +85,8 @@ class Spec:
                 return f'must be a finite number (got {value})'
             if self.low is not None and not self.low <= value <= self.high:
                 return f'must be in {self.low:g} .. {self.high:g} (got {value:g})'
-        if isinstance(self.default, list):
+        if isinstance(self.default, list) and not (self.default
+                                                   and isinstance(self.default[0], str)):
             if self.length is not None and len(value) != self.length:
                 return f'must have {self.length} values (got {len(value)})'
             if self.min_length is not None and len(value) < self.min_length:

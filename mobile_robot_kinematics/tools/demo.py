@@ -115,6 +115,18 @@ def start_nodes(dt, trajectory, period, holonomic, logs, simulator_ready, proces
         print(f'  started {name} (pid {processes[-1].pid})', flush=True)
 
 
+def start_bag(output):
+    """Start the ``record`` executable on the simulator's topics into closed_loop_bag/."""
+    import shutil
+    bag = os.path.join(output, 'closed_loop_bag')
+    shutil.rmtree(bag, ignore_errors=True)  # the demo's own output of an earlier run
+    log = open(os.path.join(output, 'record.log'), 'w')
+    process = subprocess.Popen([executable_path('record'), '--ros-args', '-p', f'output:={bag}'],
+                               stdout=log, stderr=subprocess.STDOUT)
+    print(f'  started record (pid {process.pid}): the lap as a rosbag2 bag in {bag}', flush=True)
+    return process
+
+
 def start_lap(recorder, executor, timeout=30.0):
     """Call the controller's ~/start once the recorder is subscribed to its reference."""
     from std_srvs.srv import Trigger
@@ -188,6 +200,7 @@ def closed_loop(output, gif, dt, trajectory, period, holonomic):
     try:
         start_nodes(dt, trajectory, period, holonomic, output, recorder.simulator_ready,
                     processes)
+        processes.append(start_bag(output))
         start_lap(recorder, executor)
         print(f'closed loop: simulator and controller started as two processes '
               f'(pids {processes[0].pid}, {processes[1].pid}), {trajectory}, period '
@@ -226,6 +239,8 @@ def closed_loop(output, gif, dt, trajectory, period, holonomic):
         path = os.path.join(output, 'closed_loop.gif')
         animate_run(run, path, reference=reference[:, 1:3])
         print(f'  wrote {path}')
+    with open(os.path.join(output, 'record.log')) as log:
+        print('  ' + ''.join(line for line in log if 'wrote' in line).strip())
     print(f'nodes stopped with exit codes {codes}')
     return 0 if all(code == 0 for code in codes) else 1
 

@@ -31,6 +31,11 @@ def controller():
     _run('ros.controller_node')
 
 
+def record():
+    """Run the record node."""
+    _run('ros.recorder_node')
+
+
 def demo():
     """Run the demo."""
     _run('tools.demo')

@@ -78,6 +78,8 @@ def build_parser():
     parser.add_argument('--csv', metavar='FILE', help='write t,x,y,psi,u,v,r samples')
     parser.add_argument('--plot', metavar='FILE.png', help='write x(t), y(t), psi(t) and path')
     parser.add_argument('--animate', metavar='FILE.gif', help='write an animation of the robot')
+    parser.add_argument('--bag', metavar='DIR', help='write the run as a rosbag2 bag (MCAP): '
+                        '/odom, /tf, /cmd_vel and /clock at every step, stamped with t')
     parser.add_argument('--quiet', action='store_true', help='print nothing on success')
     return parser
 
@@ -148,6 +150,11 @@ def run(argv=None):
     if args.t_final < args.dt:
         raise UsageError(f'argument --t-final: must be >= dt = {args.dt:g} '
                          f'(got {args.t_final:g})')
+    if args.bag:
+        from mobile_robot_kinematics.ros.bags import check_output
+        why = check_output(args.bag)
+        if why:
+            raise UsageError(f'argument --bag: {why}')
     t = time_grid(args.dt, args.t_final)
     drive, omega = wheels_from_args(args, t)
     if omega is not None:
@@ -162,6 +169,9 @@ def run(argv=None):
                                                                         drive.wheel_count)))
     if args.csv:
         write_csv(result, args.csv, wheels)
+    if args.bag:
+        from mobile_robot_kinematics.ros.bags import write_run
+        write_run(args.bag, result.t, result.eta, result.zeta)
     if args.plot:
         from mobile_robot_kinematics.tools.plotting import plot_run
         plot_run(result, args.plot, wheels=wheels)

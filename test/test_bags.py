@@ -1,0 +1,184 @@
+"""rosbag2 bags: simulate --bag, the kit's record_bag and the record executable, read back."""
+
+import os
+
+from helpers import run_main, spin_until, start, stop
+from mobile_robot_kinematics.ros import bags
+from mobile_robot_kinematics.ros.controller_node import ControllerNode
+from nav_msgs.msg import Odometry
+import pytest
+import yaml
+
+
+def metadata(path):
+    """Return the bag's metadata.yaml as a dict."""
+    with open(os.path.join(path, 'metadata.yaml')) as stream:
+        return yaml.safe_load(stream)['rosbag2_bagfile_information']
+
+
+def deserialized(messages, msg_type):
+    """Return the rclpy messages of the (topic, type, stamp, data) rows of one type."""
+    from rclpy.serialization import deserialize_message
+    return [(stamp, deserialize_message(data, msg_type)) for _, _, stamp, data in messages]
+
+
+def hashes(probe, *msg_types):
+    """Return {type name: RIHS01 hash} of rclpy's own type descriptions."""
+    found = {}
+    for k, msg_type in enumerate(msg_types):
+        topic = f'/hash_probe_{k}'
+        probe.create_publisher(msg_type, topic, 1)
+        info = probe.get_publishers_info_by_topic(topic)[0]
+        found[bags.type_name(msg_type)] = str(info.topic_type_hash)
+    return found
+
+
+def test_simulate_writes_the_run_as_a_bag(tmp_path, probe):
+    """simulate --bag: /odom, /tf, /cmd_vel, /clock at every step, equal to the run."""
+    from geometry_msgs.msg import Twist
+    from mobile_robot_kinematics.core.simulation import simulate
+    from mobile_robot_kinematics.tools.simulate_cli import main
+    from rosgraph_msgs.msg import Clock
+    path = str(tmp_path / 'lecture')
+    assert run_main(main, '--bag', path, '--quiet') == 0
+    run = simulate((0.1, 0.05, 0.0), (0.0, 0.0, 0.7853981633974483), 0.1, 10.0)
+    info = metadata(path)
+    assert info['storage_identifier'] == 'mcap' and info['version'] == 9
+    assert info['relative_file_paths'] == ['lecture.mcap'] and info['message_count'] == 4 * 101
+    topics = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']}
+    assert sorted(topics) == ['/clock', '/cmd_vel', '/odom', '/tf']
+    assert all(t['message_count'] == 101 for t in topics.values())
+    expected = hashes(probe, Odometry, Twist, Clock)
+    for topic in ('/odom', '/cmd_vel', '/clock'):
+        meta = topics[topic]['topic_metadata']
+        assert meta['type_description_hash'] == expected[meta['type']]
+        assert meta['serialization_format'] == 'cdr'
+    messages = bags.read(path)
+    odom = deserialized([m for m in messages if m[0] == '/odom'], Odometry)
+    assert [stamp for stamp, _ in odom] == [int(round(t * 1e9)) for t in run.t]
+    for (stamp, msg), eta, zeta in zip(odom, run.eta, run.zeta):
+        assert (msg.pose.pose.position.x, msg.pose.pose.position.y) == tuple(eta[:2])
+        assert (msg.twist.twist.linear.x, msg.twist.twist.linear.y) == tuple(zeta[:2])
+        assert msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec == stamp
+        assert (msg.header.frame_id, msg.child_frame_id) == ('odom', 'base_link')
+    cmd = deserialized([m for m in messages if m[0] == '/cmd_vel'], Twist)
+    assert [c.linear.y for _, c in cmd] == run.zeta[:, 1].tolist()
+    store = bags.typestore()
+    tf = [store.deserialize_cdr(data, 'tf2_msgs/msg/TFMessage')
+          for topic, _, _, data in messages if topic == '/tf']
+    assert [m.transforms[0].transform.translation.x for m in tf] == run.eta[:, 0].tolist()
+    assert tf[0].transforms[0].child_frame_id == 'base_link'
+    clock = deserialized([m for m in messages if m[0] == '/clock'], Clock)
+    assert [c.clock.sec * 10 ** 9 + c.clock.nanosec for _, c in clock] == [s for s, _ in odom]
+
+
+def test_simulate_refuses_a_bag_it_cannot_write(tmp_path, capsys):
+    """An existing directory or an unwritable place: one line, exit 2, nothing written."""
+    from mobile_robot_kinematics.tools.simulate_cli import main
+    existing = tmp_path / 'old'
+    existing.mkdir()
+    assert run_main(main, '--bag', str(existing), '--quiet') == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'exists already' in err and 'Traceback' not in err
+    assert run_main(main, '--bag', '/proc/no_bag_here', '--quiet') == 2
+    err = capsys.readouterr().err
+    assert 'cannot create /proc/no_bag_here' in err and err.count('\n') == 1
+    assert list(existing.iterdir()) == []
+
+
+def kit_run(world, path, topics=None):
+    """One second of a simulator and a controller in the kit, then its bag; return the counts."""
+    world.add_robot(dt=0.02, integration_method='exact')
+    world.add_node(ControllerNode, dt=0.02, trajectory='circle', period=4.0, start_delay=0.0)
+    world.advance(1.0)
+    return world.record_bag(path, topics)
+
+
+def test_kit_bags_are_deterministic_and_faithful(context, tmp_path):
+    """Two identical runs give the same bag byte for byte; every message is what was sent."""
+    from mobile_robot_kinematics.testing import SimWorld
+    from rclpy.serialization import deserialize_message
+    paths = [str(tmp_path / name / 'run') for name in ('a', 'b')]
+    worlds = []
+    for path in paths:
+        os.mkdir(os.path.dirname(path))
+        world = SimWorld(context)
+        worlds.append(world)
+        counts = kit_run(world, path)
+        assert counts['/odom'] == 51 and counts['/cmd_vel'] >= 45  # start tick + 50 ticks
+    for name in ('metadata.yaml', 'run.mcap'):
+        with open(os.path.join(paths[0], name), 'rb') as a, \
+                open(os.path.join(paths[1], name), 'rb') as b:
+            assert a.read() == b.read(), name
+    sent = worlds[0]._sent
+    got = bags.read(paths[0])
+    assert len(got) == len(sent)
+    for (topic, msgtype, stamp, data), (t_ns, sent_topic, msg_type, sent_data) in zip(got, sent):
+        assert (topic, stamp, msgtype) == (sent_topic, t_ns, bags.type_name(msg_type))
+        assert deserialize_message(data, msg_type) == deserialize_message(sent_data, msg_type)
+    only = kit_run(SimWorld(context), str(tmp_path / 'odom_only'), topics=['odom'])
+    assert list(only) == ['/odom']
+    with pytest.raises(bags.BagError, match='exists already'):
+        worlds[0].record_bag(paths[0])
+    for world in worlds:
+        world.close()
+
+
+def test_record_executable_records_the_simulator(tmp_path, probe, executor):
+    """record: the simulator's topics found on the graph; SIGINT finishes the bag, exit 0."""
+    simulator = start('simulator', '--ros-args', '-p', 'dt:=0.02')
+    path = str(tmp_path / 'live')
+    recorder = start('record', '--ros-args', '-p', f'output:={path}')
+    seen = []
+    probe.create_subscription(Odometry, '/odom', seen.append, 1000)
+    try:
+        def recording():
+            return any(i.node_name == 'record' for i in probe.get_subscriptions_info_by_topic(
+                '/odom'))
+        assert spin_until(executor, recording, timeout=30.0)
+        count = len(seen)
+        assert spin_until(executor, lambda: len(seen) > count + 25, timeout=30.0)
+        code, err = stop(recorder)
+        assert code == 0, err
+        assert 'record: wrote' in err and 'Traceback' not in err
+    finally:
+        if recorder.poll() is None:
+            stop(recorder)
+        stop(simulator)
+    info = metadata(path)
+    assert info['storage_identifier'] == 'mcap'
+    topics = {t['topic_metadata']['name'] for t in info['topics_with_message_count']}
+    assert {'/odom', '/cmd_vel', '/initialpose'} <= topics
+    recorded = deserialized([m for m in bags.read(path) if m[0] == '/odom'], Odometry)
+    assert len(recorded) >= 20
+    def stamp(m):
+        return m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec
+    by_stamp = {stamp(m): m for m in seen}
+    low, high = min(by_stamp), max(by_stamp)
+    overlap = [m for _, m in recorded if low <= stamp(m) <= high]  # both were listening
+    assert len(overlap) > 25 and all(by_stamp.get(stamp(m)) == m for m in overlap)
+    receive = [stamp for stamp, _ in recorded]
+    assert receive == sorted(receive)
+
+
+def test_record_refuses_bad_output_and_types(tmp_path):
+    """An existing or unwritable output, an unknown type: one line, exit 2."""
+    from helpers import run_installed
+    existing = tmp_path / 'old'
+    existing.mkdir()
+    code, _, err = run_installed('record', '--ros-args', '-p', f'output:={existing}')
+    assert code == 2 and 'exists already' in err and err.count('\n') == 1, err
+    code, _, err = run_installed('record', '--ros-args', '-p', 'output:=/proc/bag')
+    assert code == 2 and 'cannot create /proc/bag' in err and 'Traceback' not in err
+    code, _, err = run_installed('record', '--ros-args', '-p', '"output:=\'\'"')
+    assert code == 2 and "'output': must name" in err, err
+    code, _, err = run_installed('record', '--ros-args', '-p', 'output:=')
+    assert code == 2 and 'bad ROS arguments' in err and 'Traceback' not in err
+    simulator = start('simulator')
+    try:
+        code, _, err = run_installed(
+            'record', '--ros-args', '-p', f'output:={tmp_path / "action"}',
+            '-p', "topics:=['/simulator/simulate_steps/_action/feedback']", timeout=60)
+    finally:
+        stop(simulator)
+    assert code == 2 and 'SimulateSteps_FeedbackMessage' in err and 'Traceback' not in err
