@@ -32,7 +32,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- bags (simulate --bag, the kit's record_bag, record): rosbags from PyPI through rosdep -->
+  <!-- bags (simulate, the kit and record): rosbags from PyPI through rosdep -->
   <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- mobile_robot_kinematics.testing, the pytest kit for users' own tests -->
   <exec_depend>python3-pytest</exec_depend>

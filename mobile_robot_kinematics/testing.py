@@ -244,15 +244,16 @@ class SimWorld:
 
     def record_bag(self, path, topics=None):
         """
-        Write every message published in the world since it was made (or on ``topics``) as a
-        rosbag2 bag (MCAP) at ``path``, stamped with simulated time; return the counts by topic.
+        Write what the world published since it was made as a rosbag2 bag (MCAP) at ``path``.
 
-        Deterministic: the same run gives the same bag, byte for byte (CDR padding written as
-        zeros). ``bags.BagError`` when path exists or a type is not a ROS 2 Jazzy type.
+        Every message (or those on ``topics``), stamped with simulated time; returns the counts
+        by topic. The same run gives the same bag, byte for byte (CDR padding written as zeros).
+        ``bags.BagError`` when path exists or a type is not a ROS 2 Jazzy type.
         """
         from mobile_robot_kinematics.ros.bags import Bag, type_name
-        wanted = None if topics is None else {t if t.startswith('/') else '/' + t
-                                               for t in topics}
+        wanted = None
+        if topics is not None:
+            wanted = {t if t.startswith('/') else '/' + t for t in topics}
         with Bag(path, canonical=True) as bag:
             for t_ns, topic, msg_type, data in self._sent:
                 if wanted is None or topic in wanted:

@@ -34,7 +34,7 @@ def hashes(probe, *msg_types):
 
 
 def test_simulate_writes_the_run_as_a_bag(tmp_path, probe):
-    """simulate --bag: /odom, /tf, /cmd_vel, /clock at every step, equal to the run."""
+    """The simulate tool's bag: /odom, /tf, /cmd_vel, /clock at every step, equal to the run."""
     from geometry_msgs.msg import Twist
     from mobile_robot_kinematics.core.simulation import simulate
     from mobile_robot_kinematics.tools.simulate_cli import main
@@ -151,6 +151,7 @@ def test_record_executable_records_the_simulator(tmp_path, probe, executor):
     assert {'/odom', '/cmd_vel', '/initialpose'} <= topics
     recorded = deserialized([m for m in bags.read(path) if m[0] == '/odom'], Odometry)
     assert len(recorded) >= 20
+
     def stamp(m):
         return m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec
     by_stamp = {stamp(m): m for m in seen}

@@ -15,7 +15,13 @@ def test_demo_closed_loop_one_short_lap(tmp_path):
     done = subprocess.run(['bash', '-c', command], cwd=REPO, capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert 'nodes stopped with exit codes [0, 0]' in done.stdout
+    assert 'nodes stopped with exit codes [0, 0, 0]' in done.stdout  # and the recorder
+    from mobile_robot_kinematics.ros.bags import read
+    from rclpy.serialization import deserialize_message
+    from nav_msgs.msg import Odometry
+    odom = [deserialize_message(data, Odometry)
+            for topic, _, _, data in read(str(out / 'closed_loop_bag')) if topic == '/odom']
+    assert len(odom) > 50 and odom[-1].header.frame_id == 'odom'  # the lap at dt 0.1 s
     summary = next(line for line in done.stdout.splitlines() if line.startswith('one lap'))
     rms_mm = float(summary.split('RMS ')[1].split(' mm')[0])
     assert rms_mm < 10.0, summary

@@ -10,7 +10,8 @@ from helpers import REPO
 
 # rosdep keys of the Python packages that are not ROS packages (their import name differs).
 ROSDEP = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',
-          'yaml': 'python3-yaml', 'hypothesis': 'python3-hypothesis', 'pytest': 'python3-pytest'}
+          'yaml': 'python3-yaml', 'hypothesis': 'python3-hypothesis', 'pytest': 'python3-pytest',
+          'rosbags': 'python3-rosbags-pip'}
 SHIPPED = ['mobile_robot_kinematics/*.py', 'mobile_robot_kinematics/*/*.py', 'launch/*.py']
 CHECKED = ['test/*.py', 'test/robustness/*.py', 'bench/*.py', 'bench/baseline/*.py',
            'examples/*.py']

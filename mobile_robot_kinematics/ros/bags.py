@@ -150,10 +150,10 @@ def tf_message(stamp, eta, parent, child):
     types = typestore().types
     x, y, psi = eta
     header = types['std_msgs/msg/Header'](stamp=stamp, frame_id=parent)
+    quaternion = types['geometry_msgs/msg/Quaternion']
+    rotation = quaternion(x=0.0, y=0.0, z=math.sin(psi / 2), w=math.cos(psi / 2))
     transform = types['geometry_msgs/msg/Transform'](
-        translation=types['geometry_msgs/msg/Vector3'](x=x, y=y, z=0.0),
-        rotation=types['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=math.sin(psi / 2),
-                                                        w=math.cos(psi / 2)))
+        translation=types['geometry_msgs/msg/Vector3'](x=x, y=y, z=0.0), rotation=rotation)
     stamped = types['geometry_msgs/msg/TransformStamped'](header=header, child_frame_id=child,
                                                           transform=transform)
     return types['tf2_msgs/msg/TFMessage'](transforms=[stamped])
