@@ -34,12 +34,15 @@
   <exec_depend>python3-yaml</exec_depend>
   <!-- bags (simulate, the kit and record): rosbags from PyPI through rosdep -->
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- the foxglove executable needs foxglove-sdk, which has no rosdep key: pip install
+       foxglove-sdk (requirements.txt), or use foxglove_bridge on a ROS install -->
   <!-- mobile_robot_kinematics.testing, the pytest kit for users' own tests -->
   <exec_depend>python3-pytest</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-websockets</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

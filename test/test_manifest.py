@@ -11,7 +11,9 @@ from helpers import REPO
 # rosdep keys of the Python packages that are not ROS packages (their import name differs).
 ROSDEP = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',
           'yaml': 'python3-yaml', 'hypothesis': 'python3-hypothesis', 'pytest': 'python3-pytest',
-          'rosbags': 'python3-rosbags-pip'}
+          'rosbags': 'python3-rosbags-pip', 'websockets': 'python3-websockets'}
+# Imported, but with no rosdep key known: from pip on both routes (requirements.txt, README).
+PIP_ONLY = {'foxglove'}
 SHIPPED = ['mobile_robot_kinematics/*.py', 'mobile_robot_kinematics/*/*.py', 'launch/*.py']
 CHECKED = ['test/*.py', 'test/robustness/*.py', 'bench/*.py', 'bench/baseline/*.py',
            'examples/*.py']
@@ -51,7 +53,7 @@ def third_party(modules):
     """Return {rosdep key: file} of the modules that are neither stdlib nor ours."""
     own = local_modules()
     return {ROSDEP.get(name, name): path for name, path in modules.items()
-            if name not in sys.stdlib_module_names and name not in own}
+            if name not in sys.stdlib_module_names and name not in own | PIP_ONLY}
 
 
 def declared(*tags):

@@ -36,6 +36,11 @@ def record():
     _run('ros.recorder_node')
 
 
+def foxglove():
+    """Run the Foxglove live-view node."""
+    _run('ros.foxglove_node')
+
+
 def demo():
     """Run the demo."""
     _run('tools.demo')
