@@ -12,6 +12,7 @@ import bench_core
 import bench_fleet
 import bench_latency
 import bench_nodes
+import bench_record
 import bench_tracker
 import bench_world
 from common import machine
@@ -58,6 +59,11 @@ def main():
          bench_world.spawn_rows),
         ('9b. StepSimulation of 1000 ticks beside 1000 lock-step ticks played',
          bench_world.step_rows),
+        ('10a. Recording odometry at 100 Hz (the record executable) beside the simulator',
+         bench_record.record_rows),
+        ('10b. Bag writes: our writer beside the rosbags library', bench_record.write_rows),
+        ('10c. The live view (foxglove) with one client at 50 Hz beside the simulator',
+         bench_record.live_view_rows),
     ]
     report = ['# Benchmark results', '',
               f"Measured {facts['date']} on {facts['cpu']} ({facts['cores']} cores); Python "

@@ -70,6 +70,8 @@ class Listener:
 class FoxgloveNode(Node):
     """A Foxglove WebSocket server showing this ROS graph (see the module docstring)."""
 
+    executors = ('single_threaded',)  # the server's thread wakes it by a guard condition
+
     def __init__(self, **kwargs):
         """Start the server; the topics are found on the graph as they appear."""
         import foxglove

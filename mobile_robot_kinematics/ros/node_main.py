@@ -117,6 +117,10 @@ def run(node_class, executable, args=None):
         if extra:
             raise ParameterError(f'unknown argument {extra[0]!r} (parameters go after '
                                  f'--ros-args -p NAME:=VALUE)')
+        allowed = getattr(node_class, 'executors', ('single_threaded', 'events'))
+        if executor_name not in (None,) + allowed:
+            raise ParameterError(f'--executor {executor_name}: this node runs on '
+                                 + ' or '.join(allowed))
         node = node_class()
         # Each node names its default executor (measured: see the README's Performance).
         executor = make_executor(executor_name or getattr(node, 'executor_name',

@@ -63,6 +63,7 @@ class RecorderNode(Node):
         super().__init__('record', **kwargs)
         cfg = self.config = RecorderConfig(**ParameterTable(self, RECORDER_SPECS).values())
         self.exit_code, self.quit_requested = 0, False
+        self.executor_name = 'events'  # main()'s default: a third of the CPU (make bench)
         self._wanted = [self.resolve_topic_name(t) for t in cfg.topics if t]
         why = bags.check_output(cfg.output)
         if why:
