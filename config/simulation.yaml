@@ -36,6 +36,7 @@
     odom_noise: [0.0, 0.0, 0.0]
     wheel_noise: 0.0
     noise_seed: 0
+    simulation_services: true
     entity_name: 'robot'
     publish_ground_truth: false
     robot_count: 1

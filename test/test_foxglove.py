@@ -1,6 +1,7 @@
 """The live view: a real client of the Foxglove WebSocket protocol against the foxglove node."""
 
 import json
+import os
 import struct
 import threading
 
@@ -159,3 +160,37 @@ def test_listens_on_loopback_by_default(make_node):
     import socket
     with socket.create_connection(('127.0.0.1', view.port), timeout=5):
         pass
+
+
+def test_topics_that_appear_later_are_advertised(live, executor):
+    """A robot spawned after the client connected: its odom becomes a channel, with frames."""
+    sim, view = live
+    client = Client(view.port)
+    try:
+        assert spin_until(executor, lambda: '/odom' in client.channels, timeout=20.0)
+        assert '/scout/odom' not in client.channels
+        code, _, name = sim.spawn('scout', False, 'model://mobile_robot_kinematics/body', '',
+                                  '', (1.0, 2.0, 0.0), (0.0, 0.0, 0.0, 1.0), '')
+        assert (code, name) == ('OK', 'scout')
+        assert spin_until(executor, lambda: '/scout/odom' in client.channels, timeout=20.0)
+        tf = client.channels['/tf']
+        client.send({'op': 'subscribe', 'subscriptions': [{'id': 2, 'channelId': tf['id']}]})
+        assert spin_until(executor, lambda: len(client.frames) >= 4, timeout=20.0)
+        from mobile_robot_kinematics.ros.foxglove_node import has_tf2_msgs
+        assert not has_tf2_msgs()  # the pip route: these frames come from the odometry
+    finally:
+        client.close()
+
+
+def test_layout_is_installed():
+    """foxglove/simulation.json is installed: a 3D panel on odom, plots, Teleop on /cmd_vel."""
+    from ament_index_python.packages import get_package_share_directory
+    path = os.path.join(get_package_share_directory('mobile_robot_kinematics'), 'foxglove',
+                        'simulation.json')
+    with open(path) as stream:
+        layout = json.load(stream)
+    panels = layout['configById']
+    assert panels['3D!robot']['followTf'] == 'odom'
+    assert panels['Teleop!drive']['topic'] == '/cmd_vel'
+    paths = [p['value'] for p in panels['Plot!pose']['paths']]
+    assert paths[0] == '/odom.pose.pose.position.x' and len(paths) == 3

@@ -4,6 +4,7 @@ import math
 
 from helpers import spin_until
 from mobile_robot_kinematics.core.robot_description import urdf
+from mobile_robot_kinematics.ros.simulation_services import SERVICES
 from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 from mobile_robot_kinematics.ros.spawning import URI_PREFIX
 from nav_msgs.msg import Odometry
@@ -133,6 +134,18 @@ def test_features_list_what_works(make_node, client):
     make_node(SimulatorNode, publish_clock=True)
     features = client('get_simulator_features', sim_srv.GetSimulatorFeatures).features
     assert set(features.features) == expected | {F.SIMULATION_RESET_TIME}
+
+
+def test_services_can_be_switched_off(make_node, probe, executor):
+    """simulation_services false: none of the standard's services is offered."""
+    make_node(SimulatorNode, simulation_services=False, namespace='bare')
+    make_node(SimulatorNode, namespace='full')
+    assert spin_until(executor, lambda: '/full/simulator/step_simulation' in dict(
+        probe.get_service_names_and_types()))
+    names = dict(probe.get_service_names_and_types())
+    assert '/bare/simulator/reset' in names
+    assert not any(n.startswith('/bare/simulator/') and n.rsplit('/', 1)[1] in SERVICES
+                   for n in names)
 
 
 def test_entities_are_named_and_filtered(make_node, client):
@@ -540,8 +553,13 @@ def test_reset_scopes(make_node, probe, executor, client):
     assert list(node.entities) == ['robot'] and len(node.groups) == 1
     client.spawn('t')
     client.step(2)
-    assert reset(Reset.SCOPE_DEFAULT).result == R.RESULT_OK
+    assert client('delete_entity', sim_srv.DeleteEntity, entity='robot').result.result == \
+        R.RESULT_OK
+    assert reset(Reset.SCOPE_SPAWNED).result == R.RESULT_OK and list(node.entities) == []
+    client.spawn('t')
+    assert reset(Reset.SCOPE_DEFAULT).result == R.RESULT_OK  # as if launched again
     assert list(node.entities) == ['robot'] and node._driver.time_ns == start
+    assert node.plant.pose(0) == (0.5, 0.0, 0.0) and node.entities['robot'].row == 0
     wall = make_node(SimulatorNode, namespace='wall')
     wall_client = Client(probe, executor, '/wall/simulator/')
     only_time = wall_client('reset_simulation', sim_srv.ResetSimulation,

@@ -103,8 +103,10 @@ class SimulatorNode(WorldControl, Node):
         base = self._base = Group(self, cfg, {}, names, poses, names)
         self.groups.append(base)
         self.plant, self._outputs = base.plant, base.outputs
-        for i, name in enumerate(names):
-            self._attach(base, name or cfg.entity_name, name, i, False, poses[i].tolist())
+        self._launched = [(name or cfg.entity_name, name, poses[i].tolist())
+                          for i, name in enumerate(names)]  # what a reset of ALL brings back
+        for i, (entity, name, start) in enumerate(self._launched):
+            self._attach(base, entity, name, i, False, start)
         self._first = base.robots[0]
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(  # also the first log line, which costs a few milliseconds

@@ -50,7 +50,8 @@ class WorldControl:
         self._frozen_ns, self._offset_ns = None, 0
         self._stepping = self._step_timer = None
         from mobile_robot_kinematics.ros.simulation_services import SimulationServices
-        self._world_services = SimulationServices.create(self)
+        self._world_services = (SimulationServices.create(self)
+                                if self.config.simulation_services else None)
 
     # Entities ---------------------------------------------------------------------------------
 
@@ -152,6 +153,8 @@ class WorldControl:
             later.row -= 1
         if not group.robots and group is not self._base:
             self.groups.remove(group)
+        if robot is self._first and self._base.robots:
+            self._first = self._base.robots[0]
         self._expected = None
         return 'OK', ''
 
@@ -311,6 +314,18 @@ class WorldControl:
         for group in self.groups:
             group.plant.reset(now)
 
+    def _relaunch(self):
+        """Bring back the launched robots that were deleted (at the end of the base rows)."""
+        base = self._base
+        for name, scope, start in self._launched:
+            if name not in self.entities:
+                row = base.plant.add(start)
+                base.outputs.add(scope)
+                base.labels.append(scope)
+                self._attach(base, name, scope, row, False, list(start))
+        self._first = base.robots[0]  # the robot a bare _on_cmd_vel(data) drives
+        self._expected = None
+
     def reset(self, scope):
         """Reset the scopes of the bit field ``scope`` (0 = all); return (result, message)."""
         scope = scope or SCOPE_ALL
@@ -327,6 +342,8 @@ class WorldControl:
         if scope & SCOPE_SPAWNED:
             for robot in [r for r in self.entities.values() if r.spawned]:
                 self.delete(robot.name)
+        if scope == SCOPE_ALL:  # as if launched again: a deleted robot of the launch is back
+            self._relaunch()
         start = int(round(self.config.clock_start * 1e9)) if time_too else None
         if scope & SCOPE_STATE:
             self.reset_state(start if time_too else self._time())
