@@ -93,7 +93,7 @@ SIMULATOR_SPECS = (
     Spec('noise_seed', PLANT['noise_seed'],
          'Seed of the odometry noise: the same seed gives the same run.',
          0, 2 ** 31 - 1, read_only=True),
-    Spec('simulation_services', True, 'Offer the simulation standard\'s services and action '
+    Spec('simulation_services', True, "Offer the simulation standard's services and action "
          '(~/spawn_entity, ~/step_simulation, ...); false saves the SingleThreadedExecutor '
          'about 0.1 ms a wake (make bench 7a).', read_only=True),
     Spec('entity_name', 'robot', 'Name of the single robot as an entity of the simulation '
