@@ -32,7 +32,7 @@ from mobile_robot_kinematics.core.control import saturate
 from mobile_robot_kinematics.core.events import Event, PlantEvent
 from mobile_robot_kinematics.core.integrators import increments, step_function
 from mobile_robot_kinematics.core.kinematics import wrap_angle, wrap_angle_scalar, ZETA_ZERO
-from mobile_robot_kinematics.core.realism import Realism
+from mobile_robot_kinematics.core.realism import Realism, with_zero_row
 from mobile_robot_kinematics.core.wheels import saturate_wheels, WheelConfiguration
 import numpy as np
 
@@ -124,7 +124,7 @@ class Plant:
         if len(eta0) != 3 or not _finite(eta0):
             raise ValueError(f'eta0 must be 3 finite numbers (got {list(eta0)})')
         i = self.count
-        self._resize(lambda a: np.concatenate((a, np.zeros((1,) + a.shape[1:], a.dtype))))
+        self._resize(with_zero_row)
         self.eta[i] = self._eta0[i] = (eta0[0], eta0[1], wrap_angle_scalar(eta0[2]))
         self._t_robot[i] = self._t or 0
         self._cmd_time[i] = NO_COMMAND

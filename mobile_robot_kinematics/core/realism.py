@@ -24,6 +24,11 @@ from mobile_robot_kinematics.core.integrators import increments, ramp_increments
 import numpy as np
 
 
+def with_zero_row(rows):
+    """Return the array ``rows`` with one more row of zeros (a robot added)."""
+    return np.concatenate((rows, np.zeros((1,) + rows.shape[1:], rows.dtype)))
+
+
 class Realism:
     """Targets, odometry and its covariance for the N robots of a plant."""
 
@@ -90,9 +95,7 @@ class Realism:
     def add_row(self, eta):
         """Add a robot's row at the true pose eta, stopped, without drift."""
         for name in self.ROWS:
-            rows = getattr(self, name)
-            setattr(self, name, np.concatenate((rows, np.zeros((1,) + rows.shape[1:],
-                                                               rows.dtype))))
+            setattr(self, name, with_zero_row(getattr(self, name)))
         self.eta[-1], self._cross_cell[-1] = eta, -1
 
     def remove_row(self, i):

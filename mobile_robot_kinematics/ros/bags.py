@@ -146,12 +146,12 @@ def write_run(path, t, eta, zeta, odom_frame_id='odom', base_frame_id='base_link
 
 def tf_message(stamp, eta, parent, child):
     """Return a rosbags tf2_msgs/TFMessage of one transform parent -> child at pose eta."""
-    import math
+    from mobile_robot_kinematics.ros.conversions import yaw_xyzw
     types = typestore().types
     x, y, psi = eta
     header = types['std_msgs/msg/Header'](stamp=stamp, frame_id=parent)
-    quaternion = types['geometry_msgs/msg/Quaternion']
-    rotation = quaternion(x=0.0, y=0.0, z=math.sin(psi / 2), w=math.cos(psi / 2))
+    qx, qy, qz, qw = yaw_xyzw(psi)
+    rotation = types['geometry_msgs/msg/Quaternion'](x=qx, y=qy, z=qz, w=qw)
     transform = types['geometry_msgs/msg/Transform'](
         translation=types['geometry_msgs/msg/Vector3'](x=x, y=y, z=0.0), rotation=rotation)
     stamped = types['geometry_msgs/msg/TransformStamped'](header=header, child_frame_id=child,

@@ -27,7 +27,7 @@ class ClockDriver:
         self._owed = False  # every answer came while paused: step when time runs again
         self._start_ns = int(round(config.clock_start * 1e9))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._clock = SimulatedClock(int(round(config.clock_start * 1e9)),
+        self._clock = SimulatedClock(self._start_ns,
                                      int(round(config.dt * 1e9)), config.lockstep,
                                      int(round(config.lockstep_timeout * 1e9)))
         self._publisher = publisher(node, ClockMessage, '/clock', QoSProfile(depth=10))
@@ -66,12 +66,10 @@ class ClockDriver:
         """Time runs again (playing or stepping): a tick answered while paused steps now."""
         self._clock.rearm(self._wall_ns())
         if self._owed and self._may_step():
-            self._owed = False
             self._step()
 
     def step_now(self):
         """Make one step at once (stepping while paused, when no answers drive the clock)."""
-        self._owed = False
         self._step()
 
     def restart(self):

@@ -22,14 +22,25 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 
+def yaw_xyzw(psi):
+    """Return the quaternion (x, y, z, w) of a rotation psi about z, for any message class."""
+    return 0.0, 0.0, math.sin(0.5 * psi), math.cos(0.5 * psi)
+
+
+def xyzw_yaw(x, y, z, w):
+    """Return the yaw of the quaternion (x, y, z, w) (any roll and pitch are ignored)."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
 def yaw_to_quaternion(psi):
     """Return the geometry_msgs/Quaternion of a rotation psi about z."""
-    return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * psi), w=math.cos(0.5 * psi))
+    x, y, z, w = yaw_xyzw(psi)
+    return Quaternion(x=x, y=y, z=z, w=w)
 
 
 def quaternion_to_yaw(q):
     """Return the yaw of a quaternion (any roll and pitch are ignored)."""
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return xyzw_yaw(q.x, q.y, q.z, q.w)
 
 
 def pose_to_eta(pose):

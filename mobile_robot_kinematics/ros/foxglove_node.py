@@ -13,12 +13,17 @@ panel: geometry_msgs/Twist or TwistStamped, cdr). Without tf2_msgs (the pip rout
 import queue
 import sys
 
+import foxglove
+from foxglove.messages import FrameTransform, FrameTransforms, Quaternion, Timestamp, Vector3
+from foxglove.websocket import Capability
 from mobile_robot_kinematics.ros import bags, conversions
 from mobile_robot_kinematics.ros.node_main import run
 from mobile_robot_kinematics.ros.parameters import make_config, ParameterTable, Spec
 from mobile_robot_kinematics.ros.recorder_node import message_class, SKIPPED
+from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
 
 CLIENT_TYPES = ('geometry_msgs/msg/Twist', 'geometry_msgs/msg/TwistStamped')
 DISCOVERY_PERIOD = 0.5  # s of wall time between looks at the graph
@@ -74,8 +79,6 @@ class FoxgloveNode(Node):
 
     def __init__(self, **kwargs):
         """Start the server; the topics are found on the graph as they appear."""
-        import foxglove
-        from foxglove.websocket import Capability
         super().__init__('foxglove', **kwargs)
         cfg = self.config = FoxgloveConfig(**ParameterTable(self, FOXGLOVE_SPECS).values())
         self.inbox = queue.SimpleQueue()
@@ -112,7 +115,6 @@ class FoxgloveNode(Node):
             self._advertise(topic, type_name, msg_class, store)
 
     def _advertise(self, topic, type_name, msg_class, store):
-        import foxglove
         definition, _ = store.generate_msgdef(type_name, ros_version=2)
         schema = foxglove.Schema(name=type_name, encoding='ros2msg', data=definition.encode())
         channel = foxglove.Channel(topic, schema=schema, message_encoding='cdr',
@@ -137,22 +139,18 @@ class FoxgloveNode(Node):
 
     def _frame_transform(self, data, topic, now):
         """Send an Odometry's pose as a FrameTransform odom -> base (no /tf here)."""
-        import math
-        from foxglove.messages import (
-            FrameTransform, FrameTransforms, Quaternion, Timestamp, Vector3)
         frames = self._frames.get(topic)
         if frames is None:
-            from nav_msgs.msg import Odometry
-            from rclpy.serialization import deserialize_message
             msg = deserialize_message(bytes(data), Odometry)
             frames = self._frames[topic] = (msg.header.frame_id, msg.child_frame_id)
         eta, _, stamp = conversions.odometry_from_cdr(bytes(data))
         x, y, psi = eta
         stamp = stamp if stamp is not None else now
+        qx, qy, qz, qw = conversions.yaw_xyzw(psi)
         transform = FrameTransform(
             timestamp=Timestamp(stamp // 10 ** 9, stamp % 10 ** 9), parent_frame_id=frames[0],
             child_frame_id=frames[1], translation=Vector3(x=x, y=y, z=0.0),
-            rotation=Quaternion(x=0.0, y=0.0, z=math.sin(psi / 2), w=math.cos(psi / 2)))
+            rotation=Quaternion(x=qx, y=qy, z=qz, w=qw))
         self._tf.log(FrameTransforms(transforms=[transform]), log_time=now)
 
     # Foxglove -> ROS --------------------------------------------------------------------------
@@ -185,7 +183,6 @@ class FoxgloveNode(Node):
             self.destroy_publisher(entry[0])
 
     def _client_data(self, client, channel, data):
-        from rclpy.serialization import deserialize_message
         entry = self._client_pubs.get((client, channel))
         if entry is None:
             self.refused_client_messages += 1

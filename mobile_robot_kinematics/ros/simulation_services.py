@@ -8,11 +8,10 @@ ticks are done without blocking the node: its response is sent later (``Later``)
 deferred service responses are.
 """
 
-import math
 import re
 
 from mobile_robot_kinematics.ros import spawning
-from mobile_robot_kinematics.ros.conversions import ns_to_stamp
+from mobile_robot_kinematics.ros.conversions import ns_to_stamp, yaw_to_quaternion
 
 try:
     from simulation_interfaces import action as sim_action, msg as sim_msg, srv as sim_srv
@@ -197,7 +196,7 @@ class SimulationServices:
         state.header.frame_id = 'world'
         state.header.stamp = ns_to_stamp(stamp)
         state.pose.position.x, state.pose.position.y = x, y
-        state.pose.orientation.z, state.pose.orientation.w = math.sin(psi / 2), math.cos(psi / 2)
+        state.pose.orientation = yaw_to_quaternion(psi)
         state.twist.linear.x, state.twist.linear.y, state.twist.angular.z = vx, vy, r
         return state
 

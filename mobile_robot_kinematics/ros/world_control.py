@@ -14,7 +14,9 @@ it is kept and steps when time runs again); on the node clock the simulator's ti
 from dataclasses import replace
 import math
 
+from mobile_robot_kinematics.core.kinematics import body_to_world_cs
 from mobile_robot_kinematics.ros import spawning
+from mobile_robot_kinematics.ros.conversions import xyzw_yaw
 
 STOPPED, PLAYING, PAUSED, QUITTING, NO_WORLD, LOADING_WORLD = range(6)
 STATE_NAMES = ('STOPPED', 'PLAYING', 'PAUSED', 'QUITTING', 'NO_WORLD', 'LOADING_WORLD')
@@ -34,11 +36,10 @@ class Stepping:
 
 def yaw_of(q):
     """Return the yaw of quaternion q (x, y, z, w), or None when q is not finite and unit."""
-    x, y, z, w = q
-    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    norm = math.sqrt(sum(c * c for c in q))
     if not math.isfinite(norm) or abs(norm - 1.0) > QUATERNION_TOLERANCE:
         return None
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return xyzw_yaw(*q)
 
 
 class WorldControl:
@@ -166,9 +167,8 @@ class WorldControl:
         """Return (stamp ns, eta, world twist (vx, vy, r)): the ground truth."""
         plant, row = robot.group.plant, robot.row
         x, y, psi = plant.pose(row)
-        u, v, r = plant.twist(row)
-        c, s = math.cos(psi), math.sin(psi)
-        return plant.time_ns or 0, (x, y, psi), (c * u - s * v, s * u + c * v, r)
+        return plant.time_ns or 0, (x, y, psi), body_to_world_cs(
+            math.cos(psi), math.sin(psi), *plant.twist(row))
 
     def set_entity_state(self, robot, position, orientation, frame, twist):
         """Teleport a robot and hold ``twist`` (world frame) as its command; (result, message)."""
@@ -179,8 +179,8 @@ class WorldControl:
             return 'OPERATION_FAILED', f'twist {list(twist)} is not finite'
         group, row, now = robot.group, robot.row, self._time()
         self._report(group.plant.set_pose(row, eta, now), group)
-        c, s = math.cos(eta[2]), math.sin(eta[2])
-        zeta = (c * twist[0] + s * twist[1], -s * twist[0] + c * twist[1], twist[2])
+        # zeta = J^T(psi) twist: J(-psi) applied to the world velocity
+        zeta = body_to_world_cs(math.cos(eta[2]), -math.sin(eta[2]), *twist)
         self._report(group.plant.command(row, zeta, now), group)
         self._publish(robot)
         return 'OK', ('pose set; the twist is held as the command (until cmd_timeout); '
