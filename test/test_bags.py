@@ -189,17 +189,18 @@ def test_record_follows_topics_as_they_appear(make_node, executor, tmp_path):
     """The record node: a robot spawned later is recorded too; the bag closes on destroy."""
     from mobile_robot_kinematics.ros.recorder_node import RecorderNode
     from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
-    sim = make_node(SimulatorNode, dt=0.02)
+    # A namespace of its own: another test's simulator process may linger on the graph.
+    sim = make_node(SimulatorNode, namespace='grow', dt=0.02)
     path = str(tmp_path / 'growing')
-    recorder = make_node(RecorderNode, output=path)
-    assert spin_until(executor, lambda: '/odom' in recorder._recorded, timeout=20.0)
+    recorder = make_node(RecorderNode, output=path, simulator='/grow/simulator')
+    assert spin_until(executor, lambda: '/grow/odom' in recorder._recorded, timeout=20.0)
     code, _, _ = sim.spawn('scout', False, 'model://mobile_robot_kinematics/body', '', '',
                            (1.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), '')
     assert code == 'OK'
-    assert spin_until(executor, lambda: recorder.bag.counts.get('/scout/odom', 0) >= 5,
+    assert spin_until(executor, lambda: recorder.bag.counts.get('/grow/scout/odom', 0) >= 5,
                       timeout=20.0)
     executor.remove_node(recorder)
     recorder.destroy_node()
-    scout = deserialized([m for m in bags.read(path) if m[0] == '/scout/odom'], Odometry)
+    scout = deserialized([m for m in bags.read(path) if m[0] == '/grow/scout/odom'], Odometry)
     assert len(scout) >= 5 and scout[0][1].header.frame_id == 'scout/odom'
     assert scout[0][1].pose.pose.position.x == 1.0
