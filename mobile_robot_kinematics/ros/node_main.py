@@ -133,10 +133,11 @@ def run(node_class, executable, args=None):
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
+    except (RuntimeError, ValueError):
         # A signal landing while the executor takes a message makes rclpy raise from inside
-        # take_message, a moment before its handler shuts the context down. If the shutdown
-        # follows, that was Ctrl-C / SIGTERM: a clean exit.
+        # take_message, a moment before its handler shuts the context down; one landing while
+        # the node is made makes rclpy's ActionServer raise ValueError (context invalid). If
+        # the shutdown follows, that was Ctrl-C / SIGTERM: a clean exit.
         if not _shut_down_soon():
             raise
     finally:
