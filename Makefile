@@ -22,7 +22,7 @@ INSTALLED := source install/setup.bash &&
 SOURCES := $(shell find mobile_robot_kinematics config resource launch rviz -type f -not -name '*.pyc') \
            setup.py setup.cfg package.xml
 
-.PHONY: all build test demo lecture bench robustness clean env docs
+.PHONY: all build test test-core demo lecture bench robustness clean env docs
 all: test
 
 env: $(ENV_STAMP)
@@ -61,6 +61,10 @@ build: install/.built
 
 test: build
 	$(INSTALLED) $(BIN)pytest test examples -p no:cacheprovider $(TEST_ARGS)
+
+# The quick loop: the modules that declare pytestmark core (no rclpy is loaded; checked).
+test-core: build
+	$(INSTALLED) $(BIN)pytest test -m core -p no:cacheprovider $(TEST_ARGS)
 
 demo: build
 	$(INSTALLED) ROS_DOMAIN_ID=$(RUN_DOMAIN) \

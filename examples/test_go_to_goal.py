@@ -3,6 +3,9 @@
 import math
 
 from go_to_goal import GoToGoal
+import pytest
+
+pytestmark = pytest.mark.node  # rclpy nodes in this process
 
 
 def test_robot_reaches_the_goal_and_stops(sim):

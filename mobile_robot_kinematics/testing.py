@@ -109,7 +109,7 @@ class Robot:
     def __init__(self, name, node, index=0):
         """Wrap row ``index`` of ``node``; rows of the history are added each tick."""
         self.name, self.node, self.index, self._rows = name, node, index, []
-        self._entity = node._base.robots[index]  # its row moves when a robot before it goes
+        self._entity = node.world.base.entities[index]  # its row moves when one before it goes
 
     @property
     def deleted(self):
@@ -119,21 +119,30 @@ class Robot:
     @property
     def pose(self):
         """Return eta = (x, y, psi) now."""
-        return self._entity.group.plant.pose(self._entity.row)
+        return self._entity.pose
 
     @property
     def twist(self):
         """Return zeta = (u, v, r) being applied now."""
-        return self._entity.group.plant.twist(self._entity.row)
+        return self._entity.twist
 
     @property
     def history(self):
         """Return the History of every tick so far."""
         return History(self._rows)
 
-    def _record(self, t):
+    def record(self, t):
+        """Add the row of time ``t`` (s) to the history (the world does, each tick)."""
         if not self.deleted:
             self._rows.append((t, *self.pose))
+
+
+class _Tap:
+    """What a simulator of the world tells it (``SimulatorNode.set_tap``)."""
+
+    def __init__(self, on_publish, on_receive, on_change):
+        """Take the world's three handlers."""
+        self.on_publish, self.on_receive, self.on_change = on_publish, on_receive, on_change
 
 
 class SimWorld:
@@ -166,6 +175,7 @@ class SimWorld:
         self._receivers = {}
         self._wrapped = set()
         self._settled = False
+        self._tap = _Tap(self._on_sim_publish, self._on_sim_receive, self._on_sim_change)
         self.dt = dt
         self._t_ns = int(CLOCK_START * 1e9)
         self._started = False
@@ -190,11 +200,10 @@ class SimWorld:
         """
         from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 
-        def without_timers(node):  # the world ticks it, in a fixed order
-            for timer in list(node.timers):
-                node.destroy_timer(timer)
+        def driven(node):  # the world gives its time and ticks it, in a fixed order
             node.set_clock(self._t_ns)
-        node = self._construct(SimulatorNode, name, simulator_parameters, without_timers)
+            node.set_tap(self._tap)
+        node = self._construct(SimulatorNode, name, simulator_parameters, driven)
         dt = node.config.dt
         if self.dt is None:
             self.dt = dt
@@ -234,8 +243,9 @@ class SimWorld:
             clock.set_ros_time_override(Time(nanoseconds=self._t_ns))
         self._clocks.append(clock)
         if prepare is not None:
-            prepare(node)
-        self._watch(node)
+            prepare(node)  # a simulator: it tells the world what it sends, takes and makes
+        else:
+            self._watch(node)
         self._executor.add_node(node)
         self._nodes.append(node)
         self._settled = False
@@ -329,7 +339,7 @@ class SimWorld:
         for node in self._simulators:
             node.tick(self._t_ns)
         for robot in self._robots:
-            robot._record(self.time)
+            robot.record(self.time)
         self._deliver()   # the odometry and all it causes
 
     # Delivery ---------------------------------------------------------------------------------
@@ -350,11 +360,12 @@ class SimWorld:
         self._stale = False
         self._timers = [timer for node in self._nodes for timer in node.timers]
         self._receivers = {}
+        tapped = set(map(id, self._simulators))  # they tell the world themselves (set_tap)
         for node in self._nodes:
             for subscription in node.subscriptions:
                 topic = subscription.topic_name
                 self._receivers[topic] = self._receivers.get(topic, 0) + 1
-        for node in self._nodes:
+        for node in (n for n in self._nodes if id(n) not in tapped):
             for publisher in list(node.publishers):
                 if id(publisher) not in self._wrapped:
                     self._wrapped.add(id(publisher))
@@ -363,6 +374,18 @@ class SimWorld:
                 if id(subscription) not in self._wrapped:
                     self._wrapped.add(id(subscription))
                     subscription.callback = self._counted_callback(subscription.callback)
+
+    def _on_sim_publish(self, publisher, msg):
+        from rclpy.serialization import serialize_message
+        self._pending += self._receivers.get(publisher.topic_name, 0)
+        self._sent.append((self._t_ns, publisher.topic_name, publisher.msg_type,
+                           msg if isinstance(msg, bytes) else serialize_message(msg)))
+
+    def _on_sim_receive(self):
+        self._pending -= 1
+
+    def _on_sim_change(self):
+        self._stale = True
 
     def _counted_publish(self, publisher, publish):
         # The world's own subscriptions on the topic will each receive it; a subscriber

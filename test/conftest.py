@@ -48,21 +48,48 @@ def probe(context, executor):
     return node
 
 
-ROS_FIXTURES = {'ros_context', 'context', 'executor', 'make_node', 'probe', 'sim'}
-PROCESS_CALLS = ('start(', 'subprocess', 'run_installed(', 'installed(', 'process_lap(')
+KINDS = ('core', 'node', 'process')  # each test module declares one: pytestmark
+
+
+def _declared(path):
+    """Return the marker names a test module's ``pytestmark`` declares, read from its syntax."""
+    import ast
+    try:
+        tree = ast.parse(path.read_text())
+    except (OSError, SyntaxError):
+        return set()
+    names = set()
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, 'id', '') == 'pytestmark'
+                                                for t in node.targets):
+            names |= {n.attr for n in ast.walk(node.value) if isinstance(n, ast.Attribute)}
+    return names
+
+
+def _core_only(config):
+    return (config.option.markexpr or '').strip() == 'core'
+
+
+def pytest_ignore_collect(collection_path, config):
+    """With -m core, do not even import a module of another kind (it may load rclpy)."""
+    if _core_only(config) and collection_path.suffix == '.py' and \
+            collection_path.name.startswith('test_'):
+        return 'core' not in _declared(collection_path)
+    return None
 
 
 def pytest_collection_modifyitems(items):
-    """Mark each test core (no rclpy), node (in-process nodes) or process (subprocesses)."""
-    import inspect
+    """Refuse a test whose module declares no kind, or more than one."""
     for item in items:
-        try:
-            source = inspect.getsource(item.function)
-        except (OSError, TypeError):
-            source = ''
-        if any(call in source for call in PROCESS_CALLS):
-            item.add_marker(pytest.mark.process)
-        elif ROS_FIXTURES & set(item.fixturenames) or 'rclpy' in source or 'Context(' in source:
-            item.add_marker(pytest.mark.node)
-        else:
-            item.add_marker(pytest.mark.core)
+        kinds = {mark.name for mark in item.iter_markers()} & set(KINDS)
+        if len(kinds) != 1:
+            raise pytest.UsageError(f'{item.nodeid}: its module must declare one of '
+                                    f"{', '.join(KINDS)} (pytestmark = pytest.mark.<kind>)")
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Fail a -m core session that loaded rclpy (so it made no node and no DDS participant)."""
+    import sys
+    if _core_only(session.config) and 'rclpy' in sys.modules:
+        sys.stderr.write('pytest -m core loaded rclpy: a module declared core imports ROS\n')
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED

@@ -9,6 +9,8 @@ from nav_msgs.msg import Odometry
 import pytest
 import yaml
 
+pytestmark = pytest.mark.process  # installed executables in processes of their own
+
 
 def metadata(path):
     """Return the bag's metadata.yaml as a dict."""
@@ -194,9 +196,9 @@ def test_record_follows_topics_as_they_appear(make_node, executor, tmp_path):
     path = str(tmp_path / 'growing')
     recorder = make_node(RecorderNode, output=path, simulator='/grow/simulator')
     assert spin_until(executor, lambda: '/grow/odom' in recorder._recorded, timeout=20.0)
-    code, _, _ = sim.spawn('scout', False, 'model://mobile_robot_kinematics/body', '', '',
-                           (1.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), '')
-    assert code == 'OK'
+    reply = sim.request('spawn', 'scout', False, 'model://mobile_robot_kinematics/body', '', '',
+                        (1.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), '')
+    assert reply.code.value == 'OK'
     assert spin_until(executor, lambda: recorder.bag.counts.get('/grow/scout/odom', 0) >= 5,
                       timeout=20.0)
     executor.remove_node(recorder)

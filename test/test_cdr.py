@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
-pytestmark = pytest.mark.core  # no node, no DDS: rclpy's serializer only
+pytestmark = pytest.mark.node  # rclpy nodes in this process
 
 FRAMES = [('', ''), ('odom', 'base_link'), ('robot_7/odom', 'robot_7/base_link'),
           ('a', 'bc'), ('abc', 'abcdefg'), ('abcdefgh', 'x')]  # every alignment of the strings

@@ -18,6 +18,8 @@ import numpy as np
 import pytest
 from rclpy.time import Time
 
+pytestmark = pytest.mark.node  # rclpy nodes in this process
+
 FIG8 = AnalyticTrajectory('figure8', size=1.0, period=20.0)
 FIG8_START = list(FIG8.sample(0.0)[0])
 

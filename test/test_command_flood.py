@@ -11,6 +11,8 @@ from nav_msgs.msg import Odometry
 import pytest
 from rclpy.time import Time
 
+pytestmark = pytest.mark.process  # installed executables in processes of their own
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 DT = 20_000_000  # ns
 

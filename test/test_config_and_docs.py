@@ -11,6 +11,8 @@ from mobile_robot_kinematics.tools import parameter_docs
 import pytest
 import yaml
 
+pytestmark = pytest.mark.node  # rclpy nodes in this process
+
 NODES = {'simulator': (SimulatorNode, SimulatorConfig),
          'controller': (ControllerNode, ControllerConfig)}
 STRUCTURAL = {'drive', 'cmd_vel_stamped', 'odom_frame_id', 'base_frame_id'}

@@ -9,6 +9,8 @@ from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.core  # no rclpy, no DDS
+
 FIG8 = AnalyticTrajectory('figure8', size=1.0, period=20.0)
 
 

@@ -18,6 +18,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
 
+pytestmark = pytest.mark.node  # rclpy nodes in this process
+
 
 class Plant:
     """The test node's side: publishes odometry, records what the controller sends."""

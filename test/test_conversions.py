@@ -10,6 +10,8 @@ from mobile_robot_kinematics.ros.conversions import (
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.node  # rclpy messages (no node, no DDS)
+
 
 @pytest.mark.parametrize('psi', [0.0, 0.3, -2.0, math.pi, -math.pi + 1e-9, 3.0])
 def test_yaw_quaternion_round_trip(psi):

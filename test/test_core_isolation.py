@@ -6,6 +6,9 @@ import subprocess
 import sys
 
 from helpers import INSTALL
+import pytest
+
+pytestmark = pytest.mark.core  # no rclpy, no DDS
 
 
 def core_modules():

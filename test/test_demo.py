@@ -5,6 +5,9 @@ import subprocess
 
 from helpers import installed, REPO
 from PIL import Image
+import pytest
+
+pytestmark = pytest.mark.process  # installed executables in processes of their own
 
 
 def test_demo_closed_loop_one_short_lap(tmp_path):

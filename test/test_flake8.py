@@ -7,6 +7,8 @@ from ament_flake8.main import main_with_errors
 from helpers import REPO
 import pytest
 
+pytestmark = pytest.mark.core  # no rclpy, no DDS
+
 SOURCES = [os.path.join(REPO, name) for name in
            ('mobile_robot_kinematics', 'test', 'bench', 'examples', 'launch', 'setup.py')]
 

@@ -14,6 +14,8 @@ import pytest
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
+pytestmark = pytest.mark.process  # installed executables in processes of their own
+
 GRID = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]  # 3 robots: 2 per row
 
 
@@ -159,7 +161,8 @@ def test_a_deleted_robot_is_lost_to_its_controller(sim):
                               odom_timeout=0.2)
     sim.run_until(lambda: controller.tracker.state is State.TRACKING, timeout=2.0)
     sim.advance(0.5)
-    assert fleet.delete('robot_1') == ('OK', '')
+    deleted = fleet.request('delete', 'robot_1')
+    assert (deleted.code.value, deleted.message) == ('OK', '')
     assert robots[1].deleted and not robots[2].deleted
     deleted_at, rows = sim.time, len(robots[1].history.t)
     sim.run_until(lambda: controller.tracker.outage[1], timeout=1.0)

@@ -4,6 +4,9 @@ from helpers import spin_until, start, stop
 from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
 from nav_msgs.msg import Odometry
 import numpy as np
+import pytest
+
+pytestmark = pytest.mark.process  # installed executables in processes of their own
 
 COUNT, HALF, COLUMNS = 6, 3, 3
 NAMESPACE = ['--ros-args', '-r', '__ns:=/fleet']

@@ -13,6 +13,8 @@ from nav_msgs.msg import Odometry
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
+pytestmark = pytest.mark.process  # installed executables in processes of their own
+
 SUBPROTOCOL = 'foxglove.sdk.v1'
 
 
@@ -169,9 +171,9 @@ def test_topics_that_appear_later_are_advertised(live, executor):
     try:
         assert spin_until(executor, lambda: '/odom' in client.channels, timeout=20.0)
         assert '/scout/odom' not in client.channels
-        code, _, name = sim.spawn('scout', False, 'model://mobile_robot_kinematics/body', '',
-                                  '', (1.0, 2.0, 0.0), (0.0, 0.0, 0.0, 1.0), '')
-        assert (code, name) == ('OK', 'scout')
+        reply = sim.request('spawn', 'scout', False, 'model://mobile_robot_kinematics/body', '',
+                            '', (1.0, 2.0, 0.0), (0.0, 0.0, 0.0, 1.0), '')
+        assert (reply.code.value, reply.entity.name) == ('OK', 'scout')
         assert spin_until(executor, lambda: '/scout/odom' in client.channels, timeout=20.0)
         tf = client.channels['/tf']
         client.send({'op': 'subscribe', 'subscriptions': [{'id': 2, 'channelId': tf['id']}]})

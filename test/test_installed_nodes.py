@@ -12,6 +12,8 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.parameter import Parameter
 from rclpy.time import Time
 
+pytestmark = pytest.mark.process  # installed executables in processes of their own
+
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
 def test_installed_simulator_answers_and_exits_cleanly(probe, executor, sig):

@@ -9,6 +9,8 @@ from mobile_robot_kinematics.core.simulation import simulate, simulate_loop
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.core  # no rclpy, no DDS
+
 CURVE = ((0.3, 0.1, 0.0), (0.5, -0.2, 0.8))  # eta0, a constant curved twist
 
 

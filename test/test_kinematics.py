@@ -7,6 +7,8 @@ from mobile_robot_kinematics.core.kinematics import (
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.core  # no rclpy, no DDS
+
 PSI = np.linspace(-4.0 * math.pi, 4.0 * math.pi, 1001)
 
 

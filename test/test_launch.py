@@ -16,6 +16,8 @@ from mobile_robot_kinematics.ros import launch_plan
 import pytest
 import yaml
 
+pytestmark = pytest.mark.process  # installed executables in processes of their own
+
 SHARE = os.path.join(INSTALL, 'share', 'mobile_robot_kinematics')
 LAUNCH = os.path.join(REPO, 'launch', 'simulation.launch.py')
 ISSUE_DEFAULTS = {'drive': 'body', 'controller': 'true', 'trajectory': 'figure8',

@@ -8,8 +8,11 @@ from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
 from mobile_robot_kinematics.ros.controller_node import ControllerNode
 from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 from nav_msgs.msg import Odometry
+import pytest
 from rcl_interfaces.msg import Log
 from rclpy.time import Time
+
+pytestmark = pytest.mark.process  # installed executables in processes of their own
 
 START = 100 * 10 ** 9
 FIG8_START = [float(c) for c in AnalyticTrajectory('figure8', 1.0, 20.0).sample(0.0)[0]]

@@ -7,6 +7,9 @@ import sys
 import xml.etree.ElementTree as ElementTree
 
 from helpers import REPO
+import pytest
+
+pytestmark = pytest.mark.node  # rclpy nodes in this process
 
 # rosdep keys of the Python packages that are not ROS packages (their import name differs).
 ROSDEP = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',

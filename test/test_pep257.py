@@ -6,6 +6,8 @@ from ament_pep257.main import main
 from helpers import REPO
 import pytest
 
+pytestmark = pytest.mark.core  # no rclpy, no DDS
+
 SOURCES = [os.path.join(REPO, name) for name in
            ('mobile_robot_kinematics', 'test', 'bench', 'examples', 'launch', 'setup.py')]
 

@@ -11,6 +11,8 @@ from mobile_robot_kinematics.core.wheels import differential, mecanum
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.core  # no rclpy, no DDS
+
 S = 1_000_000_000  # one second in ns
 LECTURE_POSE = (0.0, 0.0, math.pi / 4)
 

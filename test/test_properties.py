@@ -8,6 +8,9 @@ from mobile_robot_kinematics.core.integrators import METHODS, step_function
 from mobile_robot_kinematics.core.kinematics import body_to_world, world_to_body
 from mobile_robot_kinematics.core.plant import Plant, PlantConfig
 import numpy as np
+import pytest
+
+pytestmark = pytest.mark.core  # no rclpy, no DDS
 
 ANY_FLOAT = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),

@@ -19,6 +19,8 @@ from mobile_robot_kinematics.tools.drift_demo import drift_figure, drift_run
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.core  # no rclpy, no DDS
+
 S = 1_000_000_000
 TICK = S // 10
 Z = 3.29

@@ -11,6 +11,8 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+pytestmark = pytest.mark.node  # rclpy nodes in this process
+
 NOISE = [0.02, 0.01, 0.05]
 
 

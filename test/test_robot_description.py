@@ -3,11 +3,13 @@
 from xml.etree import ElementTree
 
 from helpers import run_installed
+from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS
 from mobile_robot_kinematics.core.robot_description import urdf
 from mobile_robot_kinematics.core.wheels import DRIVES, make_drive
-from mobile_robot_kinematics.ros.node_parameters import SIMULATOR_SPECS
 import numpy as np
 import pytest
+
+pytestmark = pytest.mark.process  # installed executables in processes of their own
 
 GEOMETRY = {'wheel_radius': 0.07, 'track_width': 0.42, 'half_length': 0.21,
             'half_width': 0.17, 'base_radius': 0.2, 'omni_angles': [30.0, 150.0, 270.0]}

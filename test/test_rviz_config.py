@@ -5,7 +5,10 @@ import os
 from helpers import REPO, spin_until
 from mobile_robot_kinematics.ros.controller_node import ControllerNode
 from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
+import pytest
 import yaml
+
+pytestmark = pytest.mark.node  # rclpy nodes in this process
 
 # Published by robot_state_publisher (C++, not installable here) from the launch file.
 ROBOT_STATE_PUBLISHER = {'/robot_description'}

@@ -20,6 +20,8 @@ from rclpy.parameter import Parameter
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 
+pytestmark = pytest.mark.process  # installed executables in processes of their own
+
 S = 1_000_000_000
 MS = 1_000_000
 START = 100 * S

@@ -11,6 +11,8 @@ import numpy as np
 from PIL import Image
 import pytest
 
+pytestmark = pytest.mark.process  # installed executables in processes of their own
+
 
 def read_csv(path):
     """Return the header and the rows of a CSV as floats."""

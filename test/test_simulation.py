@@ -9,6 +9,8 @@ from mobile_robot_kinematics.core.simulation import (
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.core  # no rclpy, no DDS
+
 LECTURE_ZETA = (0.1, 0.05, 0.0)
 LECTURE_ETA0 = (0.0, 0.0, math.pi / 4)
 

@@ -16,6 +16,8 @@ import simulation_interfaces.action
 import simulation_interfaces.msg
 import simulation_interfaces.srv
 
+pytestmark = pytest.mark.node  # rclpy nodes in this process
+
 HASHES = {
     'action/SimulateSteps':
         'RIHS01_f0837c898e1219cd73bf4c041feab41e8c533e8e1057e982744dba7b093467eb',

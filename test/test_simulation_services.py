@@ -3,13 +3,15 @@
 import math
 
 from helpers import spin_until
+from mobile_robot_kinematics.core.resources import URI_PREFIX
 from mobile_robot_kinematics.core.robot_description import urdf
 from mobile_robot_kinematics.ros.simulation_services import SERVICES
 from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
-from mobile_robot_kinematics.ros.spawning import URI_PREFIX
 from nav_msgs.msg import Odometry
 import pytest
 from simulation_interfaces import action as sim_action, msg as sim_msg, srv as sim_srv
+
+pytestmark = pytest.mark.process  # installed executables in processes of their own
 
 R = sim_msg.Result
 SPAWN = sim_srv.SpawnEntity.Response
@@ -327,7 +329,7 @@ def test_delete_removes_topics_and_lists(make_node, probe, executor, client):
     assert spin_until(executor, gone)
     assert client('delete_entity', sim_srv.DeleteEntity, entity='robot_1').result.result == \
         R.RESULT_OK
-    assert [r.row for r in node._base.robots] == [0, 1] and node.plant.count == 2
+    assert [r.row for r in node.world.base.entities] == [0, 1] and node.plant.count == 2
     missing = client('delete_entity', sim_srv.DeleteEntity, entity='x')
     assert missing.result.result == R.RESULT_NOT_FOUND and "'x'" in missing.result.error_message
 
@@ -423,14 +425,14 @@ def test_pause_and_step_on_the_simulated_clock(make_node, probe, executor, clien
     assert client.set_state(STATE.STATE_PAUSED).result == R.RESULT_OK
     assert client.set_state(STATE.STATE_PAUSED).result == \
         sim_srv.SetSimulationState.Response.ALREADY_IN_TARGET_STATE
-    stood = node._driver.time_ns
-    spin_until(executor, lambda: node._driver.time_ns != stood, timeout=0.5)  # a silence
-    assert node._driver.time_ns == stood
+    stood = node.time.now()
+    spin_until(executor, lambda: node.time.now() != stood, timeout=0.5)  # a silence
+    assert node.time.now() == stood
     count = len(messages)
     assert client.step(7).result == R.RESULT_OK
     assert spin_until(executor, lambda: len(messages) == count + 7)
     assert stamps(messages)[count:] == [stood + k * 50_000_000 for k in range(1, 8)]
-    assert node._driver.time_ns == stood + 7 * 50_000_000 and client.state() == STATE.STATE_PAUSED
+    assert node.time.now() == stood + 7 * 50_000_000 and client.state() == STATE.STATE_PAUSED
     assert client.set_state(STATE.STATE_PLAYING).result == R.RESULT_OK
     playing = client.step(1)
     assert playing.result == R.RESULT_OPERATION_FAILED and 'PLAYING' in playing.error_message
@@ -443,10 +445,10 @@ def test_pause_on_the_node_clock_stops_the_time_base(make_node, probe, executor,
     node = make_node(SimulatorNode, dt=0.02)
     messages = odometry(probe, executor, '/odom')
     assert spin_until(executor, lambda: len(messages) >= 2)
-    node.plant.command(0, (1.0, 0.0, 0.0), node._time())  # held for cmd_timeout (0.5 s)
+    node.plant.command(0, (1.0, 0.0, 0.0), node.now())  # held for cmd_timeout (0.5 s)
     client.set_state(STATE.STATE_PAUSED)
     x = node.plant.pose(0)[0]
-    frozen = node._frozen_ns
+    frozen = node.time.now()
     count = len(messages)
     spin_until(executor, lambda: len(messages) > count, timeout=0.3)  # a silence
     assert len(messages) == count and node.plant.pose(0)[0] == x
@@ -465,7 +467,7 @@ def test_simulation_states_and_their_codes(make_node, client):
     """STOPPED resets everything and stays paused; unknown states get a code; QUITTING exits."""
     node = make_node(SimulatorNode, publish_clock=True, initial_pose=[1.0, 0.0, 0.0])
     assert client.spawn('extra').result.result == R.RESULT_OK
-    node.plant.command(0, (0.3, 0.0, 0.0), node._now())
+    node.plant.command(0, (0.3, 0.0, 0.0), node.time.now())
     response = client.set_state(9)
     assert response.result == R.RESULT_OPERATION_FAILED and 'unknown state 9' in \
         response.error_message
@@ -473,7 +475,7 @@ def test_simulation_states_and_their_codes(make_node, client):
     assert client.set_state(STATE.STATE_STOPPED).result == R.RESULT_OK
     assert client.state() == STATE.STATE_STOPPED and client.entities() == ['robot']
     assert node.plant.pose(0) == (1.0, 0.0, 0.0) and node.zeta == (0.0, 0.0, 0.0)
-    assert node._driver.time_ns == int(100.0 * 1e9)
+    assert node.time.now() == int(100.0 * 1e9)
     assert client.set_state(STATE.STATE_PAUSED).result == R.RESULT_OK
     assert client.set_state(STATE.STATE_QUITTING).result == R.RESULT_OK
     assert node.quit_requested and client.state() == STATE.STATE_QUITTING
@@ -495,12 +497,12 @@ def test_simulate_steps_action_feedback_and_cancel(make_node, probe, executor, c
     refused = client.wait(send(3, []).get_result_async())
     assert refused.result.result.result == R.RESULT_OPERATION_FAILED  # playing
     client.set_state(STATE.STATE_PAUSED)
-    start, feedback = node._driver.time_ns, []
+    start, feedback = node.time.now(), []
     done = client.wait(send(5, feedback).get_result_async())
     assert done.result.result.result == R.RESULT_OK
     assert [(f.completed_steps, f.remaining_steps) for f in feedback] == [
         (1, 4), (2, 3), (3, 2), (4, 1), (5, 0)]
-    assert node._driver.time_ns == start + 5 * 10_000_000
+    assert node.time.now() == start + 5 * 10_000_000
     # A long run is cancelled after some feedback: it stops after the tick in progress.
     feedback = []
     goal = send(1_000_000, feedback)
@@ -509,9 +511,9 @@ def test_simulate_steps_action_feedback_and_cancel(make_node, probe, executor, c
     result = client.wait(goal.get_result_async())
     from action_msgs.msg import GoalStatus
     assert result.status == GoalStatus.STATUS_CANCELED
-    ran = (node._driver.time_ns - start) // 10_000_000 - 5
+    ran = (node.time.now() - start) // 10_000_000 - 5
     assert feedback[-1].completed_steps == ran and ran < 1_000_000
-    assert node._stepping is None and client.state() == STATE.STATE_PAUSED
+    assert node.world.stepping is None and client.state() == STATE.STATE_PAUSED
 
 
 def test_step_while_stepping_and_bad_steps(make_node, client):
@@ -534,18 +536,18 @@ def test_reset_scopes(make_node, probe, executor, client):
     client.set_state(STATE.STATE_PAUSED)
     assert client.spawn('s', pose=(3.0, 0.0, 0.0)).result.result == R.RESULT_OK
     spawned = node.entities['s']
-    node.plant.command(0, (1.0, 0.0, 0.0), node._now())
-    spawned.group.plant.command(0, (0.0, 0.0, 1.0), node._now())
+    node.plant.command(0, (1.0, 0.0, 0.0), node.time.now())
+    spawned.group.plant.command(0, (0.0, 0.0, 1.0), node.time.now())
     client.step(4)
     start = int(100.0 * 1e9)
-    assert node._driver.time_ns == start + 4 * 10 ** 8
+    assert node.time.now() == start + 4 * 10 ** 8
     moved = node.plant.pose(0)
 
     def reset(scope):
         return client('reset_simulation', sim_srv.ResetSimulation, scope=scope).result
     Reset = sim_srv.ResetSimulation.Request
     assert reset(Reset.SCOPE_TIME).result == R.RESULT_OK
-    assert node._driver.time_ns == start and node.plant.pose(0) == moved
+    assert node.time.now() == start and node.plant.pose(0) == moved
     assert reset(Reset.SCOPE_STATE).result == R.RESULT_OK
     assert node.plant.pose(0) == (0.5, 0.0, 0.0) and spawned.group.plant.pose(0) == (3.0, 0, 0)
     assert node.zeta == (0.0, 0.0, 0.0) and 's' in node.entities
@@ -558,7 +560,7 @@ def test_reset_scopes(make_node, probe, executor, client):
     assert reset(Reset.SCOPE_SPAWNED).result == R.RESULT_OK and list(node.entities) == []
     client.spawn('t')
     assert reset(Reset.SCOPE_DEFAULT).result == R.RESULT_OK  # as if launched again
-    assert list(node.entities) == ['robot'] and node._driver.time_ns == start
+    assert list(node.entities) == ['robot'] and node.time.now() == start
     assert node.plant.pose(0) == (0.5, 0.0, 0.0) and node.entities['robot'].row == 0
     wall = make_node(SimulatorNode, namespace='wall')
     wall_client = Client(probe, executor, '/wall/simulator/')
@@ -615,13 +617,14 @@ def test_paused_and_stepped_lockstep_loop_is_bit_identical(make_node, probe, exe
 def test_hundred_spawned_and_deleted_leave_nothing(make_node, probe, executor, client):
     """A fleet of 100 with 100 robots spawned and deleted: topics, endpoints, rows as before."""
     import gc
-    from mobile_robot_kinematics.ros.simulator_node import Robot
+    from mobile_robot_kinematics.core.world import Entity as Robot
     node = make_node(SimulatorNode, robot_count=100, dt=0.05)
     assert spin_until(executor, lambda: node.ticks > 0)
 
     def endpoints():
         return (len(list(node.publishers)), len(list(node.subscriptions)), len(node.entities),
-                len(node.groups), node.plant.count, len(node._command_subs))
+                len(node.groups), node.plant.count,
+                sum(len(e.io.commands) for e in node.entities.values()))
     before = endpoints()
     topics_before = {t for t, _ in probe.get_topic_names_and_types()}
     gc.collect()

@@ -16,6 +16,8 @@ from rclpy.parameter import Parameter
 from rclpy.time import Time
 from std_srvs.srv import Trigger
 
+pytestmark = pytest.mark.process  # installed executables in processes of their own
+
 LECTURE_POSE = [0.0, 0.0, math.pi / 4]
 
 

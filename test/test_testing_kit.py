@@ -16,6 +16,8 @@ from rosgraph_msgs.msg import Clock
 sys.path.insert(0, __file__.rsplit('/test/', 1)[0] + '/examples')
 from go_to_goal import GoToGoal  # noqa: E402, I100  the example, as its test imports it
 
+pytestmark = pytest.mark.node  # rclpy nodes in this process
+
 
 class TimerDriver(Node):
     """A user node commanding from its own timer (0.2 s: two ticks), from the last odometry."""

@@ -9,6 +9,8 @@ from mobile_robot_kinematics.core.tracker import State, Tracker, TrackerConfig
 from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
 import pytest
 
+pytestmark = pytest.mark.process  # installed executables in processes of their own
+
 S = 1_000_000_000
 MS = 1_000_000
 CIRCLE = AnalyticTrajectory('circle', 2.0, 10.0)

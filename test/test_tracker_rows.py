@@ -6,12 +6,14 @@ from helpers import kinds
 from mobile_robot_kinematics.core import tracker
 from mobile_robot_kinematics.core.events import TrackerEvent
 from mobile_robot_kinematics.core.offline import closed_loop
+from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS, SimulatorConfig
 from mobile_robot_kinematics.core.plant import Plant, PlantConfig
 from mobile_robot_kinematics.core.tracker import State, Tracker, TrackerConfig
 from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
-from mobile_robot_kinematics.ros.node_parameters import SIMULATOR_SPECS, SimulatorConfig
 import numpy as np
 import pytest
+
+pytestmark = pytest.mark.core  # no rclpy, no DDS
 
 S = 1_000_000_000
 MS = 1_000_000

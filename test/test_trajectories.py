@@ -8,6 +8,8 @@ from mobile_robot_kinematics.core.trajectories import (
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.core  # no rclpy, no DDS
+
 
 @pytest.mark.parametrize('shape', SHAPES)
 @pytest.mark.parametrize('heading', HEADINGS)

@@ -17,6 +17,8 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+pytestmark = pytest.mark.node  # rclpy nodes in this process
+
 MECANUM = {'drive': 'mecanum', 'wheel_radius': 0.05, 'half_length': 0.2, 'half_width': 0.15}
 
 

@@ -7,6 +7,8 @@ from mobile_robot_kinematics.core.wheels import (
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.core  # no rclpy, no DDS
+
 R = 0.05
 HOLONOMIC = [mecanum(R, 0.2, 0.15), omni(R, 0.2), omni(R, 0.2, (0.0, 90.0, 180.0, 270.0))]
 ALL = HOLONOMIC + [differential(R, 0.3), skid_steer(R, 0.3, 0.2)]

@@ -12,67 +12,24 @@ start waits on. Answering odometry (lock-step), the simulator's next odometry is
 """
 
 import sys
-import time
 
-from geometry_msgs.msg import Vector3Stamped
 from mobile_robot_kinematics.core.events import TrackerEvent
+from mobile_robot_kinematics.core.parameters import (
+    CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
 from mobile_robot_kinematics.core.tracker import State, Tracker
 from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros.controller_io import (
+    Commands, Feedback, MESSAGES, PATH_SAMPLES, SUMMARIES, summary_line)
 from mobile_robot_kinematics.ros.node_common import (
-    command_type, drop_clock_subscription, EventLog, INFO, on_clock_jump_back, ONCE, publisher,
-    QOS, replace_timer, scoped, WARN)
+    drop_clock_subscription, EventLog, on_clock_jump_back, publisher, QOS, replace_timer, scoped)
 from mobile_robot_kinematics.ros.node_main import run
-from mobile_robot_kinematics.ros.node_parameters import (
-    CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
 from mobile_robot_kinematics.ros.parameters import ParameterError, ParameterTable
 from nav_msgs.msg import Odometry, Path
 import numpy as np
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
-from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
-
-PATH_SAMPLES = 400
-MESSAGES = {  # event kind: (level, text) of the events logged as they are
-    TrackerEvent.STARTED: (INFO, 'trajectory started'),
-    TrackerEvent.RESUMED: (INFO, 'odometry is back: tracking resumed'),
-    TrackerEvent.WAITING: (ONCE, 'waiting for a cmd_vel (or wheel_cmd) subscriber to start'),
-    TrackerEvent.LOST: (WARN, 'no odometry {value:g} s (odom_timeout) after the others were '
-                        'ready: starting without it'),
-    TrackerEvent.OUTAGE: (WARN, 'no odometry for {value:g} s (odom_timeout): sending zero '
-                          'commands until it returns'),
-    TrackerEvent.CLOCK_BACK: (WARN, 'odometry jumped back by {value:.3f} s (a new time base): '
-                              'the trajectory starts again'),
-    TrackerEvent.REFUSED_ODOMETRY: (WARN, 'ignored odometry with a non-finite value or a bad '
-                                    'stamp'),
-    TrackerEvent.REFUSED_COMMAND: (WARN, 'the tracking error is beyond floating-point range: '
-                                   'sending zero'),
-}
-SUMMARIES = (TrackerEvent.LAP, TrackerEvent.FINISHED, TrackerEvent.STOPPED)
-ACK_WAIT = 0.02  # s a tick may wait, all robots together, for acknowledgements at the start
-
-
-def summary_line(what, s, names):
-    """Return the log line of a run's summary: the robot's, or the fleet's with its worst."""
-    goal = '' if s['goal'] is None else (
-        f'; goal {s["goal"]}: {1e3 * s["goal_error"][0]:.1f} mm, '
-        f'{s["goal_error"][1]:.3f} rad off')
-    if s['robots'] == 1:
-        return (f'{what}: {s["duration"]:.2f} s tracked, position error RMS '
-                f'{1e3 * s["rms"]:.3f} mm, max {1e3 * s["max"]:.3f} mm, final '
-                f'{1e3 * s["final"]:.3f} mm ({s["samples"]} odometry samples){goal}')
-    lost = [names[i] for i in s['lost']]
-    lost = f'; no odometry from {_few(lost)}' if lost else ''
-    return (f'{what}: {s["robots"]} robots, {s["duration"]:.2f} s tracked, position error RMS '
-            f'{1e3 * s["rms"]:.3f} mm over the fleet, max {1e3 * s["max"]:.3f} mm, worst '
-            f'{names[s["worst_robot"]]} (RMS {1e3 * s["worst_rms"]:.3f} mm); {s["reached"]} of '
-            f'{s["robots"]} within goal_tolerance{lost}')
-
-
-def _few(names):
-    return ', '.join(names[:5]) + (f' and {len(names) - 5} more' if names[5:] else '')
 
 
 class ControllerNode(Node):
@@ -98,22 +55,8 @@ class ControllerNode(Node):
         self.create_subscription(Path, '~/path', self._on_path, QOS)
         self.create_service(Trigger, '~/start', self._on_start)
         self.create_service(Trigger, '~/stop', self._on_stop)
-        kind = command_type(cfg.cmd_vel_stamped)
-        self._cmd = [publisher(self, kind, scoped(n, 'cmd_vel')) for n in names]
-        self._writers = [conversions.CdrWriter('twist_stamped', scoped(n, cfg.base_frame_id))
-                         if cfg.cmd_vel_stamped else conversions.CdrWriter('twist')
-                         for n in names]
-        self._wheels = None
-        if self.drive is not None:
-            self._wheels = [publisher(self, Float64MultiArray, scoped(n, 'wheel_cmd'))
-                            for n in names]
-        self._feedback = None
-        if not cfg.fleet or cfg.fleet_feedback:
-            self._feedback = [(publisher(self, Odometry, '~/' + scoped(n, 'reference')),
-                               publisher(self, Vector3Stamped, '~/' + scoped(n, 'tracking_error')))
-                              for n in names]
-        self._confirmed = np.zeros(len(names), dtype=bool)  # a subscriber acknowledged one
-        self._sent_any, self._all_sent = np.zeros(len(names), dtype=bool), False
+        self.commands = Commands(self, names, cfg, self.drive)
+        self._feedback = Feedback(self, names) if not cfg.fleet or cfg.fleet_feedback else None
         for i, name in enumerate(names):
             self.create_subscription(Odometry, scoped(name, 'odom'),  # raw: conversions' CDR
                                      lambda data, i=i: self._on_odom(data, i), QOS, raw=True)
@@ -122,7 +65,6 @@ class ControllerNode(Node):
         self._clock_from_odometry = cfg.trigger == 'odometry' and drop_clock_subscription(self)
         # Lock-step: the stamp being gathered, how many robots have sent it, the last answered.
         self._answering, self._answers, self._answered = None, 0, None
-        self._reference_listeners = []  # robots whose ~/reference has a subscriber (per tick)
         self._timer = None
         if cfg.trigger == 'timer':
             self._timer = replace_timer(self, None, cfg.dt, self._on_timer)
@@ -174,63 +116,18 @@ class ControllerNode(Node):
 
     # Output -----------------------------------------------------------------------------------
 
-    def _listeners(self):
-        """Return each robot's listening: its subscribers, once one acknowledged a command."""
-        wheels = self._wheels or [None] * len(self._cmd)
-        counts = [cmd.get_subscription_count() + (
-            wheel.get_subscription_count() if wheel is not None else 0)
-            for cmd, wheel in zip(self._cmd, wheels)]
-        if self._timer is None:
-            return counts
-        counts = np.array(counts)
-        deadline = time.monotonic() + ACK_WAIT
-        for i in np.flatnonzero(~self._confirmed & self._sent_any & (counts > 0)).tolist():
-            # Acknowledged: the subscriber has matched us too, so what follows arrives.
-            wait = Duration(seconds=max(0.0, deadline - time.monotonic()))
-            self._confirmed[i] = all(p.wait_for_all_acked(wait) for p in (self._cmd[i], wheels[i])
-                                     if p is not None and p.get_subscription_count())
-        self._confirmed &= counts > 0
-        self._sent_any &= counts > 0
-        self._all_sent = bool(self._sent_any.all())
-        return counts * self._confirmed
-
     def _send(self, out, now_ns):
         """Publish commands (zeros to robots not yet confirmed), feedback; return if sent."""
         command = out.command
-        if command is None and self._timer is not None and not self._confirmed.all() and \
-                self.tracker.state is State.WAITING_FOR_LISTENER:
+        if command is None and self._timer is not None and not self.commands.confirmed.all() \
+                and self.tracker.state is State.WAITING_FOR_LISTENER:
             command = np.zeros((len(self.names), 3))  # zeros until each robot confirmed one
         if command is not None:  # before the log lines, which can take milliseconds
-            stamp = now_ns or 0
-            for pub, writer, zeta in zip(self._cmd, self._writers, command.tolist()):
-                pub.publish(writer.message(zeta, stamp_ns=stamp))
-            if self._wheels is not None:
-                for pub, speeds in zip(self._wheels, self.drive.to_wheels(command).tolist()):
-                    pub.publish(conversions.make_wheel_command(speeds))
-            if not self._all_sent:
-                self._sent_any[:] = self._all_sent = True
+            self.commands.send(command, now_ns or 0, self.drive)
         if self._feedback is not None:
-            if out.reference is not None:
-                self._publish_references(out.reference, now_ns)
-            for i, stamp_ns, error in zip(*(out.errors or ((), (), ()))):
-                self._publish_error(i, error, conversions.ns_to_stamp(stamp_ns))
+            self._feedback.publish(out, now_ns)
         self._report(out.events)
         return command is not None
-
-    def _publish_references(self, reference, now_ns):
-        cfg, eta_d, zeta_d = self.config, *reference
-        stamp = Time(nanoseconds=now_ns).to_msg()
-        for i in self._reference_listeners:
-            name = self.names[i]
-            self._feedback[i][0].publish(conversions.make_odometry(
-                eta_d[i].tolist(), zeta_d[i].tolist(), stamp,
-                scoped(name, cfg.odom_frame_id), scoped(name, cfg.base_frame_id)))
-
-    def _publish_error(self, i, error, stamp):
-        pub = self._feedback[i][1]
-        if pub.get_subscription_count():
-            pub.publish(conversions.make_vector3_stamped(
-                error, stamp, scoped(self.names[i], self.config.base_frame_id)))
 
     def _report(self, events):
         """Count the refused inputs, log the summaries and the events of the table."""
@@ -277,10 +174,9 @@ class ControllerNode(Node):
 
     def _tick(self, now):
         """Tick the tracker; references only when someone listens to them."""
-        self._reference_listeners = [] if self._feedback is None else [
-            i for i, (pub, _) in enumerate(self._feedback) if pub.get_subscription_count()]
-        return self.tracker.tick(now, self._listeners(),
-                                 references=bool(self._reference_listeners))
+        listening = self._feedback is not None and self._feedback.count_listeners()
+        return self.tracker.tick(now, self.commands.listeners(self._timer is not None),
+                                 references=bool(listening))
 
     def _on_timer(self):
         now = self.get_clock().now().nanoseconds or None

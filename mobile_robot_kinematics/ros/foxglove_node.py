@@ -16,9 +16,10 @@ import sys
 import foxglove
 from foxglove.messages import FrameTransform, FrameTransforms, Quaternion, Timestamp, Vector3
 from foxglove.websocket import Capability
+from mobile_robot_kinematics.core.specs import make_config, Spec
 from mobile_robot_kinematics.ros import bags, conversions
 from mobile_robot_kinematics.ros.node_main import run
-from mobile_robot_kinematics.ros.parameters import make_config, ParameterTable, Spec
+from mobile_robot_kinematics.ros.parameters import ParameterTable
 from mobile_robot_kinematics.ros.recorder_node import message_class, SKIPPED
 from nav_msgs.msg import Odometry
 from rclpy.node import Node

@@ -4,6 +4,7 @@ import os
 import time
 
 from geometry_msgs.msg import Twist, TwistStamped
+from mobile_robot_kinematics.core.world import scoped  # noqa: F401 (the nodes' one name)
 from rclpy.clock import JumpThreshold
 from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks
@@ -18,11 +19,6 @@ PACKAGE = 'mobile_robot_kinematics'
 
 # cmd_vel, odom, wheel_cmd, joint_states: reliable, volatile, depth 10 (what teleop sends).
 QOS = QoSProfile(depth=10)
-
-
-def scoped(name, item):
-    """Return a topic or frame of the robot called name ('' = the single robot: unchanged)."""
-    return f'{name}/{item}' if name else item
 
 
 def executable_path(name):

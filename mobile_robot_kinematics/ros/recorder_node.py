@@ -12,10 +12,10 @@ recorded get one line and exit 2.
 import importlib
 import sys
 
+from mobile_robot_kinematics.core.specs import make_config, Spec
 from mobile_robot_kinematics.ros import bags
 from mobile_robot_kinematics.ros.node_main import run
-from mobile_robot_kinematics.ros.parameters import (
-    make_config, ParameterError, ParameterTable, Spec)
+from mobile_robot_kinematics.ros.parameters import ParameterError, ParameterTable
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 

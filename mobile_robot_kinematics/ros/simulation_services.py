@@ -2,15 +2,16 @@
 The simulator's services and action of the ROS 2 simulation standard (simulation_interfaces).
 
 Under the node, as Gazebo's are under its own: ``/simulator/spawn_entity``, ...,
-``/simulator/simulate_steps``. Each callback turns the request into a call of ``WorldControl``
-and its (result, message) into the standard's ``Result``. ``step_simulation`` answers when its
-ticks are done without blocking the node: its response is sent later (``Later``), as rclcpp's
-deferred service responses are.
+``/simulator/simulate_steps``. Each callback turns the request into a call of the core
+``World`` (through ``SimulatorNode.request``, which adds the ROS I/O and the time) and its
+``Reply`` into the standard's ``Result``, and does nothing else. ``step_simulation`` answers
+when its ticks are done without blocking the node: its response is sent later (``Later``), as
+rclcpp's deferred service responses are.
 """
 
 import re
 
-from mobile_robot_kinematics.ros import spawning
+from mobile_robot_kinematics.core import resources
 from mobile_robot_kinematics.ros.conversions import ns_to_stamp, yaw_to_quaternion
 
 try:
@@ -66,7 +67,8 @@ def deferred_service(node, srv_type, name, callback):
 
 
 def _result(result, code, message='', holder=None):
-    """Fill a Result from a code name ('OK', 'NAME_INVALID', ...): Result's or holder's."""
+    """Fill a Result from a ``world.Code`` or its name: Result's number, or holder's."""
+    code = getattr(code, 'value', code)
     value = getattr(sim_msg.Result, 'RESULT_' + code, None)
     if value is None:
         value = getattr(getattr(holder, 'Response', holder), code)
@@ -85,7 +87,7 @@ def _orientation(pose):
 
 
 class SimulationServices:
-    """The services and the action of a SimulatorNode (a ``WorldControl``)."""
+    """The services and the action of a SimulatorNode."""
 
     @classmethod
     def create(cls, node):
@@ -98,7 +100,7 @@ class SimulationServices:
 
     def __init__(self, node):
         """Create every service and the action under the node (~/)."""
-        self._node = node
+        self._node, self._world = node, node.world
         for name in SERVICES:
             srv_type = getattr(sim_srv, ''.join(p.title() for p in name.split('_')))
             deferred_service(node, srv_type, '~/' + name, getattr(self, '_on_' + name))
@@ -112,18 +114,18 @@ class SimulationServices:
 
     def _on_get_simulator_features(self, request, response):
         features = [f for f in FEATURES if f != 'SIMULATION_RESET_TIME'
-                    or self._node._driver is not None]
+                    or self._world.start_ns is not None]
         response.features.features = [getattr(sim_msg.SimulatorFeatures, f) for f in features]
-        response.features.spawn_formats = list(spawning.SPAWN_FORMATS)
+        response.features.spawn_formats = list(resources.SPAWN_FORMATS)
         response.features.custom_info = (
             'mobile_robot_kinematics: kinematic robots (eta_dot = J(psi) zeta); spawn a '
-            f'{spawning.URI_PREFIX}<drive> uri, or a YAML map of per-robot parameters ('
-            + ', '.join(spawning.PER_ROBOT) + ') or a URDF of robot_description as '
+            f'{resources.URI_PREFIX}<drive> uri, or a YAML map of per-robot parameters ('
+            + ', '.join(resources.PER_ROBOT) + ') or a URDF of robot_description as '
             'resource_string')
         return response
 
     def _on_get_spawnables(self, request, response):
-        for uri, description in spawning.spawnables():
+        for uri, description in resources.spawnables():
             response.spawnables.append(sim_msg.Spawnable(uri=uri, description=description))
         unknown = list(request.sources)
         _result(response.result, 'OK', ('sources not searched (only built-in drives): '
@@ -134,10 +136,11 @@ class SimulationServices:
 
     def _spawn(self, request, resource):
         pose = request.initial_pose
-        return self._node.spawn(
-            request.name, request.allow_renaming, resource.uri, resource.resource_string,
-            request.entity_namespace, _position(pose.pose), _orientation(pose.pose),
-            pose.header.frame_id)
+        reply = self._node.request(
+            'spawn', request.name, request.allow_renaming, resource.uri,
+            resource.resource_string, request.entity_namespace, _position(pose.pose),
+            _orientation(pose.pose), pose.header.frame_id)
+        return reply.code, reply.message, reply.entity.name if reply.ok else ''
 
     def _on_spawn_entity(self, request, response):
         code, message, response.entity_name = self._spawn(request, request)
@@ -151,7 +154,7 @@ class SimulationServices:
             result = sim_msg.SpawnResult(entity_name=name)
             _result(result.result, code, message, sim_msg.SpawnResult)
             response.results.append(result)
-            failed += code != 'OK'
+            failed += code.value != 'OK'
         response.result.result = (sim_msg.Result.RESULT_OK if not failed
                                   else sim_srv.SpawnEntities.Response.ENTITIES_SPAWN_FAILED)
         if failed:
@@ -160,7 +163,8 @@ class SimulationServices:
         return response
 
     def _on_delete_entity(self, request, response):
-        _result(response.result, *self._node.delete(request.entity))
+        reply = self._node.request('delete', request.entity)
+        _result(response.result, reply.code, reply.message)
         return response
 
     # Entities ---------------------------------------------------------------------------------
@@ -178,7 +182,7 @@ class SimulationServices:
         except re.error as error:
             _result(result, 'OPERATION_FAILED', f'filter {filters.filter[:100]!r}: {error}')
             return None
-        robots = list(self._node.entities.values())
+        robots = list(self._world.entities.values())
         categories = [c.category for c in filters.categories]
         if categories and sim_msg.EntityCategory.CATEGORY_ROBOT not in categories:
             robots = []
@@ -191,7 +195,7 @@ class SimulationServices:
         return response
 
     def _state(self, robot):
-        stamp, (x, y, psi), (vx, vy, r) = self._node.entity_state(robot)
+        stamp, (x, y, psi), (vx, vy, r) = self._world.entity_state(robot.name).state
         state = sim_msg.EntityState()
         state.header.frame_id = 'world'
         state.header.stamp = ns_to_stamp(stamp)
@@ -207,7 +211,7 @@ class SimulationServices:
         return response
 
     def _robot(self, name, result):
-        robot = self._node.find(name)
+        robot = self._world.find(name)
         if robot is None:
             _result(result, 'NOT_FOUND', f'no entity {name[:100]!r}')
         return robot
@@ -224,17 +228,16 @@ class SimulationServices:
         if robot is not None:
             state = request.state
             twist = (state.twist.linear.x, state.twist.linear.y, state.twist.angular.z)
-            code, message = self._node.set_entity_state(
-                robot, _position(state.pose), _orientation(state.pose), state.header.frame_id,
-                twist)
-            _result(response.result, code, message, sim_srv.SetEntityState)
+            reply = self._node.request(
+                'set_entity_state', robot.name, _position(state.pose), _orientation(state.pose),
+                state.header.frame_id, twist)
+            _result(response.result, reply.code, reply.message, sim_srv.SetEntityState)
         return response
 
     def _on_get_entity_info(self, request, response):
         robot = self._robot(request.entity, response.result)
         if robot is not None:
-            cfg = robot.group.config
-            frames = robot.group.outputs.frames[robot.row]
+            cfg, frames = robot.group.config, robot.frames
             response.info.category.category = sim_msg.EntityCategory.CATEGORY_ROBOT
             response.info.description = (
                 f"drive {cfg.drive}; topics {robot.scope or '(the plain names)'} cmd_vel, "
@@ -246,13 +249,13 @@ class SimulationServices:
     # Simulation state, step, reset ------------------------------------------------------------
 
     def _on_get_simulation_state(self, request, response):
-        response.state.state = self._node.sim_state
+        response.state.state = int(self._world.state)
         _result(response.result, 'OK')
         return response
 
     def _on_set_simulation_state(self, request, response):
-        code, message = self._node.set_state(request.state.state)
-        _result(response.result, code, message, sim_srv.SetSimulationState)
+        reply = self._node.request('set_state', request.state.state)
+        _result(response.result, reply.code, reply.message, sim_srv.SetSimulationState)
         return response
 
     def _on_step_simulation(self, request, response):
@@ -262,18 +265,19 @@ class SimulationServices:
             _result(response.result, 'OPERATION_FAILED' if canceled else 'OK',
                     'stepping ended early: the simulation state changed' if canceled else '')
             later.send(response)
-        code, message = self._node.step(request.steps, on_done=done)
-        if code != 'OK':
-            _result(response.result, code, message)
+        reply = self._node.request('step', request.steps, None, done)
+        if not reply.ok:
+            _result(response.result, reply.code, reply.message)
             return response
         return later
 
     def _on_reset_simulation(self, request, response):
-        _result(response.result, *self._node.reset(request.scope))
+        reply = self._node.request('reset', request.scope)
+        _result(response.result, reply.code, reply.message)
         return response
 
     def _on_cancel(self, goal_handle):
-        self._node.cancel_steps()
+        self._node.request('cancel_steps')
         return self._cancel
 
     async def _on_simulate_steps(self, goal_handle):
@@ -284,10 +288,10 @@ class SimulationServices:
         def progress(completed, remaining):
             goal_handle.publish_feedback(action.Feedback(completed_steps=completed,
                                                          remaining_steps=remaining))
-        code, message = self._node.step(goal_handle.request.steps, progress,
-                                        lambda canceled: finished.set_result(canceled))
-        if code != 'OK':
-            _result(result.result, code, message)
+        reply = self._node.request('step', goal_handle.request.steps, progress,
+                                   lambda canceled: finished.set_result(canceled))
+        if not reply.ok:
+            _result(result.result, reply.code, reply.message)
             goal_handle.abort()
             return result
         canceled = await finished

@@ -10,8 +10,8 @@ import os
 import subprocess
 import time
 
+from mobile_robot_kinematics.core.specs import grid_poses
 from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
-from mobile_robot_kinematics.ros.parameters import grid_poses
 import numpy as np
 
 COUNT, SPACING, DT, PERIOD = 100, 3.0, 0.05, 10.0

@@ -9,8 +9,8 @@ import os
 import sys
 import textwrap
 
+from mobile_robot_kinematics.core.parameters import CONTROLLER_SPECS, SIMULATOR_SPECS
 from mobile_robot_kinematics.ros.launch_plan import ARGUMENTS
-from mobile_robot_kinematics.ros.node_parameters import CONTROLLER_SPECS, SIMULATOR_SPECS
 
 NODES = {'simulator': SIMULATOR_SPECS, 'controller': CONTROLLER_SPECS}
 BEGIN, END = '<!-- parameters: {} -->', '<!-- /parameters -->'

@@ -4,12 +4,16 @@ What a spawn request describes: a built-in drive (its uri), a YAML map of parame
 A spawned robot takes the simulator's per-robot parameters (``PER_ROBOT``: drive, geometry,
 limits) from its resource, the rest from the simulator. Every value is checked by the same
 ``Spec`` as the parameter itself, so a resource is refused with the same words as a
-``ros2 param set``.
+``ros2 param set``. Names and namespaces are checked here too, by rcl's rules for a namespace.
+
+ROS-free: YAML is read by the function the caller gives (``yaml.safe_load`` on the nodes), so
+the core itself loads nothing but the standard library and numpy.
 """
 
+import re
+
+from mobile_robot_kinematics.core.parameters import ENTITY_NAME, SIMULATOR_SPECS
 from mobile_robot_kinematics.core.robot_description import read_geometry
-from mobile_robot_kinematics.ros.node_parameters import ENTITY_NAME, SIMULATOR_SPECS
-import yaml
 
 URI_PREFIX = 'model://mobile_robot_kinematics/'
 SPAWN_FORMATS = ('yaml', 'urdf')
@@ -46,11 +50,12 @@ def spawnables():
             for drive in DRIVES]
 
 
-def parse_resource(uri, resource_string):
+def parse_resource(uri, resource_string, read_yaml=None):
     """
     Return (the name the resource gives or '', {parameter: value}) for a spawn request.
 
-    The uri wins when both are given (as SpawnEntity says). SpawnError otherwise.
+    The uri wins when both are given (as SpawnEntity says). SpawnError otherwise. ``read_yaml``
+    turns YAML text into Python values (raising on bad YAML); without it YAML is unsupported.
     """
     if uri:
         if not uri.startswith(URI_PREFIX):
@@ -74,9 +79,12 @@ def parse_resource(uri, resource_string):
         except ValueError as error:
             raise SpawnError('RESOURCE_PARSE_ERROR', f'URDF: {error}') from None
         return name, _checked(values, 'URDF')
+    if read_yaml is None:
+        raise SpawnError('UNSUPPORTED_FORMAT', 'this world reads no YAML resources (no YAML '
+                         'reader was given); spawn a uri or a URDF')
     try:
-        values = yaml.safe_load(resource_string)
-    except yaml.YAMLError as error:
+        values = read_yaml(resource_string)
+    except Exception as error:  # the reader's own error type, whatever the reader
         raise SpawnError('RESOURCE_PARSE_ERROR',
                          f'not YAML: {str(error).splitlines()[0]}') from None
     if not isinstance(values, dict):
@@ -129,14 +137,25 @@ def check_name(name):
     return None
 
 
+NAMESPACE_MAX_LENGTH = 245  # rmw's RMW_NODE_NAME_MAX_NAME_LENGTH leaves this for a namespace
+NAMESPACE_TOKEN = re.compile(r'[A-Za-z_][A-Za-z0-9_]*\Z')
+
+
 def check_namespace(namespace):
-    """Return why ``namespace`` cannot hold a robot's topics, or None."""
-    from rclpy.exceptions import InvalidNamespaceException
-    from rclpy.validate_namespace import validate_namespace
-    try:
-        validate_namespace(namespace if namespace.startswith('/') else '/' + namespace)
-    except InvalidNamespaceException as error:
-        return f'entity_namespace {namespace[:100]!r}: ' + str(error).splitlines()[0]
+    """Return why ``namespace`` cannot hold a robot's topics (rcl's namespace rules), or None."""
     if namespace in ('/', ''):
         return 'entity_namespace must not be the root namespace'
-    return None
+    why = None
+    full = namespace if namespace.startswith('/') else '/' + namespace
+    tokens = full[1:].split('/')
+    if len(full) > NAMESPACE_MAX_LENGTH:
+        why = f'namespace should not exceed {NAMESPACE_MAX_LENGTH} characters'
+    elif full.endswith('/'):
+        why = "namespace must not end with a '/'"
+    elif '' in tokens:
+        why = "namespace must not contain repeated '/'"
+    elif re.search(r'[^A-Za-z0-9_/]', full):
+        why = "namespace must not contain characters other than alphanumerics, '_', or '/'"
+    elif not all(NAMESPACE_TOKEN.match(token) for token in tokens):
+        why = 'namespace must not have a token that starts with a number'
+    return f'entity_namespace {namespace[:100]!r}: {why}' if why else None

@@ -1,20 +1,21 @@
 """
-The parameters of the simulator and the controller, each declared once (see ``parameters``).
+The parameters of the simulator and the controller, each declared once (see ``specs``).
 
 From these rows come the nodes' descriptors and frozen configs (``SimulatorConfig``,
-``ControllerConfig``), config/*.yaml and the README tables (``parameter_docs``).
+``ControllerConfig``), the world's checks of a spawned robot's values, config/*.yaml and the
+README tables (``parameter_docs``).
 """
 
 import re
 
 from mobile_robot_kinematics.core.integrators import METHODS
 from mobile_robot_kinematics.core.plant import PlantConfig
+from mobile_robot_kinematics.core.specs import (
+    core_config, core_defaults, drive_specs, DriveConfig, fleet_specs, FleetConfig, frame_specs,
+    make_config, Spec, speed_limit_specs)
 from mobile_robot_kinematics.core.tracker import TrackerConfig
 from mobile_robot_kinematics.core.trajectories import (
     AnalyticTrajectory, HEADINGS, load_trajectory_csv, SHAPES)
-from mobile_robot_kinematics.ros.parameters import (
-    core_config, core_defaults, drive_specs, DriveConfig, fleet_specs, FleetConfig, frame_specs,
-    make_config, Spec, speed_limit_specs)
 
 ENTITY_NAME = re.compile(r'[A-Za-z][A-Za-z0-9_]*\Z')  # a name token: also a namespace
 

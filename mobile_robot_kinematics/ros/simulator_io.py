@@ -1,0 +1,189 @@
+"""
+The simulator's ROS I/O, made and dropped with its entity: what a robot takes and publishes.
+
+Each entity of the core world (``core.world.Entity``) gets one ``RobotIO`` record (``entity.io``):
+its cmd_vel, wheel_cmd and initialpose subscriptions and its odom, ground_truth and
+joint_states publishers, with the frames its messages carry. Each group gets a ``GroupIO``
+(``group.io``): the covariances, the TF broadcaster, the joint names and the event log of its
+robots, and the per-tick publishing in one pass over its rows.
+
+Robot topics and frames are scoped by the robot's scope (``scoped``): '' for the single robot
+(the plain names), else ``<name>/odom`` and frames ``<name>/odom`` -> ``<name>/base_link``. The
+odom messages are written as bytes (``conversions.CdrWriter``), which keeps a fleet's tick near
+the cost of publishing. A ``tap`` (the kit's, see ``SimulatorNode.set_tap``) is told of every
+message published and taken.
+"""
+
+from geometry_msgs.msg import PoseWithCovarianceStamped
+from mobile_robot_kinematics.core.events import ClockEvent, PlantEvent
+from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros.node_common import (
+    command_type, EventLog, ONCE, publisher, QOS, scoped, tf_broadcaster, WARN)
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+MESSAGES = {  # event kind: (level, text); info lines are said once
+    PlantEvent.TIMEOUT: (WARN, 'no command for {value:g} s (cmd_timeout): stopping'),
+    PlantEvent.CLOCK_BACK: (WARN, 'clock jumped back by {value:.3f} s: time base reset, '
+                            'pose kept'),
+    PlantEvent.GAP_SKIPPED: (WARN, 'clock gap of {value:.3f} s exceeds max_catchup: skipped '
+                             'without moving'),
+    PlantEvent.REFUSED_COMMAND: (WARN, 'refused cmd_vel with a non-finite value {value}: '
+                                 'stopping'),
+    PlantEvent.REFUSED_OVERFLOW: (WARN, 'the command {value} would move the pose out of '
+                                  'floating-point range: stopping, pose kept'),
+    PlantEvent.REFUSED_POSE: (WARN, 'refused initialpose with a non-finite value {value}'),
+    PlantEvent.LATERAL_DROPPED: (ONCE, 'holonomic is false: ignoring the lateral velocity '
+                                 'linear.y'),
+    PlantEvent.PROJECTED: (ONCE, 'the drive cannot make {value[0]}: projecting onto {value[1]}'),
+    ClockEvent.WAITING: (ONCE, 'lock-step: the clock stands at clock_start until a controller '
+                         'answers the odometry'),
+    ClockEvent.TIMED_OUT: (WARN, 'lock-step: no answer within lockstep_timeout ({value:g} s): '
+                           'the clock runs on at speed_factor'),
+    ClockEvent.RESUMED: (WARN, 'lock-step: answers are back, the clock waits for them again'),
+}
+
+
+class Labels:
+    """Row i's log name, read from the group as it is now (rows move when a robot goes)."""
+
+    def __init__(self, group):
+        """Name the rows of ``group``."""
+        self._group = group
+
+    def __getitem__(self, row):
+        """Return row's label: '' for the single robot of a launch."""
+        return self._group.entities[row].label
+
+
+class RobotIO:
+    """One robot's subscriptions and publishers, and the writers of its odometry."""
+
+    def __init__(self, node, entity, group_io, handlers):
+        """Subscribe the robot's commands (``handlers``: cmd_vel, wheel_cmd, initialpose)."""
+        on_cmd_vel, on_wheel_cmd, on_initial_pose = handlers
+        scope, stamped = entity.scope, node.config.cmd_vel_stamped
+        self.scope, self.frames = scope, entity.frames  # read-only: messages made once with them
+        self.commands = [node.create_subscription(  # raw: see conversions' CDR
+            command_type(stamped), scoped(scope, 'cmd_vel'),
+            lambda data: on_cmd_vel(data, entity), QOS, raw=True)]
+        if group_io.joint_names:
+            self.commands.append(node.create_subscription(
+                Float64MultiArray, scoped(scope, 'wheel_cmd'),
+                lambda msg: on_wheel_cmd(msg, entity), QOS))
+        self.pose = node.create_subscription(
+            PoseWithCovarianceStamped, scoped(scope, 'initialpose'),
+            lambda msg: on_initial_pose(msg, entity), QOS)
+        self.odom = publisher(node, Odometry, scoped(scope, 'odom'))
+        self.writer = conversions.CdrWriter('odometry', *self.frames)
+        self.joints = (publisher(node, JointState, scoped(scope, 'joint_states'))
+                       if group_io.joint_names else None)
+        self.truth = self.truth_writer = None
+
+    def add_truth(self, node):
+        """Publish ground_truth too."""
+        self.truth = publisher(node, Odometry, scoped(self.scope, 'ground_truth'))
+        self.truth_writer = conversions.CdrWriter('odometry', *self.frames)
+
+    def destroy(self, node):
+        """Destroy every endpoint of this robot."""
+        for subscription in (*self.commands, self.pose):
+            node.destroy_subscription(subscription)
+        for pub in (self.odom, self.joints, self.truth):
+            if pub is not None:
+                node.destroy_publisher(pub)
+
+
+class GroupIO:
+    """The I/O of a group's robots: their records, covariances, TF and log."""
+
+    def __init__(self, node, group, handlers, tap=None):
+        """Make the I/O of every robot of ``group``."""
+        self._node, self._group, self._handlers, self.tap = node, group, handlers, tap
+        self.joint_names = group.joint_names
+        self.log = EventLog(node, MESSAGES, Labels(group))
+        self._truth = self._tf = self._tf_on = self._pose_cov = None
+        for entity in group.entities:
+            self.attach(entity)
+        self.configure(group.config)
+
+    def attach(self, entity):
+        """Make the I/O of ``entity`` (a robot of this group)."""
+        io = entity.io = RobotIO(self._node, entity, self, self._handlers)
+        if self._truth:
+            io.add_truth(self._node)
+        if self._pose_cov is not None:
+            io.writer.covariances(self._pose_cov, self._twist_cov)
+
+    def detach(self, entity):
+        """Destroy the I/O of ``entity``."""
+        entity.io.destroy(self._node)
+        entity.io = None
+
+    def destroy(self):
+        """Drop what the group itself holds (its robots' I/O goes with them)."""
+        self._tf = None
+
+    def configure(self, cfg):
+        """Take the covariances from the config; ground_truth and TF once they are on."""
+        self._pose_cov = conversions.diagonal_covariance(cfg.pose_covariance_diagonal)
+        self._twist_cov = conversions.diagonal_covariance(cfg.twist_covariance_diagonal)
+        entities = self._group.entities
+        for entity in entities:
+            entity.io.writer.covariances(self._pose_cov, self._twist_cov)
+        if not self._truth and (cfg.publish_ground_truth or self._group.plant.noisy):
+            self._truth = True
+            for entity in entities:
+                entity.io.add_truth(self._node)
+        if cfg.publish_tf != self._tf_on:
+            self._tf_on = cfg.publish_tf
+            self._tf = tf_broadcaster(self._node, cfg.publish_tf)
+
+    def publish(self, entities=None):
+        """Publish the tick of every robot (or of ``entities``), stamped with the plant's time."""
+        group = self._group
+        plant, rows = group.plant, group.entities
+        if not rows:  # every robot of the group was deleted
+            return
+        stamp_ns = plant.time_ns or 0
+        entities = rows if entities is None else entities
+        eta, zeta = plant.odom_eta.tolist(), plant.odom_zeta.tolist()
+        noisy, tap = plant.noisy, self.tap
+        for entity in entities:
+            io, i = entity.io, entity.row
+            if noisy:
+                pose_block, twist_block = plant.odom_covariance(i)
+                io.writer.covariances(
+                    conversions.planar_covariance(self._pose_cov, pose_block, add=True),
+                    conversions.planar_covariance(self._twist_cov, twist_block, add=False))
+            data = io.writer.message(zeta[i], eta[i], stamp_ns)
+            io.odom.publish(data)
+            if tap is not None:
+                tap.on_publish(io.odom, data)
+        if self._truth:
+            truth_eta, truth_zeta = plant.eta.tolist(), plant.zeta.tolist()
+            for entity in entities:
+                io, i = entity.io, entity.row
+                data = io.truth_writer.message(truth_zeta[i], truth_eta[i], stamp_ns)
+                io.truth.publish(data)
+                if tap is not None:
+                    tap.on_publish(io.truth, data)
+        if self._tf is None and not self.joint_names:
+            return
+        stamp = conversions.ns_to_stamp(stamp_ns)
+        if self._tf is not None:
+            transforms = [conversions.make_transform(eta[e.row], stamp, *e.io.frames)
+                          for e in entities]
+            self._tf.sendTransform(transforms)
+            if tap is not None:  # tf2_ros's publisher of TFMessage
+                tf = self._tf.pub_tf
+                tap.on_publish(tf, tf.msg_type(transforms=transforms))
+        if self.joint_names:
+            angles, omega = plant.odom_wheel_angles, plant.odom_omega
+            for entity in entities:
+                msg = conversions.make_joint_state(self.joint_names, angles[entity.row],
+                                                   omega[entity.row], stamp)
+                entity.io.joints.publish(msg)
+                if tap is not None:
+                    tap.on_publish(entity.io.joints, msg)
