@@ -1,13 +1,10 @@
 """
 The ``simulator`` node: cmd_vel (u, v, r) in, nav_msgs/Odometry out, integrated every dt.
 
-One robot, or with ``robot_count`` a fleet whose topics and frames are scoped by robot name.
-
-An adapter: parameters -> ``SimulatorConfig`` -> ``core.world.World`` (entities in groups, each
-a ``plant.Plant`` of N rows) -> messages (``simulator_io``). The plant owns the time rules (a
-command applies from when it arrives, catch-up, cmd_timeout, clock jumps, gaps), the world the
-entities and the simulation state; the time comes from one ``time_bases.TimeBase`` picked at
-start, and the node runs the ticks it returns and turns the events into log lines.
+One robot, or a fleet (``robot_count``) scoped by robot name. An adapter: parameters ->
+``SimulatorConfig`` -> ``core.world.World`` (entities in groups, each a ``Plant`` of N rows;
+the plant owns the time rules, the world the entities and the simulation state) -> messages
+(``simulator_io``); the time comes from one ``time_bases.TimeBase`` (``simulator_ticks``).
 """
 
 import sys
@@ -73,8 +70,7 @@ class SimulatorNode(Node):
     entities = property(lambda self: self.world.entities, doc='Every robot, by entity name.')
     plant = property(lambda self: self.world.base.plant, doc="The launch's plant (N rows).")
     sim_state = property(lambda self: self.world.state, doc='The simulation state (standard).')
-    quit_requested = property(lambda self: self.world.quit_requested,
-                              doc='True once QUITTING was asked for.')
+    quit_requested = property(lambda self: self.world.quit_requested, doc='QUITTING asked.')
     eta = property(lambda self: self.plant.pose(0), doc='The pose (x, y, psi) in odom.')
     zeta = property(lambda self: self.plant.twist(0), doc='The body velocity (u, v, r) applied.')
     omega = property(lambda self: tuple(self.plant.omega[0].tolist()),
