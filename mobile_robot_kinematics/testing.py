@@ -153,9 +153,10 @@ class SimWorld:
         import rclpy
         from mobile_robot_kinematics.ros.node_common import publisher
         from mobile_robot_kinematics.ros.node_main import make_executor
+        from rclpy.serialization import serialize_message
         from rclpy.time import Time
         from rosgraph_msgs.msg import Clock
-        self._context = context
+        self._context, self._serialize = context, serialize_message
         self._executor = make_executor(executor, context=context)
         self._node = rclpy.create_node(f'sim_world_{id(self):x}', context=context,
                                        start_parameter_services=False)
@@ -175,7 +176,7 @@ class SimWorld:
         self._receivers = {}
         self._wrapped = set()
         self._settled = False
-        self._tap = _Tap(self._on_sim_publish, self._on_sim_receive, self._on_sim_change)
+        self._tap = _Tap(self._on_publish, self._on_receive, self._on_change)
         self.dt = dt
         self._t_ns = int(CLOCK_START * 1e9)
         self._started = False
@@ -375,30 +376,25 @@ class SimWorld:
                     self._wrapped.add(id(subscription))
                     subscription.callback = self._counted_callback(subscription.callback)
 
-    def _on_sim_publish(self, publisher, msg):
-        from rclpy.serialization import serialize_message
+    def _on_publish(self, publisher, msg):
+        """Count and keep what ``publisher`` sent (a simulator's tap, and every wrapped one)."""
+        # The world's own subscriptions on the topic will each receive it; a subscriber
+        # elsewhere in the domain (another process, a test's leftover node) is not waited for.
         self._pending += self._receivers.get(publisher.topic_name, 0)
+        # Kept as bytes: a node may reuse and change the message object it published.
         self._sent.append((self._t_ns, publisher.topic_name, publisher.msg_type,
-                           msg if isinstance(msg, bytes) else serialize_message(msg)))
+                           msg if isinstance(msg, bytes) else self._serialize(msg)))
 
-    def _on_sim_receive(self):
+    def _on_receive(self):
         self._pending -= 1
 
-    def _on_sim_change(self):
+    def _on_change(self):
         self._stale = True
 
     def _counted_publish(self, publisher, publish):
-        # The world's own subscriptions on the topic will each receive it; a subscriber
-        # elsewhere in the domain (another process, a test's leftover node) is not waited for.
-        from rclpy.serialization import serialize_message
-        topic, msg_type, sent = publisher.topic_name, publisher.msg_type, self._sent
-
         def counted(msg):
             publish(msg)
-            self._pending += self._receivers.get(topic, 0)
-            # Kept as bytes: a node may reuse and change the message object it published.
-            sent.append((self._t_ns, topic, msg_type, msg if isinstance(msg, bytes)
-                         else serialize_message(msg)))
+            self._on_publish(publisher, msg)
         return counted
 
     def _counted_callback(self, callback):

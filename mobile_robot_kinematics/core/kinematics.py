@@ -92,3 +92,13 @@ def wrap_angle_scalar(angle):
     if wrapped <= 0.0:
         wrapped += 2.0 * math.pi
     return wrapped - math.pi
+
+
+def yaw_xyzw(psi):
+    """Return the quaternion (x, y, z, w) of a rotation psi about z."""
+    return 0.0, 0.0, math.sin(0.5 * psi), math.cos(0.5 * psi)
+
+
+def xyzw_yaw(x, y, z, w):
+    """Return the yaw of the quaternion (x, y, z, w) (any roll and pitch are ignored)."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))

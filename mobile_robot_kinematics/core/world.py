@@ -18,7 +18,7 @@ import enum
 import math
 
 from mobile_robot_kinematics.core import resources
-from mobile_robot_kinematics.core.kinematics import body_to_world_cs
+from mobile_robot_kinematics.core.kinematics import body_to_world_cs, xyzw_yaw
 from mobile_robot_kinematics.core.plant import Plant
 from mobile_robot_kinematics.core.resources import SpawnError
 
@@ -141,6 +141,7 @@ class Group:
     def __init__(self, config, overrides, entities):
         """Make the plant of ``entities`` (at their start poses) with ``config``."""
         self.config, self.overrides, self.io = config, overrides, None
+        self.version = 0  # counts the changes of rows: what is derived from them can tell
         self.plant = Plant(config.plant_config(), [e.start for e in entities])
         self.entities = []
         for entity in entities:
@@ -149,6 +150,7 @@ class Group:
     def _join(self, entity):
         entity.group, entity.row = self, len(self.entities)
         self.entities.append(entity)
+        self.version += 1
 
     @property
     def joint_names(self):
@@ -175,6 +177,7 @@ class Group:
         for later in self.entities[row:]:
             later.row -= 1
         entity.group = entity.row = None
+        self.version += 1
 
     def configure(self, base):
         """Take the world's new configuration, with this group's own values over it."""
@@ -197,8 +200,7 @@ def yaw_of(q):
     norm = math.sqrt(sum(c * c for c in q))
     if not math.isfinite(norm) or abs(norm - 1.0) > QUATERNION_TOLERANCE:
         return None
-    x, y, z, w = q
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return xyzw_yaw(*q)
 
 
 class World:
@@ -217,7 +219,6 @@ class World:
         self.quit_requested = False
         self.stepping = None
         self.time_ns = None            # the time of the latest tick
-        self.entities = {}
         poses = config.start_poses(config.initial_pose).tolist()
         self.launched = [(name or config.entity_name, name, pose)  # what a reset of ALL brings
                          for name, pose in zip(config.robot_names(), poses)]
@@ -477,6 +478,12 @@ class World:
                 added.append(robot)
         return added
 
+    def reset_state(self, t_ns):
+        """Every robot to its start pose at t_ns, stopped, drift and covariance cleared."""
+        for group in self.groups:
+            group.plant.reset(t_ns)
+        return Reply(Code.OK, publish=ALL)
+
     def reset(self, scope, t_ns):
         """Reset the scopes of the bit field ``scope`` (0 = all) at time t_ns."""
         scope = scope or Scope.ALL
@@ -499,10 +506,10 @@ class World:
         if scope == Scope.ALL:  # as if launched again: a deleted robot of the launch is back
             reply.added = self._relaunch()
         at = self.start_ns if time_too else t_ns
-        for group in self.groups:
-            if scope & Scope.STATE:
-                group.plant.reset(at)  # every robot to its start pose, stopped, drift cleared
-            elif time_too:
+        if scope & Scope.STATE:
+            self.reset_state(at)
+        elif time_too:
+            for group in self.groups:
                 group.plant.rebase(at)
         if time_too:
             self.time_ns = at

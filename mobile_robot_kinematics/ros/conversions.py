@@ -14,22 +14,13 @@ import struct
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import (
     PoseStamped, Quaternion, TransformStamped, Twist, TwistStamped, Vector3, Vector3Stamped)
+from mobile_robot_kinematics.core.kinematics import xyzw_yaw, yaw_xyzw
 from mobile_robot_kinematics.core.trajectories import SampledTrajectory, times_by_arc_length
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
-
-
-def yaw_xyzw(psi):
-    """Return the quaternion (x, y, z, w) of a rotation psi about z, for any message class."""
-    return 0.0, 0.0, math.sin(0.5 * psi), math.cos(0.5 * psi)
-
-
-def xyzw_yaw(x, y, z, w):
-    """Return the yaw of the quaternion (x, y, z, w) (any roll and pitch are ignored)."""
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def yaw_to_quaternion(psi):

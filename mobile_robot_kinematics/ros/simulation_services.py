@@ -194,48 +194,46 @@ class SimulationServices:
         response.entities = [robot.name for robot in robots or ()]
         return response
 
-    def _state(self, robot):
-        stamp, (x, y, psi), (vx, vy, r) = self._world.entity_state(robot.name).state
+    def _state(self, name):
+        """Return (the Reply of the world's entity_state, the EntityState message or None)."""
+        reply = self._world.entity_state(name)
+        if not reply.ok:
+            return reply, None
+        stamp, (x, y, psi), (vx, vy, r) = reply.state
         state = sim_msg.EntityState()
         state.header.frame_id = 'world'
         state.header.stamp = ns_to_stamp(stamp)
         state.pose.position.x, state.pose.position.y = x, y
         state.pose.orientation = yaw_to_quaternion(psi)
         state.twist.linear.x, state.twist.linear.y, state.twist.angular.z = vx, vy, r
-        return state
+        return reply, state
 
     def _on_get_entities_states(self, request, response):
         robots = self._matching(request.filters, response.result) or ()
         response.entities = [robot.name for robot in robots]
-        response.states = [self._state(robot) for robot in robots]
+        response.states = [self._state(robot.name)[1] for robot in robots]
         return response
 
-    def _robot(self, name, result):
-        robot = self._world.find(name)
-        if robot is None:
-            _result(result, 'NOT_FOUND', f'no entity {name[:100]!r}')
-        return robot
-
     def _on_get_entity_state(self, request, response):
-        robot = self._robot(request.entity, response.result)
-        if robot is not None:
-            response.state = self._state(robot)
-            _result(response.result, 'OK')
+        reply, state = self._state(request.entity)
+        if state is not None:
+            response.state = state
+        _result(response.result, reply.code, reply.message)
         return response
 
     def _on_set_entity_state(self, request, response):
-        robot = self._robot(request.entity, response.result)
-        if robot is not None:
-            state = request.state
-            twist = (state.twist.linear.x, state.twist.linear.y, state.twist.angular.z)
-            reply = self._node.request(
-                'set_entity_state', robot.name, _position(state.pose), _orientation(state.pose),
-                state.header.frame_id, twist)
-            _result(response.result, reply.code, reply.message, sim_srv.SetEntityState)
+        state = request.state
+        twist = (state.twist.linear.x, state.twist.linear.y, state.twist.angular.z)
+        reply = self._node.request(
+            'set_entity_state', request.entity, _position(state.pose), _orientation(state.pose),
+            state.header.frame_id, twist)
+        _result(response.result, reply.code, reply.message, sim_srv.SetEntityState)
         return response
 
     def _on_get_entity_info(self, request, response):
-        robot = self._robot(request.entity, response.result)
+        found = self._world.entity_state(request.entity)  # its NOT_FOUND, or the entity
+        robot = found.entity
+        _result(response.result, found.code, found.message)
         if robot is not None:
             cfg, frames = robot.group.config, robot.frames
             response.info.category.category = sim_msg.EntityCategory.CATEGORY_ROBOT
@@ -243,7 +241,6 @@ class SimulationServices:
                 f"drive {cfg.drive}; topics {robot.scope or '(the plain names)'} cmd_vel, "
                 f'odom; frames {frames[0]} -> {frames[1]}'
                 + ('; spawned' if robot.spawned else ''))
-            _result(response.result, 'OK')
         return response
 
     # Simulation state, step, reset ------------------------------------------------------------

@@ -104,6 +104,7 @@ class GroupIO:
         self.joint_names = group.joint_names
         self.log = EventLog(node, MESSAGES, Labels(group))
         self._truth = self._tf = self._tf_on = self._pose_cov = None
+        self._senders, self._version = [], None  # (publish, message) by row, while unchanged
         for entity in group.entities:
             self.attach(entity)
         self.configure(group.config)
@@ -111,6 +112,7 @@ class GroupIO:
     def attach(self, entity):
         """Make the I/O of ``entity`` (a robot of this group)."""
         io = entity.io = RobotIO(self._node, entity, self, self._handlers)
+        self._version = None
         if self._truth:
             io.add_truth(self._node)
         if self._pose_cov is not None:
@@ -122,8 +124,10 @@ class GroupIO:
         entity.io = None
 
     def destroy(self):
-        """Drop what the group itself holds (its robots' I/O goes with them)."""
-        self._tf = None
+        """Destroy what the group itself holds (its robots' I/O goes with them): its TF."""
+        if self._tf is not None:
+            self._node.destroy_publisher(self._tf.pub_tf)  # tf2_ros's publisher
+            self._tf = None
 
     def configure(self, cfg):
         """Take the covariances from the config; ground_truth and TF once they are on."""
@@ -150,7 +154,15 @@ class GroupIO:
         entities = rows if entities is None else entities
         eta, zeta = plant.odom_eta.tolist(), plant.odom_zeta.tolist()
         noisy, tap = plant.noisy, self.tap
-        for entity in entities:
+        each = entities
+        if entities is rows and not noisy and tap is None:  # a tick: one pass over the rows
+            if self._version != group.version:
+                self._senders = [(e.io.odom.publish, e.io.writer.message) for e in rows]
+                self._version = group.version
+            for (send, message), z, h in zip(self._senders, zeta, eta):
+                send(message(z, h, stamp_ns))
+            each = ()
+        for entity in each:
             io, i = entity.io, entity.row
             if noisy:
                 pose_block, twist_block = plant.odom_covariance(i)

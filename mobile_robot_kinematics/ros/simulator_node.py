@@ -12,7 +12,7 @@ import sys
 from mobile_robot_kinematics.core import plant
 from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
-from mobile_robot_kinematics.core.world import ALL, Scope, World
+from mobile_robot_kinematics.core.world import ALL, World
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.node_common import publisher
 from mobile_robot_kinematics.ros.node_main import run
@@ -28,7 +28,7 @@ from std_srvs.srv import Trigger
 import yaml
 
 REFUSED = (PlantEvent.REFUSED_COMMAND, PlantEvent.REFUSED_OVERFLOW, PlantEvent.REFUSED_WHEELS)
-TIMED = {'spawn', 'set_entity_state', 'set_state', 'reset'}  # World requests taking the time
+TIMED = {'spawn', 'set_entity_state', 'set_state', 'reset', 'reset_state'}  # take the time
 
 
 class SimulatorNode(Node):
@@ -111,8 +111,8 @@ class SimulatorNode(Node):
         """
         Carry out the World request ``name`` with its I/O, time and publishing; its Reply.
 
-        spawn, delete, set_entity_state, set_state, step, cancel_steps or reset, with the
-        World method's arguments (the time is added here): see ``core.world``.
+        spawn, delete, set_entity_state, set_state, step, cancel_steps, reset or reset_state,
+        with the World method's arguments (the time is added here): see ``core.world``.
         """
         if name in TIMED:
             args += (self.now(),)
@@ -233,7 +233,7 @@ class SimulatorNode(Node):
             self._publish([robot])
 
     def _on_reset(self, request, response):
-        self.request('reset', Scope.STATE)
+        self.request('reset_state')
         response.success = True
         response.message = (f'{len(self.entities)} robots reset to their initial poses, '
                             'commands cleared' if len(self.entities) > 1 else

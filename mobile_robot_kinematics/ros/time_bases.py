@@ -87,12 +87,12 @@ class NodeClock(TimeBase):
     def __init__(self, clock, config):
         """Read ``clock`` (the node's rclpy Clock); ticks every dt of it."""
         self._clock = clock
-        self._offset_ns, self._frozen_ns, self._next_tick = 0, None, None
+        self._offset_ns, self._frozen_ns, self._next_tick, self._dt_ns = 0, None, None, None
         self.configure(config)
 
     def configure(self, config):
         """Take a new dt: the node makes a new timer and the grid starts again."""
-        if ns(config.dt) != getattr(self, '_dt_ns', None):
+        if ns(config.dt) != self._dt_ns:
             self._dt_ns, self.period, self._next_tick = ns(config.dt), config.dt, None
 
     def now(self):
