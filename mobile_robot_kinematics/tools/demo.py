@@ -25,6 +25,7 @@ from mobile_robot_kinematics.tools.fleet_demo import fleet_run
 import numpy as np
 
 PACKAGE = 'mobile_robot_kinematics'
+RETRY = 2.0  # s without an answer to ~/start before it is asked again
 
 
 def lecture(output):
@@ -121,7 +122,10 @@ def start_bag(output):
     bag = os.path.join(output, 'closed_loop_bag')
     shutil.rmtree(bag, ignore_errors=True)  # the demo's own output of an earlier run
     log = open(os.path.join(output, 'record.log'), 'w')
-    process = subprocess.Popen([executable_path('record'), '--ros-args', '-p', f'output:={bag}'],
+    # The topics by name: found by the simulator's node name, a simulator of an earlier run
+    # lingering on the graph could hide the live one's for a while.
+    process = subprocess.Popen([executable_path('record'), '--ros-args', '-p', f'output:={bag}',
+                                '-p', 'topics:=[odom, cmd_vel, initialpose]'],
                                stdout=log, stderr=subprocess.STDOUT)
     print(f'  started record (pid {process.pid}): the lap as a rosbag2 bag in {bag}', flush=True)
     return process
@@ -137,8 +141,13 @@ def start_lap(recorder, executor, timeout=30.0):
         executor.spin_once(timeout_sec=0.05)
     if not client.service_is_ready():
         raise RuntimeError('the controller did not come up in 30 s: see controller.log')
-    future = client.call_async(Trigger.Request())
-    while time.monotonic() < deadline and not future.done():
+    # The graph can show the service before the client's request writer has matched the
+    # server's reader, and a request sent then is lost: ask again after a silence. (Were only
+    # the answer lost, the second start restarts a lap that has just begun.)
+    future, asked = None, 0.0
+    while time.monotonic() < deadline and not (future and future.done()):
+        if future is None or time.monotonic() > asked + RETRY:
+            future, asked = client.call_async(Trigger.Request()), time.monotonic()
         executor.spin_once(timeout_sec=0.05)
     if not future.done():
         raise RuntimeError('the controller did not answer ~/start')
