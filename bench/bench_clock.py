@@ -4,7 +4,8 @@ Benchmark 7: the simulator as the clock, one figure8 lap against the real-time l
 One lap (20 s at dt 0.02, 1000 ticks) as two processes in lock-step, at speed_factor 10, and in
 real time, measured in the same run; and both nodes in one process on one executor. A lock-step
 tick is measured beside its floor (``bench_floor``: a bare Odometry-out, Twist-back round trip
-on the same executor, two processes or one), alternately; 7b does the same for the pytest kit.
+on the same executor, two processes or one), alternately; 7b (``bench_kit``) does the same
+for the pytest kit.
 """
 
 import re
@@ -156,44 +157,6 @@ def floor_rows(repeats=3):
     return table(FLOOR_HEADER, rows)
 
 
-def kit_tick(executor_name, ticks=TICKS):
-    """Return the wall seconds of one tick of the pytest kit: one robot at dt 0.1, a user node."""
-    import os
-    import rclpy
-    from mobile_robot_kinematics.testing import SimWorld
-    from rclpy.context import Context
-    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(__file__)), 'examples'))
-    from go_to_goal import GoToGoal  # five parameters, odom in, cmd_vel out on each odometry
-    context = Context()
-    rclpy.init(context=context)
-    world = SimWorld(context, executor_name)
-    try:
-        world.add_robot(dt=0.1)
-        world.add_node(GoToGoal, goal=[1000.0, 0.5])  # never reached: it answers every tick
-        world.advance(1.0)
-        start = time.perf_counter()
-        world.advance(ticks * 0.1)
-        return (time.perf_counter() - start) / ticks
-    finally:
-        world.close()
-        context.try_shutdown()
-
-
-def kit_rows(repeats=5):
-    """Measure the kit's tick beside the one-process floor, alternately, on both executors."""
-    rows = []
-    for executor_name in ('single_threaded', 'events'):
-        ticks, floors = [], []
-        for _ in range(repeats):
-            floors.append(round_trip(executor_name, processes=False))
-            ticks.append(kit_tick(executor_name))
-        rows.append(_ratio_row('kit tick (one robot, the go_to_goal example)', executor_name,
-                               statistics.median(ticks), statistics.median(floors)))
-        print(f'  {rows[-1]}', file=sys.stderr)
-    return table(FLOOR_HEADER, rows)
-
-
 if __name__ == '__main__':
     print(clock_rows())
     print(floor_rows())
-    print(kit_rows())

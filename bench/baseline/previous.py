@@ -1,0 +1,22 @@
+"""
+The package as it was before the world became a core object (issue 27), to time beside today's.
+
+Not a copy in the tree: ``extract(folder)`` writes the package of commit ``COMMIT`` from the
+repository's own history (``git archive``) into ``folder``; a benchmark process that puts the
+folder first on PYTHONPATH runs that code (the message packages and simulation_interfaces still
+come from the sourced install, which both versions share).
+"""
+
+import os
+import subprocess
+
+COMMIT = '994aae873ad6f26e4319faf2a9890cc2a26cc44a'  # main before issue 27
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def extract(folder):
+    """Write mobile_robot_kinematics/ of COMMIT into ``folder``; return the folder."""
+    archive = subprocess.run(['git', '-C', REPO, 'archive', COMMIT, 'mobile_robot_kinematics'],
+                             check=True, capture_output=True).stdout
+    subprocess.run(['tar', '-x', '-C', folder], input=archive, check=True)
+    return folder
