@@ -95,6 +95,49 @@ def test_channels_subscribe_and_messages(live, probe, executor):
         client.close()
 
 
+@pytest.mark.parametrize('own_clock', [True, False])
+def test_frames_are_stamped_on_the_servers_time(make_node, executor, own_clock):
+    """With /clock every frame's log time is simulated (its odometry's tick); else wall time."""
+    import time
+    sim = make_node(SimulatorNode, dt=0.02, publish_clock=own_clock, namespace='stamps')
+    view = make_node(FoxgloveNode, port=0)
+    client = Client(view.port)
+    try:
+        assert spin_until(executor, lambda: '/stamps/odom' in client.channels, timeout=20.0)
+        odom = client.channels['/stamps/odom']
+        client.send({'op': 'subscribe', 'subscriptions': [{'id': 5, 'channelId': odom['id']}]})
+        assert spin_until(executor, lambda: len(client.frames) >= 20, timeout=20.0)
+        wall = time.time_ns()
+        for _, log_time, payload in client.frames[5:20]:
+            msg = deserialize_message(payload, Odometry)
+            stamp = msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+            if own_clock:  # the /clock of its tick, or of the tick before if odom came first
+                assert stamp - 20_000_000 <= log_time <= stamp, (log_time, stamp)
+                assert log_time < 10 ** 12  # simulated (clock_start 100 s), not 1.8e9 s of wall
+            else:  # the node clock (wall time): received after it was stamped, moments ago
+                assert stamp <= log_time <= wall, (log_time, stamp, wall)
+        if own_clock:  # /clock is also sent as time messages; without it there are none
+            assert spin_until(executor, lambda: client.times, timeout=20.0)
+        else:
+            assert not client.times
+    finally:
+        client.close()
+        del sim
+
+
+def test_which_subprotocols_connect(live, executor):
+    """foxglove.sdk.v1 connects; a client offering only foxglove.websocket.v1 gets HTTP 400."""
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+    _, view = live
+    url = f'ws://127.0.0.1:{view.port}'
+    with connect(url, subprotocols=['foxglove.websocket.v1', SUBPROTOCOL], open_timeout=10) as ws:
+        assert ws.subprotocol == SUBPROTOCOL  # a client offering both gets the new one
+    with pytest.raises(InvalidStatus) as refused:
+        connect(url, subprotocols=['foxglove.websocket.v1'], open_timeout=10)
+    assert refused.value.response.status_code == 400
+
+
 def test_teleop_through_a_client_channel(live, executor):
     """A client-advertised cmd_vel channel carrying a Twist moves the robot."""
     sim, view = live

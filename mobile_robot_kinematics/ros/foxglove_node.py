@@ -4,7 +4,8 @@ The ``foxglove`` node: the graph's topics live in Foxglove, over the Foxglove We
 Built on ``foxglove-sdk`` (the protocol foxglove_bridge speaks). Every topic of a type rclpy
 and the bag library know is a channel with a ``ros2msg`` schema and ``cdr`` messages, forwarded
 as received; topics that appear later (a spawned robot) are advertised when they appear.
-/clock is sent as the server's time. Clients may publish on any ``cmd_vel`` (Foxglove's Teleop
+/clock is sent as the server's time, and every frame is stamped on that one time base: the
+latest /clock received once there is one (simulated time), the node clock before. Clients may publish on any ``cmd_vel`` (Foxglove's Teleop
 panel: geometry_msgs/Twist or TwistStamped, cdr). Without tf2_msgs (the pip route) there is no
 /tf: every Odometry topic's frames then go to Foxglove as its FrameTransforms on ``/tf``, so the
 3D panel shows the robots either way. Listens on 127.0.0.1:8765 unless told otherwise.
@@ -86,6 +87,7 @@ class FoxgloveNode(Node):
         self.wake = self.create_guard_condition(self._on_inbox)
         self._channels, self._skipped, self._frames = {}, set(), {}
         self._client_pubs = {}  # (client id, client channel id): (publisher, type) or None
+        self._clock_ns = None  # the latest /clock received: the frames' time once it runs
         self.refused_client_messages = 0
         self._view_context = foxglove.Context()  # this node's channels go to this node's server
         self._tf = None if has_tf2_msgs() else foxglove.channels.FrameTransformsChannel(
@@ -129,13 +131,14 @@ class FoxgloveNode(Node):
             QoSProfile(depth=100), raw=True)
 
     def _on_message(self, data, channel, topic, odometry, clock):
-        now = self.get_clock().now().nanoseconds
-        channel.log(bytes(data), log_time=now)
-        if clock:
+        if clock:  # the protocol's one time source: frames and time messages alike
             sec, nanosec = int.from_bytes(data[4:8], 'little', signed=True), \
                 int.from_bytes(data[8:12], 'little')
-            self.server.broadcast_time(sec * 10 ** 9 + nanosec)
-        elif odometry:
+            self._clock_ns = sec * 10 ** 9 + nanosec
+            self.server.broadcast_time(self._clock_ns)
+        now = self._clock_ns if self._clock_ns is not None else self.get_clock().now().nanoseconds
+        channel.log(bytes(data), log_time=now)
+        if odometry:
             self._frame_transform(data, topic, now)
 
     def _frame_transform(self, data, topic, now):
