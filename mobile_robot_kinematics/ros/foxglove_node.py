@@ -5,10 +5,11 @@ Built on ``foxglove-sdk`` (the protocol foxglove_bridge speaks). Every topic of 
 and the bag library know is a channel with a ``ros2msg`` schema and ``cdr`` messages, forwarded
 as received; topics that appear later (a spawned robot) are advertised when they appear.
 /clock is sent as the server's time, and every frame is stamped on that one time base: the
-latest /clock received once there is one (simulated time), the node clock before. Clients may publish on any ``cmd_vel`` (Foxglove's Teleop
-panel: geometry_msgs/Twist or TwistStamped, cdr). Without tf2_msgs (the pip route) there is no
-/tf: every Odometry topic's frames then go to Foxglove as its FrameTransforms on ``/tf``, so the
-3D panel shows the robots either way. Listens on 127.0.0.1:8765 unless told otherwise.
+latest /clock received once there is one (simulated time), the node clock before. Clients may
+publish on any ``cmd_vel`` (Foxglove's Teleop panel: geometry_msgs/Twist or TwistStamped,
+cdr). Without tf2_msgs (the pip route) there is no /tf: every Odometry topic's frames then go
+to Foxglove as its FrameTransforms on ``/tf``, so the 3D panel shows the robots either way.
+Listens on 127.0.0.1:8765 unless told otherwise.
 """
 
 import queue
