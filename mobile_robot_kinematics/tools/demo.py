@@ -178,7 +178,7 @@ def tracking_errors(odom, reference):
     return odom[:, 0] - reference[0, 0], np.hypot(odom[:, 1] - x_d, odom[:, 2] - y_d), odom
 
 
-def plot_closed_loop(odom, reference, t, error, path):
+def plot_closed_loop(odom, reference, t, error, path, metadata=None):
     """Write the desired and actual paths and the position error over time."""
     from mobile_robot_kinematics.tools.plotting import plt
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 5))
@@ -197,7 +197,7 @@ def plot_closed_loop(odom, reference, t, error, path):
     right.grid(True)
     right.set_title('Tracking error')
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, metadata=metadata)
     plt.close(fig)
 
 

@@ -82,7 +82,7 @@ def _references(count, period):
     return [curve[:, :2] - curve[0, :2] + start[:2] for start in grid_poses(count, SPACING)]
 
 
-def plot_fleet(paths, summary, path, period=PERIOD):
+def plot_fleet(paths, summary, path, period=PERIOD, metadata=None, how='two processes'):
     """Write every robot's path over its shifted figure-eight, and the summary as the title."""
     import matplotlib
     matplotlib.use('Agg')
@@ -95,10 +95,10 @@ def plot_fleet(paths, summary, path, period=PERIOD):
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
     ax.grid(True, lw=0.3)
-    ax.set_title(f'{len(paths)} robots, two processes (dashed: reference)\n'
+    ax.set_title(f'{len(paths)} robots, {how} (dashed: reference)\n'
                  + summary.replace('; ', ';\n', 1), fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, metadata=metadata)
     plt.close(fig)
 
 

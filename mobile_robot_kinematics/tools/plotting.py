@@ -25,7 +25,7 @@ def _heading_marks(ax, eta, count=12, color='C1'):
               color=color, angles='xy', scale_units='xy', scale=12.0 / span, width=0.004)
 
 
-def plot_run(result, path, title='Kinematic simulation', wheels=None):
+def plot_run(result, path, title='Kinematic simulation', wheels=None, metadata=None):
     """
     Write a PNG with x(t), y(t), psi(t) (as in the lecture) and the path with headings.
 
@@ -65,7 +65,7 @@ def plot_run(result, path, title='Kinematic simulation', wheels=None):
     ax.legend(loc='best')
     fig.suptitle(f'{title} ({result.method}, dt = {t[1] - t[0]:g} s)')
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, metadata=metadata)
     plt.close(fig)
 
 
@@ -143,7 +143,7 @@ def animate_run(result, path, max_frames=120, fps=10, progress=None, reference=N
     return len(frames)
 
 
-def plot_drift(run, path, title):
+def plot_drift(run, path, title, metadata=None):
     """Write a PNG of a closed loop with noisy odometry: the paths and the errors over time."""
     _ensure_dir(path)
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 5))
@@ -166,5 +166,5 @@ def plot_drift(run, path, title):
     right.legend(loc='best', fontsize='small')
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, metadata=metadata)
     plt.close(fig)
