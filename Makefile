@@ -22,7 +22,7 @@ INSTALLED := source install/setup.bash &&
 SOURCES := $(shell find mobile_robot_kinematics config resource launch rviz -type f -not -name '*.pyc') \
            setup.py setup.cfg package.xml
 
-.PHONY: all build test test-core demo lecture bench robustness clean env docs
+.PHONY: all build test test-core demo lecture bench robustness clean env docs figures
 all: test
 
 env: $(ENV_STAMP)
@@ -78,8 +78,16 @@ lecture: build
 clean:
 	rm -rf build install log demo_output
 
+# The site: the parameter tables and config/*.yaml from the parameter rows, then Sphinx (MyST)
+# over doc/ into doc/_build/html, every warning an error (a test builds it the same way).
 docs: build
 	$(INSTALLED) $(BIN)python3 -m mobile_robot_kinematics.tools.parameter_docs .
+	$(INSTALLED) $(BIN)sphinx-build -W --keep-going -q -E -b html doc doc/_build/html
+	@echo 'the site: doc/_build/html/index.html'
+
+# Every image of the site from the current code (a test checks their plotted data is today's).
+figures: build
+	$(INSTALLED) $(BIN)python3 -m mobile_robot_kinematics.tools.figures .
 
 bench: build
 	$(INSTALLED) ROS_DOMAIN_ID=$(RUN_DOMAIN) $(BIN)python3 bench/run_all.py $(BENCH_ARGS)

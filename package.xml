@@ -43,6 +43,10 @@
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-websockets</test_depend>
+  <!-- the documentation site (doc/, built by a test; rosdoc2 builds it the same way) -->
+  <test_depend>python3-sphinx</test_depend>
+  <test_depend>python3-myst-parser</test_depend>
+  <test_depend>python3-docutils</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

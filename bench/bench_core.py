@@ -72,7 +72,7 @@ def simulation_rows(sizes=(1000, 200000, 1000000)):
                   f'{slow * 1e3:.0f} ms ({slow / fast:.0f}x), max diff {diff:.1e}',
                   file=sys.stderr)
     return table(['N', 'zeta', 'simulate [ms]', 'lecture loop [ms]', 'speed-up', 'steps/s',
-                  'peak bytes/step', 'max |diff| [m]'], rows)
+                  'peak bytes/step', 'max abs diff [m]'], rows)
 
 
 def step_rows(number=200000):

@@ -90,8 +90,8 @@
     # up.
     noise_seed: 0
     # Offer the simulation standard's services and action (~/spawn_entity, ~/step_simulation,
-    # ...); false saves the SingleThreadedExecutor about 0.1 ms a wake (make bench 7a). Read-
-    # only: set it at start-up.
+    # ...); false saves the SingleThreadedExecutor their cost on every wake (make bench 7a).
+    # Read-only: set it at start-up.
     simulation_services: true
     # Name of the single robot as an entity of the simulation services (a fleet's robots are
     # named by robot_prefix); its topics keep their names. Read-only: set it at start-up.

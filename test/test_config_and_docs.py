@@ -1,4 +1,4 @@
-"""One declaration per parameter: the descriptors, configs, config/*.yaml and README agree."""
+"""One declaration per parameter: the descriptors, configs, config/*.yaml and the site agree."""
 
 import dataclasses
 import math
@@ -32,12 +32,14 @@ def test_yaml_is_written_from_the_declarations(node):
     assert params == {spec.name: spec.default for spec in parameter_docs.NODES[node]}
 
 
-def test_readme_tables_are_written_from_the_declarations():
-    """The README's parameter tables are what `make docs` writes."""
-    text = read('README.md')
-    assert text == parameter_docs.readme_with_tables(text), 'run make docs'
+def test_site_tables_are_written_from_the_declarations():
+    """The site's parameter and launch-argument tables are what `make docs` writes."""
+    texts = [read(page) for page in parameter_docs.PAGES]
+    for text in texts:
+        assert text == parameter_docs.with_tables(text), 'run make docs'
     for node in NODES:
-        assert parameter_docs.BEGIN.format(node) in text
+        assert any(parameter_docs.BEGIN.format(node) in text for text in texts)
+    assert any(parameter_docs.LAUNCH_BEGIN in text for text in texts)
 
 
 @pytest.mark.parametrize('node', NODES)

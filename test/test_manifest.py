@@ -14,12 +14,14 @@ pytestmark = pytest.mark.node  # rclpy nodes in this process
 # rosdep keys of the Python packages that are not ROS packages (their import name differs).
 ROSDEP = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',
           'yaml': 'python3-yaml', 'hypothesis': 'python3-hypothesis', 'pytest': 'python3-pytest',
-          'rosbags': 'python3-rosbags-pip', 'websockets': 'python3-websockets'}
+          'rosbags': 'python3-rosbags-pip', 'websockets': 'python3-websockets',
+          'sphinx': 'python3-sphinx', 'myst_parser': 'python3-myst-parser',
+          'docutils': 'python3-docutils'}
 # Imported, but with no rosdep key known: from pip on both routes (requirements.txt, README).
 PIP_ONLY = {'foxglove'}
 SHIPPED = ['mobile_robot_kinematics/*.py', 'mobile_robot_kinematics/*/*.py', 'launch/*.py']
 CHECKED = ['test/*.py', 'test/robustness/*.py', 'bench/*.py', 'bench/baseline/*.py',
-           'examples/*.py']
+           'examples/*.py', 'doc/*.py', 'doc/_ext/*.py']
 
 
 def imported(patterns):

@@ -9,7 +9,8 @@ import pytest
 pytestmark = pytest.mark.core  # no rclpy, no DDS
 
 SOURCES = [os.path.join(REPO, name) for name in
-           ('mobile_robot_kinematics', 'test', 'bench', 'examples', 'launch', 'setup.py')]
+           ('mobile_robot_kinematics', 'test', 'bench', 'examples', 'launch', 'setup.py',
+            'doc')]
 
 
 @pytest.mark.linter

@@ -96,7 +96,7 @@ SIMULATOR_SPECS = (
          0, 2 ** 31 - 1, read_only=True),
     Spec('simulation_services', True, "Offer the simulation standard's services and action "
          '(~/spawn_entity, ~/step_simulation, ...); false saves the SingleThreadedExecutor '
-         'about 0.1 ms a wake (make bench 7a).', read_only=True),
+         'their cost on every wake (make bench 7a).', read_only=True),
     Spec('entity_name', 'robot', 'Name of the single robot as an entity of the simulation '
          "services (a fleet's robots are named by robot_prefix); its topics keep their names.",
          read_only=True, check=_entity_name),

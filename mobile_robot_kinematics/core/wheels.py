@@ -69,7 +69,7 @@ class WheelConfiguration:
         return self.to_body(self.to_wheels(zeta))
 
     def residual(self, zeta):
-        """Return |zeta - W W^+ zeta|: 0 for a twist the drive can make."""
+        """Return the norm of zeta - W W^+ zeta: 0 for a twist the drive can make."""
         zeta = np.asarray(zeta, dtype=float)
         return float(np.linalg.norm(zeta - self.nearest_feasible(zeta)))
 

@@ -1,5 +1,5 @@
 """
-Write config/NODE.yaml, config/simulation.yaml and the README tables from the ``Spec`` rows.
+Write config/NODE.yaml, config/simulation.yaml and the site's tables from the ``Spec`` rows.
 
 ``python3 -m mobile_robot_kinematics.tools.parameter_docs [REPO]`` (``make docs``) rewrites
 them; the docs test checks that the committed files equal what this writes.
@@ -58,7 +58,7 @@ def combined_yaml_text():
 
 
 def markdown_table(node):
-    """Return the README table of ``node``'s parameters."""
+    """Return the table of ``node``'s parameters."""
     rows = ['| parameter | default | range / values | changes | meaning |',
             '|---|---|---|---|---|']
     for spec in NODES[node]:
@@ -69,7 +69,7 @@ def markdown_table(node):
 
 
 def launch_table():
-    """Return the README table of the launch file's arguments."""
+    """Return the table of the launch file's arguments."""
     rows = ['| argument | default | meaning |', '|---|---|---|']
     for name, default, description in ARGUMENTS:
         shown = ('the installed `config/simulation.yaml`' if default is None
@@ -84,15 +84,21 @@ def _between(text, begin, end, body):
     return f'{head}{begin}\n{body}{end}{tail}'
 
 
-def readme_with_tables(text):
-    """Return the README text with the tables between their markers rewritten."""
+PAGES = ('doc/reference/parameters.md', 'doc/reference/executables.md')  # hold the tables
+
+
+def with_tables(text):
+    """Return a page's text with every table between its markers rewritten."""
     for node in NODES:
-        text = _between(text, BEGIN.format(node), END, markdown_table(node))
-    return _between(text, LAUNCH_BEGIN, LAUNCH_END, launch_table())
+        if BEGIN.format(node) in text:
+            text = _between(text, BEGIN.format(node), END, markdown_table(node))
+    if LAUNCH_BEGIN in text:
+        text = _between(text, LAUNCH_BEGIN, LAUNCH_END, launch_table())
+    return text
 
 
 def main(argv=None):
-    """Rewrite config/*.yaml and the README tables under the repository given (or '.')."""
+    """Rewrite config/*.yaml and the site's tables under the repository given (or '.')."""
     argv = sys.argv[1:] if argv is None else argv
     repo = argv[0] if argv else '.'
     for node in NODES:
@@ -100,11 +106,12 @@ def main(argv=None):
             stream.write(yaml_text(node))
     with open(os.path.join(repo, 'config', 'simulation.yaml'), 'w') as stream:
         stream.write(combined_yaml_text())
-    path = os.path.join(repo, 'README.md')
-    with open(path) as stream:
-        text = readme_with_tables(stream.read())
-    with open(path, 'w') as stream:
-        stream.write(text)
+    for page in PAGES:
+        path = os.path.join(repo, page)
+        with open(path) as stream:
+            text = with_tables(stream.read())
+        with open(path, 'w') as stream:
+            stream.write(text)
 
 
 if __name__ == '__main__':
