@@ -114,12 +114,13 @@ class Robot:
     @property
     def deleted(self):
         """Return True once the robot was deleted through the simulation services."""
-        return self.node.entities.get(self._entity.name) is not self._entity
+        return self._entity.group is None  # the world's entity left its group
 
     @property
     def pose(self):
         """Return eta = (x, y, psi) now."""
-        return self._entity.pose
+        entity = self._entity
+        return entity.group.plant.pose(entity.row)
 
     @property
     def twist(self):
@@ -177,6 +178,7 @@ class SimWorld:
         self._wrapped = set()
         self._settled = False
         self._tap = _Tap(self._on_publish, self._on_receive, self._on_change)
+        self._named = {}  # publisher: (topic, message type)
         self.dt = dt
         self._t_ns = int(CLOCK_START * 1e9)
         self._started = False
@@ -378,11 +380,14 @@ class SimWorld:
 
     def _on_publish(self, publisher, msg):
         """Count and keep what ``publisher`` sent (a simulator's tap, and every wrapped one)."""
+        named = self._named.get(publisher)
+        if named is None:  # rclpy asks rcl for the name each time: once a publisher here
+            named = self._named[publisher] = (publisher.topic_name, publisher.msg_type)
         # The world's own subscriptions on the topic will each receive it; a subscriber
         # elsewhere in the domain (another process, a test's leftover node) is not waited for.
-        self._pending += self._receivers.get(publisher.topic_name, 0)
+        self._pending += self._receivers.get(named[0], 0)
         # Kept as bytes: a node may reuse and change the message object it published.
-        self._sent.append((self._t_ns, publisher.topic_name, publisher.msg_type,
+        self._sent.append((self._t_ns, *named,
                            msg if isinstance(msg, bytes) else self._serialize(msg)))
 
     def _on_receive(self):
