@@ -13,6 +13,7 @@ code alternated with the code before issue 27 (``baseline/previous.py``) and wit
 """
 
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -138,8 +139,12 @@ def lockstep_tick(executor_name):
     return one_process_lap(executor_name)[0] / LAP_TICKS
 
 
-def fleet_tick(executor_name, robots=1000, ticks=300):
-    """Seconds per tick of a simulator of 1000 robots ticked by its caller (nothing listens)."""
+def fleet_tick(executor_name, robots=1000, ticks=100, repeats=5):
+    """
+    Return the CPU seconds per tick of 1000 robots ticked by their caller (nothing listens).
+
+    The best of ``repeats`` runs of ``ticks``: a noisy neighbour can only make a run worse.
+    """
     from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
     from rclpy.parameter import Parameter
     context = _context()
@@ -152,11 +157,14 @@ def fleet_tick(executor_name, robots=1000, ticks=300):
         for _ in range(20):
             t += dt
             node.tick(t)
-        start = time.perf_counter()
-        for _ in range(ticks):
-            t += dt
-            node.tick(t)
-        return (time.perf_counter() - start) / ticks
+        best = math.inf
+        for _ in range(repeats):
+            start = time.process_time()
+            for _ in range(ticks):
+                t += dt
+                node.tick(t)
+            best = min(best, (time.process_time() - start) / ticks)
+        return best
     finally:
         node.destroy_node()
         context.try_shutdown()
