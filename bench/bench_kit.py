@@ -186,8 +186,8 @@ def measure(mode, executor_name, package, user_package):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _rows(cases, repeats):
-    """Alternate every case of each group ``repeats`` times; one row of medians per group."""
+def _rows(cases, repeats, summary=statistics.median):
+    """Alternate every case ``repeats`` times; one row per case of ``summary`` (the median)."""
     from baseline.previous import extract
     rows = []
     with tempfile.TemporaryDirectory() as user, tempfile.TemporaryDirectory() as before:
@@ -201,7 +201,7 @@ def _rows(cases, repeats):
                     floor.append(measure('floor', executor_name, None, user))
                 now.append(measure(mode, executor_name, None, user))
                 old.append(measure(mode, executor_name, before, user))
-            now, old = statistics.median(now), statistics.median(old)
+            now, old = summary(now), summary(old)
             row = [what, executor_name, f'{1e3 * now:.3f}', f'{1e3 * old:.3f}',
                    f'**{now / old:.2f}**']
             if with_floor:
@@ -221,12 +221,18 @@ def kit_rows(repeats=3):
                   for name in ('single_threaded', 'events')], repeats)
 
 
-def world_rows(repeats=3):
-    """7c/7d: a lock-step tick and a 1000-robot tick, beside the code before."""
-    cases = [('lock-step lap tick, one process', 'lockstep', name, False)
-             for name in ('single_threaded', 'events')]
-    cases.append(('one tick of 1000 robots (tick(), no subscriber)', 'fleet', 'events', False))
-    return _rows(cases, repeats)
+def world_rows(repeats=3, fleet_repeats=5):
+    """
+    7c/7d: a lock-step tick and a 1000-robot tick, beside the code before.
+
+    The 1000-robot tick is the best of five processes each: here the same code ran at 3.6 or
+    11.6 ms a tick depending on the process (steady within one), never in between.
+    """
+    lockstep = _rows([('lock-step lap tick, one process', 'lockstep', name, False)
+                      for name in ('single_threaded', 'events')], repeats)
+    fleet = _rows([('one tick of 1000 robots (tick(), no subscriber; CPU, best of 5 '
+                    'processes)', 'fleet', 'events', False)], fleet_repeats, min)
+    return lockstep + '\n' + fleet.split('\n', 2)[2]
 
 
 if __name__ == '__main__':

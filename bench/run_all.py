@@ -14,6 +14,7 @@ import bench_kit
 import bench_latency
 import bench_nodes
 import bench_record
+import bench_suite
 import bench_tracker
 import bench_world
 from common import machine
@@ -68,6 +69,7 @@ def main():
         ('10b. Bag writes: our writer beside the rosbags library', bench_record.write_rows),
         ('10c. The live view (foxglove) with one client at 50 Hz beside the simulator',
          bench_record.live_view_rows),
+        ('11. The quick loop: make test-core', bench_suite.core_rows),
     ]
     report = ['# Benchmark results', '',
               f"Measured {facts['date']} on {facts['cpu']} ({facts['cores']} cores); Python "
