@@ -116,11 +116,23 @@ def write_rows(count=20000, repeats=5):
                   ['rosbags Writer.write (baseline)', f'{count / lib_s:,.0f}', '1x']])
 
 
+def _connect(port, timeout=20.0):
+    """Connect to the live view, retrying while its process still starts (refused)."""
+    from websockets.sync.client import connect
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            return connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1'],
+                           open_timeout=timeout)
+        except ConnectionRefusedError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.1)
+
+
 def _client(port, stop, counts):
     import json
-    from websockets.sync.client import connect
-    with connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1'],
-                 open_timeout=20) as ws:
+    with _connect(port) as ws:
         subscribed = False
         while not stop.is_set():
             try:
