@@ -19,7 +19,7 @@ endif
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 RUN_DOMAIN := $(shell $(PYTHON) -c 'import random; print(random.randint(1, 100))')
 INSTALLED := source install/setup.bash &&
-SOURCES := $(shell find mobile_robot_kinematics config resource launch rviz -type f -not -name '*.pyc') \
+SOURCES := $(shell find mobile_robot_kinematics config resource launch rviz worlds -type f -not -name '*.pyc') \
            setup.py setup.cfg package.xml
 
 .PHONY: all build test test-core demo lecture bench robustness clean env docs figures

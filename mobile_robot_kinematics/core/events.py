@@ -22,6 +22,8 @@ class PlantEvent(enum.Enum):
     REFUSED_POSE = 'refused_pose'          # value: the non-finite pose
     LATERAL_DROPPED = 'lateral_dropped'    # value: the dropped v
     PROJECTED = 'projected'                # value: (asked zeta, the zeta the drive makes)
+    CONTACT = 'contact'                    # value: 'map', or the name of the robot touched
+    CONTACT_ENDED = 'contact_ended'        # value: what it touched; a command led it away
 
 
 class ClockEvent(enum.Enum):

@@ -102,3 +102,18 @@ def yaw_xyzw(psi):
 def xyzw_yaw(x, y, z, w):
     """Return the yaw of the quaternion (x, y, z, w) (any roll and pitch are ignored)."""
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def map_to_odom(eta_true, eta_odom):
+    """
+    Return the planar transforms map -> odom (N, 3) that put each odometry pose on the truth.
+
+    T(map, odom) = T(map, base) T(odom, base)^-1: with drift-free odometry the identity; with
+    drift, what a perfect localizer publishes (the true pose is in the map frame).
+    """
+    eta_true, eta_odom = np.atleast_2d(eta_true), np.atleast_2d(eta_odom)
+    yaw = eta_true[:, 2] - eta_odom[:, 2]
+    c, s = np.cos(yaw), np.sin(yaw)
+    x = eta_true[:, 0] - (c * eta_odom[:, 0] - s * eta_odom[:, 1])
+    y = eta_true[:, 1] - (s * eta_odom[:, 0] + c * eta_odom[:, 1])
+    return np.stack([x, y, np.arctan2(np.sin(yaw), np.cos(yaw))], axis=1)

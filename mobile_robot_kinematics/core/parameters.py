@@ -6,6 +6,8 @@ From these rows come the nodes' descriptors and frozen configs (``SimulatorConfi
 README tables (``parameter_docs``).
 """
 
+import json
+import math
 import re
 
 from mobile_robot_kinematics.core.integrators import METHODS
@@ -102,7 +104,66 @@ SIMULATOR_SPECS = (
          read_only=True, check=_entity_name),
     Spec('publish_ground_truth', False, 'Publish ground_truth (the true pose and twist) also '
          'without noise; with noise it is always published.', read_only=True),
+    Spec('world', '', 'Map YAML (nav2_map_server format) loaded at start: a path or '
+         "package://PKG/...; '' = the endless empty plane.", read_only=True),
+    Spec('map_topic', '', 'Without world: take the map from this OccupancyGrid topic (e.g. a '
+         "running map server's /map); '' = none.", read_only=True),
+    Spec('map_frame_id', 'map', 'Frame of the map (header.frame_id of /map, the parent of '
+         'map -> odom); initialpose may be given in it too.', read_only=True),
+    Spec('publish_map_odom_tf', True, 'With a map: broadcast map -> odom on /tf, so that map '
+         '-> odom -> base is the true pose (a perfect localizer; tf2_ros needed).',
+         read_only=True),
+    Spec('scan', True, 'Publish a LaserScan on scan for every robot while a map is loaded.',
+         read_only=True),
+    Spec('scan_frame_id', 'base_scan', 'Frame of the scans (a fixed joint at the base origin '
+         'in the robot description).', read_only=True),
+    Spec('scan_range_min', 0.05, 'range_min of the scans, in metres (m).', 0.0, 1e3),
+    Spec('scan_range_max', 30.0, 'range_max of the scans, in metres (m).', 1e-3, 1e4),
+    Spec('scan_angle_min', -math.pi, 'First beam angle, in radians (rad) from the robot x axis.',
+         -2 * math.pi, 2 * math.pi),
+    Spec('scan_angle_max', math.pi, 'Last beam angle at most, in radians (rad).',
+         -2 * math.pi, 2 * math.pi),
+    Spec('scan_angle_increment', 0.0261, 'Angle between beams, in radians (rad).', 1e-4, 6.3),
+    Spec('scan_use_inf', True, 'A beam that hits nothing within range_max reads inf; false: '
+         'range_max + 1 m (above range_max, so consumers drop it).'),
+    Spec('scan_publish_dur', 0.1, 'Period of the scans in simulated seconds (s); at most one a '
+         'tick.', 1e-4, 3600.0),
+    Spec('scan_noise_std', 0.0, 'Standard deviation of Gaussian range noise, in metres (m); '
+         'seeded per robot by noise_seed (the same seed, the same scans).', 0.0, 10.0),
+    Spec('robot_radius', 0.0, 'Radius of a circular footprint, in metres (m); 0 with footprint '
+         "'' = the robot description's body (its bounding circle).", 0.0, 100.0),
+    Spec('footprint', '', 'Footprint polygon in the base frame, as Nav2 costmaps give it: '
+         "'[[x0, y0], [x1, y1], ...]' in metres (m), 3 or more points; '' = robot_radius.",
+         check=lambda value: footprint_reason(value)),
+    Spec('collisions', True, 'With a map: a robot stops at the first contact with an occupied '
+         'cell or another robot instead of passing through.'),
 ) + fleet_specs()
+
+
+def parse_footprint(value):
+    """Return the points [(x, y), ...] of a footprint string, or raise ValueError."""
+    try:
+        points = json.loads(value)
+    except ValueError:
+        raise ValueError(f"must be '[[x0, y0], [x1, y1], ...]' (got {value[:100]!r})") from None
+    if (not isinstance(points, list) or len(points) < 3
+            or not all(isinstance(p, list) and len(p) == 2
+                       and all(isinstance(c, (int, float)) and not isinstance(c, bool)
+                               and math.isfinite(c) for c in p) for p in points)):
+        raise ValueError(f'must hold 3 or more points [x, y] of finite numbers (got '
+                         f'{value[:100]!r})')
+    return [(float(x), float(y)) for x, y in points]
+
+
+def footprint_reason(value):
+    """Return why a footprint string is refused, or None ('' is accepted)."""
+    if not value:
+        return None
+    try:
+        parse_footprint(value)
+    except ValueError as error:
+        return str(error)
+    return None
 
 
 class _SimulatorMethods(DriveConfig, FleetConfig):
@@ -118,6 +179,21 @@ class _SimulatorMethods(DriveConfig, FleetConfig):
     def plant_config(self):
         """Return the plant's rules from these parameters."""
         return core_config(PlantConfig, self, drive=self.make_drive())
+
+    def footprint_polygon(self):
+        """Return the footprint polygon [(x, y), ...] in the base frame, or None (a circle)."""
+        return parse_footprint(self.footprint) if self.footprint else None
+
+    def footprint_radius(self):
+        """Return the radius of the circle that holds the footprint (what contacts test)."""
+        polygon = self.footprint_polygon()
+        if polygon:
+            return max(math.hypot(x, y) for x, y in polygon)
+        if self.robot_radius > 0.0:
+            return self.robot_radius
+        from mobile_robot_kinematics.core.robot_description import body_radius
+        return body_radius(self.drive, self.wheel_radius, self.track_width, self.half_length,
+                           self.half_width, self.base_radius, self.omni_angles)
 
 
 SimulatorConfig = make_config('SimulatorConfig', SIMULATOR_SPECS, _SimulatorMethods)

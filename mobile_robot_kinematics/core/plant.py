@@ -87,6 +87,7 @@ class Plant:
         self.eta = eta0.copy()
         self._eta_flat = self.eta.reshape(-1)  # a view: one float written at a time, per tick
         self.zeta = np.zeros((self.count, 3))
+        self.placed = np.ones(self.count, bool)  # put somewhere, not moved there: the World's
         self._t = None
         self._t_robot = np.zeros(self.count, dtype=np.int64)
         self._cmd_time = np.full(self.count, NO_COMMAND, dtype=np.int64)
@@ -116,7 +117,7 @@ class Plant:
             self._real = Realism(self)
         self._deadline_bound = min(self._deadline_bound, self._earliest_deadline())
 
-    ROWS = ('eta', 'zeta', '_t_robot', '_cmd_time', 'omega', 'wheel_angles', '_eta0')
+    ROWS = ('eta', 'zeta', '_t_robot', '_cmd_time', 'omega', 'wheel_angles', '_eta0', 'placed')
 
     def add(self, eta0):
         """Add a robot at eta0 (also its reset pose), stopped, at the plant's time; its row."""
@@ -126,6 +127,7 @@ class Plant:
         i = self.count
         self._resize(with_zero_row)
         self.eta[i] = self._eta0[i] = (eta0[0], eta0[1], wrap_angle_scalar(eta0[2]))
+        self.placed[i] = True
         self._t_robot[i] = self._t or 0
         self._cmd_time[i] = NO_COMMAND
         if self._real is not None:
@@ -457,6 +459,15 @@ class Plant:
         if self._real is not None:
             self._real.target_zeta[i] = self._real.target_omega[i] = 0.0
 
+    def hold(self, rows, eta):
+        """Put robots ``rows`` back on eta (a contact), stopped until their next command."""
+        eta = np.asarray(eta, float)
+        if self._real is not None:  # the odometry is cut by what the truth is cut by
+            self._real.eta[rows] += eta - self.eta[rows]
+        self.eta[rows] = eta
+        for i in np.atleast_1d(rows).tolist():
+            self.stop(i)
+
     def set_pose(self, i, eta, t_ns=None):
         """Move robot i to eta at t_ns (after integrating it up to then); return events."""
         events = []
@@ -466,6 +477,7 @@ class Plant:
             return events
         self._arrive(i, t_ns, None, events)
         self.eta[i] = (eta[0], eta[1], wrap_angle_scalar(eta[2]))
+        self.placed[i] = True
         if self._real is not None:
             self._real.place(i, self.eta[i])
         return events
@@ -473,6 +485,7 @@ class Plant:
     def reset(self, t_ns=None):
         """Put every robot back on its initial pose, stopped, wheels at 0, commands cleared."""
         self.eta[:] = self._eta0
+        self.placed[:] = True
         self.zeta[:] = 0.0
         self.omega[:] = 0.0
         self.wheel_angles[:] = 0.0

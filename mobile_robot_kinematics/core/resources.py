@@ -20,7 +20,10 @@ SPAWN_FORMATS = ('yaml', 'urdf')
 MAX_RESOURCE_BYTES = 1 << 20
 PER_ROBOT = ('drive', 'wheel_radius', 'track_width', 'half_length', 'half_width',
              'base_radius', 'omni_angles', 'holonomic', 'max_linear_speed', 'max_angular_speed',
-             'max_wheel_speed', 'max_linear_accel', 'max_angular_accel', 'max_wheel_accel')
+             'max_wheel_speed', 'max_linear_accel', 'max_angular_accel', 'max_wheel_accel',
+             'scan', 'scan_range_min', 'scan_range_max', 'scan_angle_min', 'scan_angle_max',
+             'scan_angle_increment', 'scan_use_inf', 'scan_noise_std', 'robot_radius',
+             'footprint')
 SPECS = {spec.name: spec for spec in SIMULATOR_SPECS if spec.name in PER_ROBOT}
 DRIVES = SPECS['drive'].choices  # body and the wheeled drives
 DESCRIPTIONS = {

@@ -43,6 +43,21 @@ def _link(robot, name, geometry, size, xyz='0 0 0', rpy='0 0 0', colour=(0.6, 0.
     ElementTree.SubElement(material, 'color', rgba=_fmt(*colour, 1.0))
 
 
+def body_radius(drive='body', wheel_radius=0.05, track_width=0.3, half_length=0.15,
+                half_width=0.15, base_radius=0.15, omni_angles=(0.0, 120.0, 240.0)):
+    """Return the radius of the circle around the body ``urdf`` draws (the default footprint)."""
+    if drive == 'body':
+        return 0.5 * math.hypot(BODY_SIZE[0], BODY_SIZE[1])
+    if drive == 'omni':
+        return 0.8 * base_radius
+    wheels = make_drive(drive, wheel_radius, track_width, half_length, half_width, base_radius,
+                        omni_angles)
+    xs, ys = wheels.positions[:, 0], wheels.positions[:, 1]
+    length = max(2.0 * float(abs(xs).max()) + 2.0 * wheel_radius, 0.8 * track_width)
+    width = max(2.0 * float(abs(ys).max()) - WHEEL_WIDTH * wheel_radius, wheel_radius)
+    return 0.5 * math.hypot(length, width)
+
+
 def urdf(drive='body', wheel_radius=0.05, track_width=0.3, half_length=0.15, half_width=0.15,
          base_radius=0.15, omni_angles=(0.0, 120.0, 240.0), wheel_joint_prefix='',
          base_frame_id='base_link', name='mobile_robot'):

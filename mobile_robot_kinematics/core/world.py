@@ -17,10 +17,12 @@ from dataclasses import dataclass, field, replace
 import enum
 import math
 
-from mobile_robot_kinematics.core import resources
+from mobile_robot_kinematics.core import contacts, resources
+from mobile_robot_kinematics.core.events import Event, PlantEvent
 from mobile_robot_kinematics.core.kinematics import body_to_world_cs, xyzw_yaw
 from mobile_robot_kinematics.core.plant import Plant
 from mobile_robot_kinematics.core.resources import SpawnError
+import numpy as np
 
 WORLD_FRAMES = ('', 'world')
 QUATERNION_TOLERANCE = 1e-3  # |q| may differ from 1 by this much (hand-written quaternions)
@@ -57,6 +59,10 @@ class Code(enum.Enum):
     NAME_NOT_UNIQUE = 'NAME_NOT_UNIQUE'
     NAME_INVALID = 'NAME_INVALID'
     UNSUPPORTED_FORMAT = 'UNSUPPORTED_FORMAT'
+    MISSING_ASSETS = 'MISSING_ASSETS'
+    UNSUPPORTED_ASSETS = 'UNSUPPORTED_ASSETS'
+    UNSUPPORTED_ELEMENTS = 'UNSUPPORTED_ELEMENTS'
+    NO_WORLD_LOADED = 'NO_WORLD_LOADED'
     NO_RESOURCE = 'NO_RESOURCE'
     NAMESPACE_INVALID = 'NAMESPACE_INVALID'
     RESOURCE_PARSE_ERROR = 'RESOURCE_PARSE_ERROR'
@@ -106,12 +112,13 @@ def scoped(name, item):
 class Entity:
     """One robot: its name, topic scope, group and row, start pose; ``io`` is the adapter's."""
 
-    __slots__ = ('name', 'scope', 'group', 'row', 'start', 'spawned', 'io')
+    __slots__ = ('name', 'scope', 'group', 'row', 'start', 'spawned', 'io', 'touching')
 
     def __init__(self, name, scope, start, spawned):
         """Make robot ``name`` starting at ``start``; its topics and frames scoped by scope."""
         self.name, self.scope, self.start, self.spawned = name, scope, list(start), spawned
         self.group, self.row, self.io = None, None, None
+        self.touching = None  # what it stands in contact with: 'map', a robot's name, or None
 
     @property
     def label(self):
@@ -142,6 +149,7 @@ class Group:
         """Make the plant of ``entities`` (at their start poses) with ``config``."""
         self.config, self.overrides, self.io = config, overrides, None
         self.version = 0  # counts the changes of rows: what is derived from them can tell
+        self._settled = None  # (poses after the last tick's contacts, version)
         self.plant = Plant(config.plant_config(), [e.start for e in entities])
         self.entities = []
         for entity in entities:
@@ -178,6 +186,25 @@ class Group:
             later.row -= 1
         entity.group = entity.row = None
         self.version += 1
+
+    def settled_poses(self):
+        """
+        Return where each robot stood after the last tick's contacts (the start of its step).
+
+        A robot moved by a command between ticks moved from there, so the contact check sweeps
+        that too; a robot placed since (spawned, teleported, reset) starts where it was placed.
+        """
+        plant = self.plant
+        if self._settled is None or self._settled[1] != self.version:
+            return plant.eta.copy()
+        poses = self._settled[0].copy()
+        poses[plant.placed] = plant.eta[plant.placed]
+        return poses
+
+    def settle(self):
+        """Keep the poses after this tick's contacts: the next step starts there."""
+        self._settled = (self.plant.eta.copy(), self.version)
+        self.plant.placed[:] = False
 
     def configure(self, base):
         """Take the world's new configuration, with this group's own values over it."""
@@ -219,6 +246,7 @@ class World:
         self.quit_requested = False
         self.stepping = None
         self.time_ns = None            # the time of the latest tick
+        self.grid = None               # the map (core.maps.GridMap), None: the endless plane
         poses = config.start_poses(config.initial_pose).tolist()
         self.launched = [(name or config.entity_name, name, pose)  # what a reset of ALL brings
                          for name, pose in zip(config.robot_names(), poses)]
@@ -259,13 +287,72 @@ class World:
             events = group.plant.advance(t_ns)
             if events:
                 reports.append((group, events))
+            group.settle()
         return reports
 
     def tick(self, t_ns):
         """Run the tick at t_ns: every group brought to it; return [(group, events)]."""
+        colliding = self.grid is not None and [g for g in self.groups if g.config.collisions]
+        if colliding:
+            before = [group.settled_poses() for group in colliding]
         reports = self.advance(t_ns)
+        if colliding:
+            reports += self._contacts(colliding, before)
         self.time_ns = t_ns
         return reports
+
+    def discs(self):
+        """Return (entities, x, y, radius) of every robot as it stands (its footprint's disc)."""
+        robots = [e for group in self.groups for e in group.entities]
+        eta = np.concatenate([g.plant.eta for g in self.groups]) if robots else np.zeros((0, 3))
+        radius = np.concatenate([np.full(len(g.entities), g.config.footprint_radius())
+                                 for g in self.groups]) if robots else np.zeros(0)
+        return robots, eta[:, 0], eta[:, 1], radius
+
+    def _contacts(self, colliding, before):
+        """Hold every robot of ``colliding`` groups at its first contact of this tick."""
+        robots, x, y, radius = self.discs()
+        offsets, k = {}, 0
+        for group in self.groups:
+            offsets[id(group)], k = k, k + len(group.entities)
+        reports = []
+        for group, eta0 in zip(colliding, before):
+            first, n = offsets[id(group)], len(group.entities)
+            # this group's discs first, then everybody else's
+            pick = np.r_[first:first + n, 0:first, first + n:len(robots)].astype(np.int64)
+            mine = slice(first, first + n)
+            poses, touched = contacts.cut(self.grid, eta0, group.plant.eta, radius[mine],
+                                          (x[pick], y[pick], radius[pick]))
+            events, now = [], {}
+            for row, what in touched:
+                now[row] = what if what == 'map' else robots[pick[what[1]]].name
+            if touched:
+                rows = list(now)
+                group.plant.hold(rows, poses[rows])
+                x[first + np.array(rows)] = poses[rows, 0]
+                y[first + np.array(rows)] = poses[rows, 1]
+            moved = np.any(group.plant.eta[:, :2] != eta0[:, :2], axis=1).tolist()
+            for row, robot in enumerate(group.entities):
+                what = now.get(row)
+                if what is None and robot.touching is not None and moved[row]:
+                    events.append(Event(PlantEvent.CONTACT_ENDED, row, robot.touching))
+                    robot.touching = None
+                elif what is not None and what != robot.touching:
+                    events.append(Event(PlantEvent.CONTACT, row, what))
+                    robot.touching = what
+            if events:
+                reports.append((group, events))
+            group.settle()
+        return reports
+
+    def clear_of_walls(self, config, eta):
+        """Return why a robot of ``config`` cannot stand at eta in the map, or None."""
+        if self.grid is None or not config.collisions:
+            return None
+        if contacts.grid_overlaps(self.grid, [eta[0]], [eta[1]], config.footprint_radius())[0]:
+            return (f'x={eta[0]:.3f} y={eta[1]:.3f} is in a wall of {self.grid.name!r} (a '
+                    f'footprint of radius {config.footprint_radius():.3f} m)')
+        return None
 
     def count_step(self):
         """Count a tick that stepped time (after its outputs): it may end the stepping."""
@@ -352,6 +439,10 @@ class World:
                 config.plant_config()
             except ValueError as error:
                 return Reply(Code.RESOURCE_PARSE_ERROR, str(error))
+        why = self.clear_of_walls(config, eta)
+        if why:
+            return Reply(Code.INVALID_POSE, 'initial_pose: ' + why)
+        if group is None:
             group = Group(config, overrides, [robot])
             self.groups.append(group)
             if t_ns is not None:
@@ -390,6 +481,7 @@ class World:
         if robot is None:
             return Reply(Code.NOT_FOUND, f'no entity {name[:100]!r}')
         eta, why = self._pose_of(position, orientation, frame)
+        why = why or self.clear_of_walls(robot.group.config, eta)
         if why:
             return Reply(Code.INVALID_POSE, why)
         if not all(math.isfinite(c) for c in twist):
@@ -410,8 +502,8 @@ class World:
         if state not in (SimState.STOPPED, SimState.PLAYING, SimState.PAUSED,
                          SimState.QUITTING):
             if state in (SimState.NO_WORLD, SimState.LOADING_WORLD):
-                return Reply(Code.FEATURE_UNSUPPORTED, f'{SimState(state).name}: this simulator '
-                             'has one world and never unloads it')
+                return Reply(Code.FEATURE_UNSUPPORTED, f'{SimState(state).name}: worlds are '
+                             'loaded and unloaded by load_world and unload_world')
             return Reply(Code.OPERATION_FAILED, f'unknown state {state} (one of 0 STOPPED, '
                          '1 PLAYING, 2 PAUSED, 3 QUITTING)')
         state = SimState(state)
@@ -464,6 +556,48 @@ class World:
         stepping, self.stepping = self.stepping, None
         if stepping is not None:
             stepping.on_done(canceled)
+
+    # Worlds -----------------------------------------------------------------------------------
+
+    def clear(self):
+        """Remove every entity (launched ones too: they are not brought back by a reset)."""
+        reply = Reply(Code.OK)
+        for name in list(self.entities):
+            deleted = self.delete(name)
+            reply.removed += deleted.removed
+            reply.dropped += deleted.dropped
+        self.launched = []
+        return reply
+
+    def load_world(self, grid):
+        """Clear the scene and load ``grid``: the simulation is left STOPPED (the standard)."""
+        self._end_stepping(canceled=True)
+        reply = self.clear()
+        self.grid = grid
+        if self.state == SimState.PLAYING:
+            latest = self.latest_ns()
+            self.time_ns = latest if latest is not None else self.time_ns
+            reply.time = (Time.PAUSE,)
+        self.state = SimState.STOPPED
+        reply.message = f'{grid.name}: {grid.width} x {grid.height} cells of {grid.resolution:g} m'
+        return reply
+
+    def unload_world(self):
+        """Remove every entity and the map: back to the endless plane (the state is kept)."""
+        if self.grid is None:
+            return Reply(Code.NO_WORLD_LOADED, 'no world is loaded (the endless plane)')
+        self._end_stepping(canceled=True)
+        reply = self.clear()
+        self.grid = None
+        return reply
+
+    def check_launched(self):
+        """Return why a launched robot cannot stand where it starts in the map, or None."""
+        for robot in self.entities.values():
+            why = self.clear_of_walls(robot.group.config, robot.start)
+            if why:
+                return f'robot {robot.name!r}: {why}'
+        return None
 
     # Reset ------------------------------------------------------------------------------------
 

@@ -1,0 +1,140 @@
+"""
+Contacts: robots (discs of their footprint's radius) against occupied cells and each other.
+
+A disc overlaps the map when an occupied cell's square comes nearer its centre than its radius
+(touching is no overlap). A tick's motion is checked along the whole straight step from the
+pose before to the pose after, at points at most half a cell (or half a radius) apart, so no
+robot passes through a one-cell wall however fast it goes; the first point that overlaps is
+then bisected to within ``TOLERANCE`` of the contact, and the robot is held at the last pose
+that does not. Numpy only; the ``World`` applies it after every tick.
+"""
+
+import numpy as np
+
+TOLERANCE = 1e-4  # m: how close to the contact a stopped robot stands
+BISECTIONS = 24
+
+
+def grid_overlaps(grid, x, y, radius):
+    """Return, per disc (x, y, radius: arrays), True when it overlaps an occupied cell."""
+    x, y = np.atleast_1d(np.asarray(x, float)), np.atleast_1d(np.asarray(y, float))
+    radius = np.broadcast_to(np.asarray(radius, float), x.shape)
+    out = np.zeros(x.shape, bool)
+    if grid is None or x.size == 0:
+        return out
+    res = grid.resolution
+    gx, gy = grid.to_grid(x, y)
+    col, row = np.floor(gx).astype(np.int64), np.floor(gy).astype(np.int64)
+    height, width = grid.occupied.shape
+    inside = (col >= 0) & (col < width) & (row >= 0) & (row < height)
+    clearance = np.zeros(x.shape, np.int64)
+    clearance[inside] = grid.clearance()[row[inside], col[inside]]
+    # far from every wall (or outside the grid, beyond its reach): no overlap
+    reach = np.ceil(radius / res).astype(np.int64) + 1
+    near = np.nonzero(inside & ((clearance - 1) * res < radius)
+                      | ~inside & (col >= -reach) & (col < width + reach)
+                      & (row >= -reach) & (row < height + reach))[0]
+    if near.size == 0:
+        return out
+    span = int(reach[near].max())
+    offsets = np.arange(-span, span + 1)
+    cols = col[near, None, None] + offsets[None, None, :]       # (n, 1, m)
+    rows = row[near, None, None] + offsets[None, :, None]       # (n, m, 1)
+    cols, rows = np.broadcast_arrays(cols, rows)
+    valid = (cols >= 0) & (cols < width) & (rows >= 0) & (rows < height)
+    occupied = np.zeros(cols.shape, bool)
+    occupied[valid] = grid.occupied[rows[valid], cols[valid]]
+    # distance in cells from the centre to each cell's square
+    ex = np.maximum(np.abs(gx[near, None, None] - (cols + 0.5)) - 0.5, 0.0)
+    ey = np.maximum(np.abs(gy[near, None, None] - (rows + 0.5)) - 0.5, 0.0)
+    d2 = (ex * ex + ey * ey) * res * res
+    r2 = (radius[near] ** 2)[:, None, None]
+    out[near] = np.any(occupied & (d2 < r2 - 1e-12), axis=(1, 2))
+    return out
+
+
+def body_overlaps(x, y, radius):
+    """Return, per disc, the index of another disc it overlaps (-1: none)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    radius = np.broadcast_to(np.asarray(radius, float), x.shape)
+    if x.size < 2:
+        return np.full(x.shape, -1)
+    d2 = (x[:, None] - x[None, :]) ** 2 + (y[:, None] - y[None, :]) ** 2
+    r = radius[:, None] + radius[None, :]
+    hit = d2 < r * r - 1e-12
+    np.fill_diagonal(hit, False)
+    return np.where(hit.any(axis=1), hit.argmax(axis=1), -1)
+
+
+def cut(grid, before, after, radius, others=None):
+    """
+    Return (poses, touched) after the steps before -> after ((N, 3) arrays) are cut at contact.
+
+    ``touched`` is a list of (row, what): 'map' or ('robot', index of the other disc in
+    ``others``), for every robot held short of its step. ``others`` = (x, y, radius) of the
+    discs to keep clear of (the robots as they stand after the tick), each robot's own disc
+    excluded by index when ``others`` holds the same rows first.
+    """
+    before, after = np.asarray(before, float), np.asarray(after, float)
+    radius = np.broadcast_to(np.asarray(radius, float), before.shape[:1])
+    poses, touched = after.copy(), []
+    n = before.shape[0]
+    if n == 0:
+        return poses, touched
+    step = np.hypot(*(after[:, :2] - before[:, :2]).T)
+    spacing = np.minimum(0.5 * grid.resolution, 0.5 * np.maximum(radius, grid.resolution))
+    count = int(np.ceil((step / spacing).max())) if step.max() > 0.0 else 0
+    fractions = np.linspace(0.0, 1.0, count + 1)[1:] if count else np.array([1.0])
+    first = np.full(n, -1)
+    for k, s in enumerate(fractions):
+        open_rows = np.nonzero(first < 0)[0]
+        p = before[open_rows, :2] + s * (after[open_rows, :2] - before[open_rows, :2])
+        bad = grid_overlaps(grid, p[:, 0], p[:, 1], radius[open_rows])
+        first[open_rows[bad]] = k
+    rows = np.nonzero(first >= 0)[0]
+    if rows.size:
+        lo = np.where(first[rows] > 0, fractions[np.maximum(first[rows] - 1, 0)], 0.0)
+        hi = fractions[first[rows]]
+        a, b = before[rows, :2], after[rows, :2]
+        for _ in range(BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            p = a + mid[:, None] * (b - a)
+            bad = grid_overlaps(grid, p[:, 0], p[:, 1], radius[rows])
+            hi, lo = np.where(bad, mid, hi), np.where(bad, lo, mid)
+            if np.all((hi - lo) * step[rows] < TOLERANCE):
+                break
+        poses[rows, :2] = a + lo[:, None] * (b - a)
+        touched += [(int(i), 'map') for i in rows]
+    if others is not None:
+        ox, oy, orad = (np.asarray(v, float) for v in others)
+        cx, cy = np.concatenate([poses[:, 0], ox[n:]]), np.concatenate([poses[:, 1], oy[n:]])
+        other = body_overlaps(cx, cy, np.concatenate([radius, orad[n:]]))[:n]
+        moved = step > 0.0
+        for i in np.nonzero((other >= 0) & moved)[0].tolist():
+            if any(row == i for row, _ in touched):
+                continue
+            poses[i, :2] = _clear_of(before[i, :2], poses[i, :2], radius[i], cx, cy,
+                                     np.concatenate([radius, orad[n:]]), i)
+            cx[i], cy[i] = poses[i, 0], poses[i, 1]
+            touched.append((i, ('robot', int(other[i]))))
+    return poses, touched
+
+
+def _clear_of(a, b, r, cx, cy, radii, own):
+    """Return the point on a -> b nearest b whose disc r overlaps none of the others."""
+    keep = np.arange(cx.size) != own
+    ox, oy, orad = cx[keep], cy[keep], radii[keep]
+
+    def clear(p):
+        return np.all((ox - p[0]) ** 2 + (oy - p[1]) ** 2 >= (orad + r) ** 2 - 1e-12)
+
+    if not clear(a):  # it started in contact: it may only move away, so it stays
+        return a
+    lo, hi = 0.0, 1.0
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        if clear(a + mid * (b - a)):
+            lo = mid
+        else:
+            hi = mid
+    return a + lo * (b - a)

@@ -1,0 +1,239 @@
+"""
+Worlds as maps: an occupancy grid read as nav2_map_server reads a map YAML and its image.
+
+A map YAML has ``image``, ``resolution`` [m/cell], ``origin`` [x, y, yaw] (the pose of the image's
+bottom-left pixel), ``negate``, ``occupied_thresh``, ``free_thresh`` and ``mode`` (trinary, scale
+or raw; default trinary). The cells follow map_server (Jazzy 1.3.13, map_io.cpp): a pixel's gray
+g in 0..255 gives p = g / 255 (float32), occupancy occ = p with negate, else 1 - p; trinary:
+occ >= occupied_thresh is 100, occ <= free_thresh 0, else -1; scale: the values between are
+round(100 (occ - free) / (occupied - free)); with an alpha channel, a pixel not opaque is -1
+(trinary and scale); raw: g itself when 0..100, else -1. Rows are stored bottom first, as in
+nav_msgs/OccupancyGrid.
+
+What stops a beam or a robot: cells of 100 (trinary, scale), or of at least
+100 * occupied_thresh (raw; 65 for a grid taken from a topic). Unknown cells (-1) let both
+through, as the loopback simulator's beams do.
+
+Files are read by functions the caller passes (``read_yaml`` and ``read_image``), so this module
+needs numpy only. Failures raise ``MapError`` with the LoadWorld result name they stand for.
+"""
+
+from dataclasses import dataclass, field
+import math
+import os
+
+import numpy as np
+
+MODES = ('trinary', 'scale', 'raw')
+OCCUPIED, FREE, UNKNOWN = 100, 0, -1
+TOPIC_OCCUPIED = 65  # a grid from a topic carries no thresholds: map_server's default 0.65
+CLEARANCE_CAP = 64   # cells: the clearance a beam may jump is counted up to this far
+
+
+class MapError(ValueError):
+    """A map that cannot be loaded; ``code`` is the LoadWorld result's name."""
+
+    def __init__(self, code, message):
+        """Keep the LoadWorld code name (e.g. 'RESOURCE_PARSE_ERROR') with the message."""
+        super().__init__(message)
+        self.code = code
+
+
+@dataclass(frozen=True, eq=False)
+class GridMap:
+    """An occupancy grid: data[row, col] with row 0 at the bottom, cells of ``resolution`` m."""
+
+    data: np.ndarray          # int8 (height, width): 100 occupied, 0 free, -1 unknown, or scale
+    resolution: float         # m per cell
+    origin: tuple             # (x, y, yaw) of the bottom-left corner of cell (0, 0)
+    occupied: np.ndarray = field(repr=False)  # bool (height, width): what stops beams and robots
+    name: str = ''
+    uri: str = ''
+    resource_string: str = ''
+
+    @property
+    def height(self):
+        """Return the number of rows."""
+        return self.data.shape[0]
+
+    @property
+    def width(self):
+        """Return the number of columns."""
+        return self.data.shape[1]
+
+    def to_grid(self, x, y):
+        """Return world points (arrays x, y) in cell units of the grid (col, row as floats)."""
+        ox, oy, yaw = self.origin
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = np.asarray(x, float) - ox, np.asarray(y, float) - oy
+        return (c * dx + s * dy) / self.resolution, (-s * dx + c * dy) / self.resolution
+
+    def clearance(self):
+        """
+        Return, per cell, the Chebyshev distance in cells to the nearest occupied cell.
+
+        Capped at CLEARANCE_CAP; a cell of clearance k has every cell nearer than k free, so
+        anything inside it may move k - 1 cells in any direction without entering an occupied
+        one (the beams' long steps). Computed once per map.
+        """
+        cached = self.__dict__.get('_clearance')
+        if cached is None:
+            cached = chebyshev_clearance(self.occupied, CLEARANCE_CAP)
+            object.__setattr__(self, '_clearance', cached)
+        return cached
+
+
+def chebyshev_clearance(occupied, cap):
+    """Return the capped Chebyshev distance (cells) from each cell to an occupied one (0 on it)."""
+    height, width = occupied.shape
+    reached = occupied.copy()
+    distance = np.full(occupied.shape, cap, dtype=np.int32)
+    distance[reached] = 0
+    for k in range(1, cap):
+        if reached.all():
+            break
+        grown = reached.copy()
+        grown[1:, :] |= reached[:-1, :]
+        grown[:-1, :] |= reached[1:, :]
+        rows = grown.copy()
+        grown[:, 1:] |= rows[:, :-1]
+        grown[:, :-1] |= rows[:, 1:]
+        distance[grown & ~reached] = k
+        reached = grown
+    if not occupied.any():
+        distance[:] = cap
+    return distance
+
+
+def cells_from_pixels(gray, alpha, mode, negate, occupied_thresh, free_thresh):
+    """Return the int8 cells (bottom row first) of an image (gray, alpha: uint8, top row first)."""
+    gray = np.asarray(gray, dtype=np.uint8)
+    if mode == 'raw':
+        cells = gray.astype(np.int16)
+        cells = np.where(cells <= OCCUPIED, cells, UNKNOWN).astype(np.int8)
+    else:
+        normalized = gray.astype(np.float32) / np.float32(255.0)
+        occ = normalized if negate else np.float32(1.0) - normalized
+        occupied_t, free_t = np.float32(occupied_thresh), np.float32(free_thresh)
+        cells = np.full(gray.shape, UNKNOWN, dtype=np.int8)
+        cells[occ >= occupied_t] = OCCUPIED
+        cells[occ <= free_t] = FREE
+        if mode == 'scale':
+            between = (occ > free_t) & (occ < occupied_t)
+            scaled = (occ - free_t) / (occupied_t - free_t) * np.float32(100.0)
+            # std::round: halves away from zero (numpy rounds them to even)
+            cells[between] = np.floor(scaled[between] + np.float32(0.5)).astype(np.int8)
+        if alpha is not None:
+            cells[np.asarray(alpha) < 255] = UNKNOWN
+    return np.ascontiguousarray(cells[::-1])
+
+
+def occupied_cells(cells, mode, occupied_thresh):
+    """Return the cells that stop beams and robots (see the module docstring)."""
+    if mode == 'raw':
+        return cells >= math.ceil(100.0 * occupied_thresh - 1e-9)
+    return cells == OCCUPIED
+
+
+def _number(doc, key, where):
+    value = doc.get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise MapError('RESOURCE_PARSE_ERROR', f'{where}: {key!r} must be a number (got '
+                       f'{value!r})')
+    return float(value)
+
+
+def map_parameters(doc, where):
+    """Return the checked fields of a map YAML document (a dict), or raise MapError."""
+    if not isinstance(doc, dict) or 'image' not in doc or 'resolution' not in doc:
+        raise MapError('UNSUPPORTED_FORMAT', f'{where}: not a map YAML (a map has image, '
+                       'resolution, origin, negate, occupied_thresh and free_thresh)')
+    image = doc['image']
+    if not isinstance(image, str) or not image:
+        raise MapError('RESOURCE_PARSE_ERROR', f'{where}: the image tag is empty')
+    for key in ('origin', 'negate', 'occupied_thresh', 'free_thresh'):
+        if key not in doc:
+            raise MapError('RESOURCE_PARSE_ERROR', f'{where}: {key!r} is missing')
+    resolution = _number(doc, 'resolution', where)
+    if not (math.isfinite(resolution) and resolution > 0.0):
+        raise MapError('RESOURCE_PARSE_ERROR', f'{where}: resolution must be a positive number '
+                       f'of metres per cell (got {doc["resolution"]!r})')
+    origin = doc['origin']
+    if (not isinstance(origin, (list, tuple)) or len(origin) != 3
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                       and math.isfinite(v) for v in origin)):
+        raise MapError('RESOURCE_PARSE_ERROR', f'{where}: origin must be [x, y, yaw], 3 finite '
+                       f'numbers (got {origin!r})')
+    occupied_t = _number(doc, 'occupied_thresh', where)
+    free_t = _number(doc, 'free_thresh', where)
+    if not (0.0 <= free_t < occupied_t <= 1.0):
+        raise MapError('RESOURCE_PARSE_ERROR', f'{where}: thresholds must hold 0 <= free_thresh '
+                       f'< occupied_thresh <= 1 (got free_thresh {free_t}, occupied_thresh '
+                       f'{occupied_t})')
+    negate = doc['negate']
+    if negate not in (0, 1) or not isinstance(negate, (int, bool)):
+        raise MapError('RESOURCE_PARSE_ERROR', f'{where}: negate must be 0 or 1 (got {negate!r})')
+    mode = doc.get('mode', 'trinary')
+    if mode not in MODES:
+        raise MapError('UNSUPPORTED_ELEMENTS', f'{where}: mode {mode!r} is not one of '
+                       f'{", ".join(MODES)}')
+    return {'image': image, 'resolution': resolution,
+            'origin': tuple(float(v) for v in origin), 'negate': bool(negate),
+            'occupied_thresh': occupied_t, 'free_thresh': free_t, 'mode': mode}
+
+
+def load_map(path, resource_string, read_yaml, read_image, name=''):
+    """
+    Load a map from its YAML file ``path``, or from the YAML text ``resource_string``.
+
+    ``read_yaml(text)`` parses YAML; ``read_image(path)`` returns (gray, alpha or None) as uint8
+    arrays, top row first, or raises OSError (cannot read) or ValueError (cannot decode).
+    """
+    if not path and not resource_string:
+        raise MapError('NO_RESOURCE', 'both uri and resource_string are empty')
+    where = path or 'resource_string'
+    if path:
+        try:
+            with open(path, encoding='utf-8') as stream:
+                text = stream.read()
+        except (OSError, UnicodeDecodeError) as error:
+            raise MapError('RESOURCE_PARSE_ERROR', f'{path}: cannot be read ({error})') from None
+    else:
+        text = resource_string
+    try:
+        doc = read_yaml(text)
+    except Exception as error:  # noqa: B902 - any parser's error is the file's fault
+        first = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise MapError('RESOURCE_PARSE_ERROR', f'{where}: not YAML ({first})') from None
+    fields = map_parameters(doc, where)
+    image = fields['image']
+    if not os.path.isabs(image) and path:
+        image = os.path.join(os.path.dirname(os.path.abspath(path)), image)
+    if not os.path.isfile(image):
+        raise MapError('MISSING_ASSETS', f'{where}: image {image} not found')
+    try:
+        gray, alpha = read_image(image)
+    except OSError as error:
+        raise MapError('MISSING_ASSETS', f'{where}: image {image} cannot be read ({error})'
+                       ) from None
+    except ValueError as error:
+        raise MapError('UNSUPPORTED_ASSETS', f'{where}: image {image} cannot be decoded '
+                       f'({error})') from None
+    if gray.ndim != 2 or gray.size == 0:
+        raise MapError('UNSUPPORTED_ASSETS', f'{where}: image {image} has no pixels')
+    cells = cells_from_pixels(gray, alpha, fields['mode'], fields['negate'],
+                              fields['occupied_thresh'], fields['free_thresh'])
+    occupied = occupied_cells(cells, fields['mode'], fields['occupied_thresh'])
+    if not name:
+        name = os.path.splitext(os.path.basename(path))[0] if path else 'resource_string'
+    return GridMap(cells, fields['resolution'], fields['origin'], occupied, name, path or '',
+                   '' if path else resource_string)
+
+
+def grid_from_cells(data, resolution, origin, name='', occupied_value=TOPIC_OCCUPIED):
+    """Return a GridMap of cells given as an OccupancyGrid gives them (row 0 at the bottom)."""
+    data = np.asarray(data, dtype=np.int8)
+    if not (math.isfinite(resolution) and resolution > 0.0):
+        raise MapError('RESOURCE_PARSE_ERROR', f'resolution must be positive (got {resolution})')
+    return GridMap(data, float(resolution), tuple(float(v) for v in origin),
+                   data >= occupied_value, name)

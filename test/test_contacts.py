@@ -1,0 +1,147 @@
+"""Contacts in the core World: walls and robots stop a robot at the first touch, never through."""
+
+import math
+
+from mobile_robot_kinematics.core import contacts
+from mobile_robot_kinematics.core.events import PlantEvent
+from mobile_robot_kinematics.core.maps import grid_from_cells
+from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS, SimulatorConfig
+from mobile_robot_kinematics.core.resources import URI_PREFIX
+from mobile_robot_kinematics.core.world import Code, SimState, World
+import numpy as np
+import pytest
+import yaml
+
+pytestmark = pytest.mark.core  # no rclpy, no DDS
+
+Q0 = (0.0, 0.0, 0.0, 1.0)
+T0 = 100 * 10 ** 9
+RES = 0.05
+
+
+def config(**values):
+    defaults = {spec.name: tuple(spec.default) if isinstance(spec.default, list) else
+                spec.default for spec in SIMULATOR_SPECS}
+    return SimulatorConfig(**{**defaults, **values})
+
+
+def wall_grid(col=40, rows=40, cols=80):
+    """Return a one-cell wall: column ``col`` (x in [col, col + 1] * RES) across the grid."""
+    cells = np.zeros((rows, cols), np.int8)
+    cells[:, col] = 100
+    return grid_from_cells(cells, RES, (0.0, -1.0, 0.0), name='wall')
+
+
+def world_in(grid, **values):
+    w = World(config(**values), yaml.safe_load, T0)
+    w.grid = grid
+    return w
+
+
+def events(reports, kind):
+    return [(e.robot, e.value) for _, evs in reports for e in evs if e.kind == kind]
+
+
+@pytest.mark.parametrize('dt', [0.02, 0.5, 10.0])
+def test_a_robot_at_speed_stops_at_a_one_cell_wall_and_never_tunnels(dt):
+    w = world_in(wall_grid(), robot_radius=0.2, dt=dt, initial_pose=(0.5, 0.0, 0.0),
+                 cmd_timeout=0.0, max_catchup=3600.0)
+    plant, t = w.base.plant, T0
+    w.tick(t)
+    plant.command(0, (3.0, 0.0, 0.0), t)
+    reports = []
+    for _ in range(math.ceil(2.0 / (3.0 * dt)) + 2):
+        t += int(dt * 1e9)
+        reports += w.tick(t)
+    x = plant.pose(0)[0]
+    assert 2.0 - 0.2 - contacts.TOLERANCE <= x <= 2.0 - 0.2 + 1e-9  # the wall face: x = 2.0
+    assert events(reports, PlantEvent.CONTACT) == [(0, 'map')]  # said once
+    assert plant.twist(0) == (0.0, 0.0, 0.0)
+    # a command away from the wall leads away: the contact ends, once
+    plant.command(0, (-1.0, 0.0, 0.0), t)
+    t += int(dt * 1e9)
+    reports = w.tick(t)
+    assert plant.pose(0)[0] < x and events(reports, PlantEvent.CONTACT_ENDED) == [(0, 'map')]
+
+
+def test_a_diagonal_dash_is_cut_at_the_first_touch_over_the_whole_step():
+    w = world_in(wall_grid(), robot_radius=0.1, dt=1.0, initial_pose=(0.2, -0.5, 0.0),
+                 cmd_timeout=0.0, drive='body', holonomic=True)
+    plant = w.base.plant
+    w.tick(T0)
+    plant.command(0, (3.0, 1.5, 0.0), T0)  # ends far beyond the wall: x = 3.2
+    w.tick(T0 + 10 ** 9)
+    x, y, _ = plant.pose(0)
+    assert 1.9 - contacts.TOLERANCE <= x <= 1.9
+    assert y == pytest.approx(-0.5 + (x - 0.2) / 2.0, abs=1e-9)  # on the straight step
+
+
+def test_robots_stop_at_each_other():
+    w = world_in(wall_grid(col=79), robot_radius=0.25, dt=0.1, cmd_timeout=0.0,
+                 robot_count=2, initial_poses=(0.5, 0.0, 0.0, 2.5, 0.0, math.pi))
+    plant, t = w.base.plant, T0
+    w.tick(t)
+    plant.command(0, (1.0, 0.0, 0.0), t)
+    plant.command(1, (1.0, 0.0, 0.0), t)
+    reports = []
+    for _ in range(20):
+        t += 10 ** 8
+        reports += w.tick(t)
+        a, b = plant.pose(0), plant.pose(1)
+        assert math.hypot(a[0] - b[0], a[1] - b[1]) >= 0.5 - 1e-9
+    assert math.hypot(a[0] - b[0], a[1] - b[1]) == pytest.approx(0.5, abs=0.11)
+    touched = events(reports, PlantEvent.CONTACT)
+    assert touched and {who for _, who in touched} <= {'robot_0', 'robot_1'}
+
+
+def test_collisions_false_passes_through_as_before():
+    w = world_in(wall_grid(), robot_radius=0.2, dt=0.5, initial_pose=(0.5, 0.0, 0.0),
+                 cmd_timeout=0.0, collisions=False)
+    plant = w.base.plant
+    w.tick(T0)
+    plant.command(0, (3.0, 0.0, 0.0), T0)
+    assert not events(w.tick(T0 + 10 ** 9), PlantEvent.CONTACT)
+    assert plant.pose(0)[0] == pytest.approx(3.5)
+
+
+def test_overlap_is_the_exact_distance_to_the_cells_square():
+    grid = wall_grid()
+    # the wall's face at x = 2.0; a disc of radius 0.2 touches at x = 1.8 and overlaps past it
+    assert not contacts.grid_overlaps(grid, [1.8], [0.0], 0.2)[0]
+    assert contacts.grid_overlaps(grid, [1.8 + 1e-6], [0.0], 0.2)[0]
+    # off the end of a wall stub, a corner: exactly the Euclidean distance to it
+    cells = np.zeros((40, 40), np.int8)
+    cells[20, 20] = 100  # square [1.0, 1.05] x [0.0, 0.05] with origin (0, -1)
+    stub = grid_from_cells(cells, RES, (0.0, -1.0, 0.0))
+    d = 0.2 / math.sqrt(2)
+    assert not contacts.grid_overlaps(stub, [1.05 + d + 1e-9], [0.05 + d + 1e-9], 0.2)[0]
+    assert contacts.grid_overlaps(stub, [1.05 + d - 1e-6], [0.05 + d - 1e-6], 0.2)[0]
+
+
+def test_spawning_into_a_wall_is_refused_and_changes_nothing():
+    w = world_in(wall_grid(), robot_radius=0.2)
+    before = len(w.entities)
+    reply = w.spawn('r', False, URI_PREFIX + 'differential', '', '', (2.0, 0.0, 0.0), Q0, '',
+                    T0)
+    assert reply.code is Code.INVALID_POSE and 'wall' in reply.message
+    assert len(w.entities) == before
+    assert w.spawn('r', False, URI_PREFIX + 'differential', '', '', (1.0, 0.0, 0.0), Q0, '',
+                   T0).ok
+
+
+def test_load_and_unload_world_clear_the_scene():
+    w = World(config(robot_count=3), yaml.safe_load, T0)
+    assert w.spawn('extra', False, URI_PREFIX + 'omni', '', '', (0.0, 0.0, 0.0), Q0, '', T0).ok
+    grid = wall_grid()
+    reply = w.load_world(grid)
+    assert reply.ok and w.grid is grid and not w.entities and w.state == SimState.STOPPED
+    assert len(reply.removed) == 4 and len(w.groups) == 1
+    assert w.reset(0, T0).ok and not w.entities  # launched robots are not brought back
+    assert w.unload_world().ok and w.grid is None
+    assert w.unload_world().code is Code.NO_WORLD_LOADED
+
+
+def test_launched_robots_in_walls_are_named():
+    w = world_in(wall_grid(), robot_count=3, formation_spacing=1.0, formation_columns=3,
+                 robot_radius=0.1)
+    assert "robot 'robot_2'" in w.check_launched()
