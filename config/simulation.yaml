@@ -39,6 +39,23 @@
     simulation_services: true
     entity_name: 'robot'
     publish_ground_truth: false
+    world: ''
+    map_topic: ''
+    map_frame_id: 'map'
+    publish_map_odom_tf: true
+    scan: true
+    scan_frame_id: 'base_scan'
+    scan_range_min: 0.05
+    scan_range_max: 30.0
+    scan_angle_min: -3.141592653589793
+    scan_angle_max: 3.141592653589793
+    scan_angle_increment: 0.0261
+    scan_use_inf: true
+    scan_publish_dur: 0.1
+    scan_noise_std: 0.0
+    robot_radius: 0.0
+    footprint: ''
+    collisions: true
     robot_count: 1
     robot_prefix: 'robot_'
     robot_offset: 0

@@ -99,6 +99,51 @@
     # Publish ground_truth (the true pose and twist) also without noise; with noise it is
     # always published. Read-only: set it at start-up.
     publish_ground_truth: false
+    # Map YAML (nav2_map_server format) loaded at start: a path or package://PKG/...; '' = the
+    # endless empty plane. Read-only: set it at start-up.
+    world: ''
+    # Without world: take the map from this OccupancyGrid topic (e.g. a running map server's
+    # /map); '' = none. Read-only: set it at start-up.
+    map_topic: ''
+    # Frame of the map (header.frame_id of /map, the parent of map -> odom); initialpose may be
+    # given in it too. Read-only: set it at start-up.
+    map_frame_id: 'map'
+    # With a map: broadcast map -> odom on /tf, so that map -> odom -> base is the true pose (a
+    # perfect localizer; tf2_ros needed). Read-only: set it at start-up.
+    publish_map_odom_tf: true
+    # Publish a LaserScan on scan for every robot while a map is loaded. Read-only: set it at
+    # start-up.
+    scan: true
+    # Frame of the scans (a fixed joint at the base origin in the robot description). Read-
+    # only: set it at start-up.
+    scan_frame_id: 'base_scan'
+    # range_min of the scans, in metres (m).
+    scan_range_min: 0.05
+    # range_max of the scans, in metres (m).
+    scan_range_max: 30.0
+    # First beam angle, in radians (rad) from the robot x axis.
+    scan_angle_min: -3.141592653589793
+    # Last beam angle at most, in radians (rad).
+    scan_angle_max: 3.141592653589793
+    # Angle between beams, in radians (rad).
+    scan_angle_increment: 0.0261
+    # A beam that hits nothing within range_max reads inf; false: range_max + 1 m (above
+    # range_max, so consumers drop it).
+    scan_use_inf: true
+    # Period of the scans in simulated seconds (s); at most one a tick.
+    scan_publish_dur: 0.1
+    # Standard deviation of Gaussian range noise, in metres (m); seeded per robot by noise_seed
+    # (the same seed, the same scans).
+    scan_noise_std: 0.0
+    # Radius of a circular footprint, in metres (m); 0 with footprint '' = the robot
+    # description's body (its bounding circle).
+    robot_radius: 0.0
+    # Footprint polygon in the base frame, as Nav2 costmaps give it: '[[x0, y0], [x1, y1],
+    # ...]' in metres (m), 3 or more points; '' = robot_radius.
+    footprint: ''
+    # With a map: a robot stops at the first contact with an occupied cell or another robot
+    # instead of passing through.
+    collisions: true
     # Number of robots; 1 with robot_offset 0 keeps the plain topic and frame names, more scope
     # them by robot name. Read-only: set it at start-up.
     robot_count: 1

@@ -132,6 +132,30 @@ class Robot:
         """Return the History of every tick so far."""
         return History(self._rows)
 
+    @property
+    def scan(self):
+        """Return the ranges (float32 array, m) of its latest scan, or None before one."""
+        latest = self.node.terrain.last_scans.get(self._entity.name)
+        return None if latest is None else latest[1]
+
+    @property
+    def scan_time(self):
+        """Return the simulated time (s) its latest scan was cast at, or None."""
+        latest = self.node.terrain.last_scans.get(self._entity.name)
+        return None if latest is None else latest[0] * 1e-9
+
+    @property
+    def scan_angles(self):
+        """Return the angles (rad, from the robot's x axis) of its scan's beams."""
+        from mobile_robot_kinematics.core.scan import beam_angles
+        cfg = self._entity.group.config
+        return beam_angles(cfg.scan_angle_min, cfg.scan_angle_max, cfg.scan_angle_increment)
+
+    @property
+    def contact(self):
+        """Return what it stands in contact with: 'map', another robot's name, or None."""
+        return self._entity.touching
+
     def record(self, t):
         """Add the row of time ``t`` (s) to the history (the world does, each tick)."""
         if not self.deleted:
@@ -182,6 +206,7 @@ class SimWorld:
         self.dt = dt
         self._t_ns = int(CLOCK_START * 1e9)
         self._started = False
+        self.world = ''  # the map every robot added from now on stands in ('' = none)
 
     @property
     def time(self):
@@ -206,6 +231,8 @@ class SimWorld:
         def driven(node):  # the world gives its time and ticks it, in a fixed order
             node.set_clock(self._t_ns)
             node.set_tap(self._tap)
+        if self.world:
+            simulator_parameters.setdefault('world', self.world)
         node = self._construct(SimulatorNode, name, simulator_parameters, driven)
         dt = node.config.dt
         if self.dt is None:
@@ -223,6 +250,24 @@ class SimWorld:
                   for i, robot in enumerate(node.names)]
         self._robots += robots
         return robots[0] if len(robots) == 1 else robots
+
+    def load_world(self, uri):
+        """
+        Put the robots added from now on in the map ``uri`` (a map YAML path or package://).
+
+        The map is checked now (ValueError says why it cannot load); robots that should see
+        and touch each other belong to one simulator (``add_robot(robot_count=N)``).
+        """
+        from mobile_robot_kinematics.core.maps import MapError
+        from mobile_robot_kinematics.ros.map_io import load
+        if self._simulators:
+            raise ValueError('load_world: call it before add_robot (a loaded world starts '
+                             'empty; its robots are added into it)')
+        try:
+            load(uri)
+        except MapError as error:
+            raise ValueError(f'load_world: {error}') from None
+        self.world = uri
 
     def add_node(self, node_class, namespace=None, **parameters):
         """Construct node_class(context=, namespace=, parameter_overrides=) into the world."""

@@ -127,7 +127,9 @@ def test_features_list_what_works(make_node, client):
                 F.SPAWNABLES, F.SIMULATION_RESET, F.SIMULATION_RESET_STATE,
                 F.SIMULATION_RESET_SPAWNED, F.SIMULATION_STATE_GETTING,
                 F.SIMULATION_STATE_SETTING, F.SIMULATION_STATE_PAUSE, F.STEP_SIMULATION_SINGLE,
-                F.STEP_SIMULATION_MULTIPLE, F.STEP_SIMULATION_ACTION, F.SPAWNING_ENTITIES}
+                F.STEP_SIMULATION_MULTIPLE, F.STEP_SIMULATION_ACTION, F.SPAWNING_ENTITIES,
+                F.WORLD_LOADING, F.WORLD_RESOURCE_STRING, F.WORLD_UNLOADING,
+                F.WORLD_INFO_GETTING, F.AVAILABLE_WORLDS}
     node = make_node(SimulatorNode)
     features = client('get_simulator_features', sim_srv.GetSimulatorFeatures).features
     assert set(features.features) == expected  # the node clock: no reset of time

@@ -9,9 +9,12 @@ when its ticks are done without blocking the node: its response is sent later (`
 rclcpp's deferred service responses are.
 """
 
+import glob
+import os
 import re
 
-from mobile_robot_kinematics.core import resources
+from mobile_robot_kinematics.core import maps, resources
+from mobile_robot_kinematics.ros import map_io
 from mobile_robot_kinematics.ros.conversions import ns_to_stamp, yaw_to_quaternion
 
 try:
@@ -22,13 +25,41 @@ except ImportError:
 SERVICES = ('get_simulator_features', 'spawn_entity', 'spawn_entities', 'delete_entity',
             'get_entities', 'get_entity_state', 'get_entities_states', 'set_entity_state',
             'get_entity_info', 'get_spawnables', 'get_simulation_state', 'set_simulation_state',
-            'step_simulation', 'reset_simulation')
+            'step_simulation', 'reset_simulation', 'get_available_worlds', 'get_current_world',
+            'load_world', 'unload_world')
 FEATURES = ('SPAWNING', 'DELETING', 'ENTITY_CATEGORIES', 'SPAWNING_RESOURCE_STRING',
             'ENTITY_STATE_GETTING', 'ENTITY_STATE_SETTING', 'ENTITY_INFO_GETTING', 'SPAWNABLES',
             'SIMULATION_RESET', 'SIMULATION_RESET_TIME', 'SIMULATION_RESET_STATE',
             'SIMULATION_RESET_SPAWNED', 'SIMULATION_STATE_GETTING', 'SIMULATION_STATE_SETTING',
             'SIMULATION_STATE_PAUSE', 'STEP_SIMULATION_SINGLE', 'STEP_SIMULATION_MULTIPLE',
-            'STEP_SIMULATION_ACTION', 'SPAWNING_ENTITIES')
+            'STEP_SIMULATION_ACTION', 'SPAWNING_ENTITIES', 'WORLD_LOADING',
+            'WORLD_RESOURCE_STRING', 'WORLD_UNLOADING', 'WORLD_INFO_GETTING', 'AVAILABLE_WORLDS')
+PACKAGE = 'mobile_robot_kinematics'
+
+
+def package_worlds():
+    """Return the folder of the worlds this package ships, or None when it is not installed."""
+    from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
+    try:
+        return os.path.join(get_package_share_directory(PACKAGE), 'worlds')
+    except PackageNotFoundError:
+        return None
+
+
+def world_files(folder):
+    """Return [(name, path)] of the map YAMLs in ``folder`` (sorted by name)."""
+    found = []
+    for path in sorted(glob.glob(os.path.join(folder, '*.yaml'))):
+        try:
+            with open(path, encoding='utf-8') as stream:
+                doc = map_io.read_yaml(stream.read())
+        except (OSError, ValueError, UnicodeDecodeError):
+            continue
+        except Exception:  # noqa: B902 - a YAML error of another file: not a world
+            continue
+        if isinstance(doc, dict) and 'image' in doc and 'resolution' in doc:
+            found.append((os.path.splitext(os.path.basename(path))[0], path))
+    return found
 
 
 class Later:
@@ -130,6 +161,68 @@ class SimulationServices:
         unknown = list(request.sources)
         _result(response.result, 'OK', ('sources not searched (only built-in drives): '
                                         + ', '.join(unknown)) if unknown else '')
+        return response
+
+    # Worlds -----------------------------------------------------------------------------------
+
+    def _world_resource(self, grid, holder=None):
+        holder = holder or sim_msg.WorldResource()
+        holder.name = grid.name
+        holder.world_resource.uri = grid.uri
+        holder.world_resource.resource_string = grid.resource_string
+        holder.description = (f'occupancy grid {grid.width} x {grid.height} cells of '
+                              f'{grid.resolution:g} m, origin {list(grid.origin)}')
+        return holder
+
+    def _on_get_available_worlds(self, request, response):
+        if request.filter.tags:
+            _result(response.result, 'FEATURE_UNSUPPORTED', 'worlds have no tags (WORLD_TAGS '
+                    'is not a feature of this simulator)')
+            return response
+        folders, failed = [], []
+        default = package_worlds()
+        if default is not None:
+            folders.append(default)
+        for source in request.additional_sources:
+            folder = map_io.resolve(source) if source.startswith(('file://', 'package://')) \
+                else os.path.expanduser(source)
+            (folders if os.path.isdir(folder) else failed).append(folder)
+        if failed and not request.continue_on_error:
+            _result(response.result, 'NOT_FOUND', 'not a folder: ' + ', '.join(failed))
+            return response
+        for folder in folders:
+            for name, path in world_files(folder):
+                world = sim_msg.WorldResource(name=name, description=f'map {path}')
+                world.world_resource.uri = path
+                response.worlds.append(world)
+        _result(response.result, 'OK', ('skipped (not folders): ' + ', '.join(failed))
+                if failed else '')
+        return response
+
+    def _on_get_current_world(self, request, response):
+        grid = self._world.grid
+        if grid is None:
+            _result(response.result, 'NO_WORLD_LOADED', 'no world is loaded: the endless plane',
+                    sim_srv.GetCurrentWorld)
+            return response
+        self._world_resource(grid, response.world)
+        _result(response.result, 'OK')
+        return response
+
+    def _on_load_world(self, request, response):
+        try:
+            grid = map_io.load(request.uri, request.resource_string)
+        except maps.MapError as error:
+            _result(response.result, error.code, str(error), sim_srv.LoadWorld)
+            return response
+        reply = self._node.request('load_world', grid)
+        _result(response.result, reply.code, reply.message, sim_srv.LoadWorld)
+        self._world_resource(grid, response.world)
+        return response
+
+    def _on_unload_world(self, request, response):
+        reply = self._node.request('unload_world')
+        _result(response.result, reply.code, reply.message, sim_srv.UnloadWorld)
         return response
 
     # Spawn and delete -------------------------------------------------------------------------

@@ -16,9 +16,10 @@ message published and taken.
 
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from mobile_robot_kinematics.core.events import ClockEvent, PlantEvent
+from mobile_robot_kinematics.core.kinematics import map_to_odom
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.node_common import (
-    command_type, EventLog, ONCE, publisher, QOS, scoped, tf_broadcaster, WARN)
+    command_type, EventLog, INFO, ONCE, publisher, QOS, scoped, tf_broadcaster, WARN)
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -37,12 +38,30 @@ MESSAGES = {  # event kind: (level, text); info lines are said once
     PlantEvent.LATERAL_DROPPED: (ONCE, 'holonomic is false: ignoring the lateral velocity '
                                  'linear.y'),
     PlantEvent.PROJECTED: (ONCE, 'the drive cannot make {value[0]}: projecting onto {value[1]}'),
+    PlantEvent.CONTACT: (INFO, 'contact with {value}: stopped there until a command leads '
+                         'away'),
     ClockEvent.WAITING: (ONCE, 'lock-step: the clock stands at clock_start until a controller '
                          'answers the odometry'),
     ClockEvent.TIMED_OUT: (WARN, 'lock-step: no answer within lockstep_timeout ({value:g} s): '
                            'the clock runs on at speed_factor'),
     ClockEvent.RESUMED: (WARN, 'lock-step: answers are back, the clock waits for them again'),
 }
+
+
+def start_line(cfg, names, grid):
+    """Return the simulator's first log line: its robots, drive, dt, time and world."""
+    return ((f'{len(names)} robots {names[0]} .. {names[-1]}, ' if cfg.fleet else '')
+            + f'drive {cfg.drive}, dt {cfg.dt:g} s, {cfg.integration_method}, time: '
+            + ('publishes /clock' + (' in lock-step' if cfg.lockstep else
+                                     f' at speed_factor {cfg.speed_factor:g}')
+               if cfg.publish_clock else 'the node clock')
+            + (f', world {grid.name} ({grid.width} x {grid.height} cells of '
+               f'{grid.resolution:g} m)' if grid is not None else ''))
+
+
+def who(robot):
+    """Return 'name: ' of a fleet's or a spawned robot, '' for the single robot (logs)."""
+    return f'{robot.name}: ' if robot.scope else ''
 
 
 class Labels:
@@ -80,6 +99,7 @@ class RobotIO:
         self.joints = (publisher(node, JointState, scoped(scope, 'joint_states'))
                        if group_io.joint_names else None)
         self.truth = self.truth_writer = None
+        self.scan = self.contact = None  # made by the map I/O: now with a map, else when needed
 
     def add_truth(self, node):
         """Publish ground_truth too."""
@@ -90,7 +110,7 @@ class RobotIO:
         """Destroy every endpoint of this robot."""
         for subscription in (*self.commands, self.pose):
             node.destroy_subscription(subscription)
-        for pub in (self.odom, self.joints, self.truth):
+        for pub in (self.odom, self.joints, self.truth, self.scan, self.contact):
             if pub is not None:
                 node.destroy_publisher(pub)
 
@@ -105,13 +125,17 @@ class GroupIO:
         self.log = EventLog(node, MESSAGES, Labels(group))
         self._truth = self._tf = self._tf_on = self._pose_cov = None
         self._senders, self._version = [], None  # (publish, message) by row, while unchanged
+        self.scanner = None  # the map I/O's scans of this group
         for entity in group.entities:
             self.attach(entity)
         self.configure(group.config)
 
     def attach(self, entity):
         """Make the I/O of ``entity`` (a robot of this group)."""
-        io = entity.io = RobotIO(self._node, entity, self, self._handlers)
+        node = self._node
+        io = entity.io = RobotIO(node, entity, self, self._handlers)
+        if node.world.grid is not None or node.config.map_topic:
+            node.terrain.attach(entity)
         self._version = None
         if self._truth:
             io.add_truth(self._node)
@@ -187,6 +211,12 @@ class GroupIO:
         if self._tf is not None:
             transforms = [conversions.make_transform(eta[e.row], stamp, *e.io.frames)
                           for e in entities]
+            if self._node.world.grid is not None and group.config.publish_map_odom_tf:
+                rows = [e.row for e in entities]
+                offsets = map_to_odom(plant.eta[rows], plant.odom_eta[rows]).tolist()
+                transforms += [conversions.make_transform(
+                    offset, stamp, group.config.map_frame_id, e.io.frames[0])
+                    for offset, e in zip(offsets, entities)]
             self._tf.sendTransform(transforms)
             if tap is not None:  # tf2_ros's publisher of TFMessage
                 tf = self._tf.pub_tf

@@ -14,11 +14,12 @@ from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
 from mobile_robot_kinematics.core.world import ALL, World
 from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros.map_io import MapIO
 from mobile_robot_kinematics.ros.node_common import publisher
 from mobile_robot_kinematics.ros.node_main import run
 from mobile_robot_kinematics.ros.parameters import ParameterError, ParameterTable
 from mobile_robot_kinematics.ros.simulation_services import SimulationServices
-from mobile_robot_kinematics.ros.simulator_io import GroupIO
+from mobile_robot_kinematics.ros.simulator_io import GroupIO, start_line, who
 from mobile_robot_kinematics.ros.simulator_ticks import Ticks
 from mobile_robot_kinematics.ros.time_bases import make_time_base, ns
 from rclpy.node import Node
@@ -49,18 +50,13 @@ class SimulatorNode(Node):
         time_base = make_time_base(cfg, self.get_clock(), clock_pub)
         self.world = World(cfg, yaml.safe_load, ns(cfg.clock_start) if time_base.resettable
                            else None)
+        self.terrain = MapIO(self, self.world)  # ParameterError on a bad world
         self._tap = None
         self._handlers = (self._on_cmd_vel, self._on_wheel_cmd, self._on_initial_pose)
         for group in self.world.groups:
             group.io = GroupIO(self, group, self._handlers)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        names = self.names
-        self.get_logger().info(  # also the first log line, which costs a few milliseconds
-            (f'{len(names)} robots {names[0]} .. {names[-1]}, ' if cfg.fleet else '')
-            + f'drive {cfg.drive}, dt {cfg.dt:g} s, {cfg.integration_method}, time: '
-            + ('publishes /clock' + (' in lock-step' if cfg.lockstep else
-                                     f' at speed_factor {cfg.speed_factor:g}')
-               if cfg.publish_clock else 'the node clock'))
+        self.get_logger().info(start_line(cfg, self.names, self.world.grid))
         self.world_services = cfg.simulation_services and SimulationServices.create(self)
         self.clockwork = Ticks(self, self.world, time_base, self._publish, self._report)
 
@@ -111,8 +107,9 @@ class SimulatorNode(Node):
         """
         Carry out the World request ``name`` with its I/O, time and publishing; its Reply.
 
-        spawn, delete, set_entity_state, set_state, step, cancel_steps, reset or reset_state,
-        with the World method's arguments (the time is added here): see ``core.world``.
+        spawn, delete, set_entity_state, set_state, step, cancel_steps, reset, reset_state,
+        load_world or unload_world, with the World method's arguments (the time is added
+        here): see ``core.world``.
         """
         if name in TIMED:
             args += (self.now(),)
@@ -121,6 +118,7 @@ class SimulatorNode(Node):
         for entity in reply.removed:
             entity.io.destroy(self)
             entity.io = None
+            self.terrain.forget(entity)
         for group in reply.dropped:
             group.io.destroy()
         for entity in reply.added:
@@ -140,6 +138,8 @@ class SimulatorNode(Node):
             self.clockwork.stepping_ended()
         if reply.publish is not None:
             self._publish(None if reply.publish is ALL else reply.publish)
+        if name == 'load_world' and reply.ok:
+            self.terrain.publish_map()
         return reply
 
     # Outputs ----------------------------------------------------------------------------------
@@ -153,13 +153,17 @@ class SimulatorNode(Node):
                 self.refused_poses += 1
             elif event.kind == PlantEvent.TIMEOUT:
                 self.timeouts += 1
-        (group or self.world.base).io.log.log(events)
+        group = group or self.world.base
+        group.io.log.log(events)
+        self.terrain.on_events(group, events)
 
     def _publish(self, entities=None):
         """Publish every robot's tick, or only ``entities``'."""
         if entities is None:
             for group in self.world.groups:
                 group.io.publish()
+            if self.world.time_ns is not None:
+                self.terrain.on_tick(self.world.time_ns)
         else:
             for entity in entities:
                 entity.group.io.publish([entity])
@@ -179,10 +183,6 @@ class SimulatorNode(Node):
             self._tap.on_receive()
         return robot or self.world.base.entities[0]
 
-    def _who(self, robot):
-        """Return 'name: ' of a fleet's or a spawned robot, '' for the single robot (logs)."""
-        return f'{robot.name}: ' if robot.scope else ''
-
     def _on_cmd_vel(self, data, robot=None):
         """Take a robot's serialized Twist (or TwistStamped); the first robot's by default."""
         robot = self._taken(robot)
@@ -191,7 +191,7 @@ class SimulatorNode(Node):
         if self._stamped and stamp is None:
             self.refused_commands += 1
             self.get_logger().warning(
-                f'{self._who(robot)}refused cmd_vel with a negative stamp: stopping',
+                f'{who(robot)}refused cmd_vel with a negative stamp: stopping',
                 throttle_duration_sec=1.0)
             self._report(group.plant.command(robot.row, plant.ZETA_ZERO, self.now()), group)
             return
@@ -207,7 +207,7 @@ class SimulatorNode(Node):
         if events and events[-1].kind == PlantEvent.REFUSED_WHEELS:
             names = group.io.joint_names
             self.get_logger().warning(
-                f'{self._who(robot)}refused wheel_cmd {list(msg.data)[:8]}: need '
+                f'{who(robot)}refused wheel_cmd {list(msg.data)[:8]}: need '
                 f'{len(names)} finite wheel speeds ({", ".join(names)}): stopping',
                 throttle_duration_sec=1.0)
         self._report(events, group)
@@ -217,18 +217,18 @@ class SimulatorNode(Node):
         robot = self._taken(robot)
         group = robot.group
         frame, odom = msg.header.frame_id, robot.frames[0]
-        if frame != odom:
+        if frame != odom and (frame != self.config.map_frame_id or self.world.grid is None):
             self.refused_poses += 1
-            self.get_logger().warning(
-                f"{self._who(robot)}refused initialpose in frame '{frame}': poses must be in "
-                f"'{odom}'", throttle_duration_sec=1.0)
+            self.get_logger().warning(f"{who(robot)}refused initialpose in frame '{frame}': "
+                                      f"poses must be in '{odom}' (or the map's)",
+                                      throttle_duration_sec=1.0)
             return
         events = group.plant.set_pose(robot.row, conversions.pose_to_eta(msg.pose.pose),
                                       self.now())
         self._report(events, group)
         if not events or events[-1].kind != PlantEvent.REFUSED_POSE:
             x, y, psi = group.plant.pose(robot.row)
-            self.get_logger().info(f'{self._who(robot)}pose set to x={x:.3g} y={y:.3g} '
+            self.get_logger().info(f'{who(robot)}pose set to x={x:.3g} y={y:.3g} '
                                    f'psi={psi:.3f}', throttle_duration_sec=1.0)
             self._publish([robot])
 

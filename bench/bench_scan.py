@@ -1,0 +1,197 @@
+"""
+Benchmark 12: worlds with walls (maps, scans, contacts).
+
+12a: the cast alone (rays per second for 1000 robots x 241 beams
+on the warehouse) and the contact check of a 1000-robot tick beside the same tick without a map.
+12b: 100 robots scanning at 10 Hz on the warehouse in real time, beside the same fleet without
+scans. 12c: one robot on the room beside nav2_loopback_sim 1.3.x doing the same (only where the
+peer is built: LOOPBACK_SIM_ENV names the env.sh of ../shared/realclients' peers).
+"""
+
+import json
+import math
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+from common import ros_environment, table
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(HERE)
+WORLDS = os.path.join(REPO, 'worlds')
+
+
+def _grid(name):
+    from mobile_robot_kinematics.ros.map_io import load
+    return load(os.path.join(WORLDS, name + '.yaml'))
+
+
+def free_poses(grid, count, radius=0.3, seed=1):
+    """Return ``count`` seeded random poses (N, 3) whose discs are clear of the grid's walls."""
+    import numpy as np
+    from mobile_robot_kinematics.core.contacts import grid_overlaps
+    rng = np.random.default_rng(seed)
+    x0, y0, _ = grid.origin
+    width, height = grid.width * grid.resolution, grid.height * grid.resolution
+    poses = []
+    while len(poses) < count:
+        x, y = x0 + rng.uniform(0, width, 4 * count), y0 + rng.uniform(0, height, 4 * count)
+        ok = ~grid_overlaps(grid, x, y, np.full(x.size, radius))
+        poses += [(a, b, rng.uniform(-math.pi, math.pi)) for a, b in zip(x[ok], y[ok])]
+    return np.array(poses[:count])
+
+
+def cast_rows(robots=1000, repeats=5):
+    """12a: rays per second of the whole scan path, and the contact check of one tick."""
+    import numpy as np
+    from mobile_robot_kinematics.core import contacts
+    from mobile_robot_kinematics.core.scan import beam_angles, cast_discs, cast_grid
+    grid = _grid('warehouse')
+    grid.clearance()  # once per map, at load
+    poses = free_poses(grid, robots)
+    beams = beam_angles(-math.pi, math.pi, 0.0261)
+    angles = poses[:, 2:3] + beams[None, :]
+    radius = np.full(robots, 0.22)
+    walls, both = [], []
+    for _ in range(repeats):
+        start = time.process_time()
+        ranges = cast_grid(grid, poses[:, 0], poses[:, 1], angles, 30.0)
+        walls.append(time.process_time() - start)
+        start = time.process_time()
+        ranges = cast_grid(grid, poses[:, 0], poses[:, 1], angles, 30.0)
+        cast_discs(poses[:, 0], poses[:, 1], poses[:, 2], beams, ranges, poses[:, 0],
+                   poses[:, 1], radius, np.arange(robots))
+        both.append(time.process_time() - start)
+    rays = robots * beams.size
+    step = poses.copy()
+    step[:, 0] += 0.05 * np.cos(poses[:, 2])  # one tick at 0.5 m/s, dt 0.1
+    step[:, 1] += 0.05 * np.sin(poses[:, 2])
+    checks = []
+    for _ in range(repeats):
+        start = time.process_time()
+        contacts.cut(grid, poses, step, radius, (step[:, 0], step[:, 1], radius))
+        checks.append(time.process_time() - start)
+    rows = [
+        [f'{robots} robots x {beams.size} beams, walls only (cast_grid)',
+         f'{1e3 * statistics.median(walls):.1f}', f'{rays / statistics.median(walls) / 1e6:.2f}',
+         f'{rays / min(walls) / 1e6:.2f}'],
+        [f'{robots} robots x {beams.size} beams, walls and the other robots (the scan path)',
+         f'{1e3 * statistics.median(both):.1f}', f'{rays / statistics.median(both) / 1e6:.2f}',
+         f'{rays / min(both) / 1e6:.2f}'],
+        [f'contact check of one tick, {robots} robots (walls and robots)',
+         f'{1e3 * statistics.median(checks):.1f}', '', ''],
+    ]
+    return table(['what (warehouse, range_max 30 m, one core, CPU time)', 'median [ms]',
+                  'M rays/s (median)', 'M rays/s (best)'], rows)
+
+
+def _proc_cpu(pid):
+    with open(f'/proc/{pid}/stat') as stream:
+        fields = stream.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def _start_simulator(env, params):
+    args = ['--ros-args'] + [a for key, value in params.items()
+                             for a in ('-p', f'{key}:={value}')]
+    command = 'source install/setup.bash && exec install/mobile_robot_kinematics/lib/' \
+        f'mobile_robot_kinematics/simulator {" ".join(args)}'
+    return subprocess.Popen(['bash', '-c', command], cwd=REPO, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def fleet_scan_run(scan, seconds=20.0, robots=100):
+    """Run 100 robots on the warehouse for ``seconds``; return what a subscriber saw."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import qos_profile_sensor_data
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import LaserScan
+    env = ros_environment()
+    env['ROS_DOMAIN_ID'] = str(os.getpid() % 90 + 5)
+    process = _start_simulator(env, {
+        'robot_count': robots, 'world': os.path.join(WORLDS, 'warehouse.yaml'),
+        'publish_clock': 'true', 'dt': 0.1, 'scan': 'true' if scan else 'false',
+        'scan_publish_dur': 0.1, 'simulation_services': 'false'})
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
+    node = rclpy.create_node('bench_scans', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    ticks, scans, late = [], [0], [0]
+    last_clock = [None]
+
+    def on_clock(msg):
+        last_clock[0] = msg.clock.sec * 10 ** 9 + msg.clock.nanosec
+        ticks.append(last_clock[0])
+
+    def on_scan(msg):
+        scans[0] += 1
+        stamp = msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+        if stamp % 100_000_000:
+            late[0] += 1
+    node.create_subscription(Clock, '/clock', on_clock, 100)
+    for i in range(robots):
+        node.create_subscription(LaserScan, f'robot_{i}/scan', on_scan, qos_profile_sensor_data)
+    try:
+        deadline = time.monotonic() + 60.0
+        while not ticks and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        end = time.monotonic() + 3.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        del ticks[:]
+        scans[0] = late[0] = 0
+        cpu0, wall0 = _proc_cpu(process.pid), time.monotonic()
+        end = wall0 + seconds
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        cpu = (_proc_cpu(process.pid) - cpu0) / (time.monotonic() - wall0)
+    finally:
+        process.terminate()
+        process.wait(timeout=30)
+        executor.shutdown()
+        node.destroy_node()
+        context.try_shutdown()
+    span = (ticks[-1] - ticks[0]) / 1e9 if len(ticks) > 1 else 0.0
+    return {'ticks': len(ticks), 'expected': int(round(seconds / 0.1)), 'sim_s': span,
+            'scans': scans[0], 'off_tick': late[0], 'cpu': cpu}
+
+
+def fleet_rows(repeats=2, seconds=20.0):
+    """12b: 100 robots scanning at 10 Hz beside the same fleet without scans, alternately."""
+    runs = {True: [], False: []}
+    for _ in range(repeats):
+        for scan in (True, False):
+            runs[scan].append(fleet_scan_run(scan, seconds))
+            print(f'  scan {scan}: {runs[scan][-1]}', file=sys.stderr)
+    rows = []
+    for scan in (True, False):
+        best = runs[scan]
+        cpu = statistics.median(r['cpu'] for r in best)
+        r = best[-1]
+        rows.append(['100 robots, 241-beam scans at 10 Hz' if scan else 'the same fleet, scan '
+                     'false (baseline)', f"{r['ticks']} / {r['expected']}",
+                     f"{r['scans']} / {100 * r['expected'] if scan else 0}" if scan else '-',
+                     str(r['off_tick']) if scan else '-', f'{100 * cpu:.1f}'])
+    ratio = (statistics.median(r['cpu'] for r in runs[True])
+             / statistics.median(r['cpu'] for r in runs[False]))
+    rows.append(['CPU ratio, with scans / without', '', '', '', f'**{ratio:.2f}**'])
+    return table(['warehouse, dt 0.1 s, /clock at real time, a subscriber to every scan',
+                  '/clock ticks seen / expected (20 s)', 'scans received / expected',
+                  'scans not stamped on a tick', 'simulator CPU [% of a core]'], rows)
+
+
+def main():
+    """Print the tables."""
+    print(cast_rows())
+    print(fleet_rows())
+
+
+if __name__ == '__main__':
+    if sys.argv[1:2] == ['fleet']:
+        print(json.dumps(fleet_scan_run(sys.argv[2] == 'true')))
+    else:
+        main()
