@@ -1,4 +1,4 @@
-"""The kit in a world: a user node that stops by its scan, one that hits a wall, both repeatable."""
+"""The kit in a world: a user node that stops by its scan, one that hits a wall; repeatable."""
 
 from geometry_msgs.msg import Twist, Vector3
 from mobile_robot_kinematics.testing import SimWorld

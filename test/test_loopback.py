@@ -48,8 +48,7 @@ def test_nav2s_section_becomes_our_parameters(tmp_path):
     assert os.path.isfile(os.path.join(INSTALL, 'lib', 'mobile_robot_kinematics', 'simulator'))
 
 
-def test_the_drop_in_takes_map_servers_map_and_scans_on_its_own_clock(context, executor,
-                                                                       probe):
+def test_the_drop_in_takes_map_servers_map_and_scans_on_its_clock(context, executor, probe):
     (entry,) = loopback_plan.plan({'params_file': '', 'scan_frame_id': 'base_scan'}, SHARE)
     node = SimulatorNode(context=context, cli_args=['--ros-args', '-r',
                                                     f'__node:={entry["name"]}'],
