@@ -236,6 +236,7 @@ def test_layout_is_installed():
         layout = json.load(stream)
     panels = layout['configById']
     assert panels['3D!robot']['followTf'] == 'odom'
+    assert {'/odom', '/map', '/scan'} <= set(panels['3D!robot']['topics'])
     assert panels['Teleop!drive']['topic'] == '/cmd_vel'
     paths = [p['value'] for p in panels['Plot!pose']['paths']]
     assert paths[0] == '/odom.pose.pose.position.x' and len(paths) == 3

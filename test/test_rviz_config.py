@@ -37,16 +37,20 @@ def test_rviz_file_is_yaml_with_the_displays_and_frame():
     classes = [display['Class'] for display in manager['Displays']]
     assert classes == ['rviz_default_plugins/Grid', 'rviz_default_plugins/RobotModel',
                        'rviz_default_plugins/TF', 'rviz_default_plugins/Odometry',
+                       'rviz_default_plugins/Map', 'rviz_default_plugins/LaserScan',
                        'rviz_default_plugins/Path', 'rviz_default_plugins/Odometry']
     odometry = manager['Displays'][3]
     assert odometry['Topic']['Value'] == 'odom' and odometry['Keep'] > 1
-    path = manager['Displays'][4]
+    path = manager['Displays'][6]
     assert path['Topic']['Durability Policy'] == 'Transient Local'  # ~/desired_path is latched
+    assert manager['Displays'][4]['Topic']['Durability Policy'] == 'Transient Local'  # /map
+    assert manager['Displays'][5]['Topic']['Reliability Policy'] == 'Best Effort'  # sensor QoS
 
 
 def test_every_topic_is_offered_by_the_nodes(make_node, probe, executor):
     """Each topic the file names is published (or, for tools, subscribed) by a node."""
-    make_node(SimulatorNode, drive='mecanum')
+    make_node(SimulatorNode, drive='mecanum',
+              world='package://mobile_robot_kinematics/worlds/room.yaml')
     make_node(ControllerNode)
     named = topics(config()['Visualization Manager'])
     wanted = {topic for display, names in named.items() for topic in names
@@ -57,4 +61,4 @@ def test_every_topic_is_offered_by_the_nodes(make_node, probe, executor):
     for tool_topic in named['rviz_default_plugins/SetInitialPose']:
         assert spin_until(executor, lambda: probe.count_subscribers(tool_topic) > 0)
     assert wanted == {'/robot_description', '/odom', '/controller/desired_path',
-                      '/controller/reference'}
+                      '/controller/reference', '/map', '/scan'}

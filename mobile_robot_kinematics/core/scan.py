@@ -18,6 +18,7 @@ travelling, so a pass costs what is left to trace.
 import numpy as np
 
 CORNER = 1e-9  # cells: two boundary crossings closer than this are one corner
+SECTOR = 8     # beams: the blocks whose longest range tells whether a robot may be seen
 
 
 def beam_angles(angle_min, angle_max, angle_increment):
@@ -150,6 +151,20 @@ def cast_discs(x, y, heading, beams, ranges, cx, cy, radius, own):
     step = (beams[1] - beams[0]) if count > 1 else 1.0
     half = np.arcsin(np.minimum(radius[c] / dist[a, c], 1.0))
     bearing = np.mod(np.arctan2(ry[a, c], rx[a, c]) - heading[a] - first, 2.0 * np.pi)
+    # hidden behind a wall: every beam of the sectors around the disc ends before it
+    lo = np.floor((bearing - half) / step).astype(np.int64)
+    hi = np.ceil((bearing + half) / step).astype(np.int64)
+    sectors = -(-count // SECTOR)
+    padded = np.full((x.size, sectors * SECTOR), np.inf)
+    padded[:, :count] = ranges
+    far = padded.reshape(x.size, sectors, SECTOR).max(axis=2)
+    s0, s1 = lo // SECTOR, hi // SECTOR
+    known = (lo >= 0) & (hi < count) & (s1 - s0 <= 2)
+    s0c, s1c = np.clip(s0, 0, sectors - 1), np.clip(s1, 0, sectors - 1)
+    window = np.maximum(np.maximum(far[a, s0c], far[a, s1c]),
+                        far[a, np.minimum(s0c + 1, s1c)])
+    seen = ~known | (dist[a, c] - radius[c] < window)
+    a, c, half, bearing = a[seen], c[seen], half[seen], bearing[seen]
     flat = ranges.reshape(-1)
     for turn in (-2.0 * np.pi, 0.0, 2.0 * np.pi):  # the disc's beams, a turn either way too
         lo = np.maximum(np.ceil((bearing + turn - half) / step - 1e-9), 0).astype(np.int64)
