@@ -14,6 +14,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 from common import ros_environment, table
@@ -188,6 +189,7 @@ def main():
     """Print the tables."""
     print(cast_rows())
     print(fleet_rows())
+    print(peer_rows())
 
 
 if __name__ == '__main__':
@@ -195,3 +197,88 @@ if __name__ == '__main__':
         print(json.dumps(fleet_scan_run(sys.argv[2] == 'true')))
     else:
         main()
+
+
+PEER = 'peers/ws/install/nav2_loopback_sim/lib/nav2_loopback_sim/loopback_simulator'
+
+
+def _peer_run(env_sh, ours, seconds):
+    """Run one simulator (ours or the peer) on the room with the helper; return its figures."""
+    world = os.path.join(WORLDS, 'room.yaml')
+    domain = str(os.getpid() % 80 + 11)
+    setup = f'set +u; . {env_sh}; . install/local_setup.bash; set -u; ' \
+        f'export ROS_DOMAIN_ID={domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; '
+    scan = ('-p scan_publish_dur:=0.1 -p scan_angle_increment:=0.0261 -p scan_range_max:=30.0 '
+            '-p scan_angle_min:=-3.141592653589793 -p scan_angle_max:=3.141592653589793')
+    if ours:
+        command = (setup + 'exec install/mobile_robot_kinematics/lib/mobile_robot_kinematics/'
+                   f'simulator --ros-args -p world:={world} -p dt:=0.02 -p publish_clock:=true '
+                   f'-p base_frame_id:=base_footprint -p simulation_services:=false {scan}')
+    else:
+        peer = os.path.join(os.path.dirname(os.path.dirname(env_sh)), PEER)
+        command = setup + f'exec {peer} --ros-args -p update_duration:=0.02 {scan}'
+    simulator = subprocess.Popen(['bash', '-c', command], cwd=REPO, stdout=subprocess.DEVNULL,
+                                 stderr=open('/tmp/peer_sim.err', 'w'))
+    grid = _grid('room')
+    served = os.path.join(tempfile.mkdtemp(), 'room.json')
+    with open(served, 'w') as stream:
+        json.dump({'resolution': grid.resolution, 'width': grid.width, 'height': grid.height,
+                   'origin': list(grid.origin), 'data': grid.data.ravel().tolist()}, stream)
+    helper = subprocess.Popen(['bash', '-c', setup + f'exec python3 bench/peer_helper.py '
+                               f'{served} {seconds}'], cwd=REPO, stdout=subprocess.PIPE,
+                              stderr=subprocess.DEVNULL, text=True)
+    try:
+        ready = helper.stdout.readline()
+        if not ready.strip():
+            raise RuntimeError('the helper never saw a scan')
+        cpu0, wall0 = _proc_cpu(simulator.pid), time.monotonic()
+        result = json.loads(helper.stdout.readline())
+        result['cpu'] = (_proc_cpu(simulator.pid) - cpu0) / (time.monotonic() - wall0)
+    finally:
+        helper.kill()
+        simulator.terminate()
+        simulator.wait(timeout=30)
+    return result
+
+
+def peer_rows(repeats=2, seconds=20.0):
+    """12c: one robot on the room beside nav2_loopback_sim, alternately (where it is built)."""
+    env_sh = os.environ.get('LOOPBACK_SIM_ENV', '')
+    if not env_sh or not os.path.isfile(env_sh):
+        return ('Not measured in this run: nav2_loopback_sim is not installed here. Build it '
+                'with ../shared/realclients/build.sh and set LOOPBACK_SIM_ENV to its '
+                'peers/env.sh.')
+    runs = {True: [], False: []}
+    for _ in range(repeats):
+        for ours in (True, False):
+            runs[ours].append(_peer_run(env_sh, ours, seconds))
+            print(f"  ours {ours}: cpu {runs[ours][-1]['cpu']:.3f} scans "
+                  f"{runs[ours][-1]['scans']}", file=sys.stderr)
+    rows = []
+    for ours, name in ((True, 'mobile_robot_kinematics simulator'),
+                       (False, 'nav2_loopback_sim 1.3.13 (the peer)')):
+        cpu = statistics.median(r['cpu'] for r in runs[ours])
+        rate = statistics.median(r['scans'] / seconds for r in runs[ours])
+        rows.append([name, f'{rate:.1f}', str(len(runs[ours][-1]['ranges'])), f'{100 * cpu:.1f}'])
+    ratio = (statistics.median(r['cpu'] for r in runs[True])
+             / statistics.median(r['cpu'] for r in runs[False]))
+    rows.append(['CPU ratio, ours / the peer', '', '', f'**{ratio:.2f}**'])
+    first = table(['room, update 0.02 s, scans asked at 10 Hz, one subscriber, 20 s',
+                   'scans/s received', 'beams', 'simulator CPU [% of a core]'], rows)
+    import numpy as np
+    ours, theirs = runs[True][-1], runs[False][-1]
+    a = np.array(ours['ranges'][:len(theirs['ranges'])])
+    b = np.array(theirs['ranges'])
+    angles = ours['angle_min'] + ours['angle_increment'] * np.arange(a.size)
+    both = np.isfinite(a) & np.isfinite(b)
+    picks = [int(np.argmin(np.abs(angles - t))) for t in (-2.5, -1.5, -0.5, 0.0, 0.7, 1.6,
+                                                          2.4)]
+    side = table(['beam angle [rad]', 'ours [m] (exact to the grid)', 'the peer [m] (marched)',
+                  'difference [m]'],
+                 [[f'{angles[k]:.4f}', f'{a[k]:.4f}', f'{b[k]:.4f}', f'{b[k] - a[k]:+.4f}']
+                  for k in picks])
+    summary = (f'All {int(both.sum())} beams both read, at the pose (0, 0, 0): |difference| '
+               f'median {np.median(np.abs(b - a)[both]):.4f} m, max '
+               f'{np.max(np.abs(b - a)[both]):.4f} m (the peer marches half a cell, 0.025 m, '
+               'and reads a hit at the centre of the cell it lands in).')
+    return first + '\n\n' + side + '\n\n' + summary

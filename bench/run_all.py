@@ -14,6 +14,7 @@ import bench_kit
 import bench_latency
 import bench_nodes
 import bench_record
+import bench_scan
 import bench_suite
 import bench_tracker
 import bench_world
@@ -22,12 +23,35 @@ from common import machine
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
+def replace_sections(path, sections, facts):
+    """Return the report at path with ``sections`` measured now in place of (or after) theirs."""
+    with open(path) as stream:
+        text = stream.read()
+    for title, run in sections:
+        print(f'{title} ...', file=sys.stderr)
+        body = (f"## {title}\n\n(measured {facts['date']} with `make bench BENCH_ARGS=--only="
+                f"{title.split('.')[0].rstrip('abcd')}`, after the sections above)\n\n"
+                f'{run()}\n\n')
+        head = f'## {title}\n'
+        if head in text:
+            begin = text.index(head)
+            end = text.find('\n## ', begin + len(head))
+            end = len(text) if end < 0 else end + 1
+            text = text[:begin] + body + text[end:]
+        else:
+            tail = text.rfind('Total benchmark time')
+            text = text[:tail] + body + text[tail:] if tail >= 0 else text + body
+    return text
+
+
 def main():
     """Run the benchmarks in order and write the report."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument('--duration', type=float, default=3.0,
                         help='seconds per node run (the issue asks 20; 3 keeps make bench short)')
     parser.add_argument('--output', default=os.path.join(HERE, 'RESULTS.md'))
+    parser.add_argument('--only', default='', help='run only the sections whose numbers start '
+                        'with this (e.g. 12), replacing them in the existing report')
     args = parser.parse_args()
     start = time.monotonic()
     facts = machine()
@@ -70,17 +94,27 @@ def main():
         ('10c. The live view (foxglove) with one client at 50 Hz beside the simulator',
          bench_record.live_view_rows),
         ('11. The quick loop: make test-core', bench_suite.core_rows),
+        ('12a. The scan cast alone and the contact check (warehouse, 1000 robots)',
+         bench_scan.cast_rows),
+        ('12b. 100 robots scanning at 10 Hz on the warehouse in real time, beside no scans',
+         bench_scan.fleet_rows),
+        ('12c. One robot on the room beside nav2_loopback_sim 1.3.13 doing the same',
+         bench_scan.peer_rows),
     ]
     report = ['# Benchmark results', '',
               f"Measured {facts['date']} on {facts['cpu']} ({facts['cores']} cores); Python "
               f"{facts['python']}, numpy {facts['numpy']}, rclpy {facts['rclpy']}. "
               'Reproduce with `make bench`. Every speed beside its baseline was measured '
               'alternately in the same run; each time is a median over repeats.', '']
-    for title, run in sections:
-        print(f'{title} ...', file=sys.stderr)
-        report += [f'## {title}', '', run(), '']
-    report.append(f'Total benchmark time: {time.monotonic() - start:.0f} s.')
-    text = '\n'.join(report) + '\n'
+    if args.only:
+        text = replace_sections(args.output, [(title, run) for title, run in sections
+                                              if title.startswith(args.only)], facts)
+    else:
+        for title, run in sections:
+            print(f'{title} ...', file=sys.stderr)
+            report += [f'## {title}', '', run(), '']
+        report.append(f'Total benchmark time: {time.monotonic() - start:.0f} s.')
+        text = '\n'.join(report) + '\n'
     with open(args.output, 'w') as stream:
         stream.write(text)
     print(text)
