@@ -2,8 +2,8 @@
 Bench 12c's helper, run in ../shared/realclients' peers environment (tf2_ros, nav_msgs).
 
 Serves the room (a JSON of its grid) as map_server would (/map_server/map, GetMap), publishes
-base_footprint -> base_scan (static) and /initialpose, counts the scans on ``scan`` for the given seconds, and
-prints JSON: the scan count, the span of their stamps and the last scan's ranges.
+base_footprint -> base_scan (static) and /initialpose, counts the scans on ``scan`` for the
+given seconds, and prints JSON: the scan count, the span of their stamps, the last ranges.
 """
 
 import json
