@@ -25,7 +25,7 @@ WORLDS = os.path.join(REPO, 'worlds')
 
 
 def _grid(name):
-    from mobile_robot_kinematics.ros.map_io import load
+    from mobile_robot_kinematics.tools.map_files import load
     return load(os.path.join(WORLDS, name + '.yaml'))
 
 
@@ -48,7 +48,7 @@ def cast_rows(robots=1000, repeats=5):
     """12a: rays per second of the whole scan path, and the contact check of one tick."""
     import numpy as np
     from mobile_robot_kinematics.core import contacts
-    from mobile_robot_kinematics.core.scan import beam_angles, cast_discs, cast_grid
+    from mobile_robot_kinematics.core.scan import beam_angles, cast_bodies, cast_grid
     grid = _grid('warehouse')
     grid.clearance()  # once per map, at load
     poses = free_poses(grid, robots)
@@ -62,8 +62,8 @@ def cast_rows(robots=1000, repeats=5):
         walls.append(time.process_time() - start)
         start = time.process_time()
         ranges = cast_grid(grid, poses[:, 0], poses[:, 1], angles, 30.0)
-        cast_discs(poses[:, 0], poses[:, 1], poses[:, 2], beams, ranges, poses[:, 0],
-                   poses[:, 1], radius, np.arange(robots))
+        cast_bodies(poses[:, 0], poses[:, 1], poses[:, 2], beams, ranges, 30.0, poses[:, 0],
+                    poses[:, 1], radius, np.arange(robots))
         both.append(time.process_time() - start)
     rays = robots * beams.size
     step = poses.copy()

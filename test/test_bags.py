@@ -1,5 +1,6 @@
 """rosbag2 bags: simulate --bag, the kit's record_bag and the record executable, read back."""
 
+import math
 import os
 
 from helpers import run_main, spin_until, start, stop
@@ -206,3 +207,52 @@ def test_record_follows_topics_as_they_appear(make_node, executor, tmp_path):
     scout = deserialized([m for m in bags.read(path) if m[0] == '/grow/scout/odom'], Odometry)
     assert len(scout) >= 5 and scout[0][1].header.frame_id == 'scout/odom'
     assert scout[0][1].pose.pose.position.x == 1.0
+
+
+def test_simulate_in_a_world_writes_its_map_and_scans(tmp_path):
+    """simulate --world: /map once and a /scan every 0.1 s, each as the simulator casts it."""
+    import numpy as np
+    from mobile_robot_kinematics.core.scan import beam_angles, cast_grid
+    from mobile_robot_kinematics.core.simulation import simulate
+    from mobile_robot_kinematics.tools.map_files import load
+    from mobile_robot_kinematics.tools.simulate_cli import main
+    from nav_msgs.msg import OccupancyGrid
+    from sensor_msgs.msg import LaserScan
+    world = 'package://mobile_robot_kinematics/worlds/room.yaml'
+    path = str(tmp_path / 'room_run')
+    assert run_main(main, '--zeta', '0.4', '0', '0.3', '--eta0', '0', '0', '0', '--dt', '0.05',
+                    '--t-final', '3', '--world', world, '--bag', path, '--quiet') == 0
+    messages = bags.read(path)
+    (grid_msg,) = deserialized([m for m in messages if m[0] == '/map'], OccupancyGrid)
+    grid = load(world)
+    assert grid_msg[1].info.width == grid.width and list(grid_msg[1].data) == \
+        grid.data.ravel().tolist()
+    scans = deserialized([m for m in messages if m[0] == '/scan'], LaserScan)
+    assert [stamp for stamp, _ in scans] == [k * 10 ** 8 for k in range(31)]
+    run = simulate((0.4, 0.0, 0.3), (0.0, 0.0, 0.0), 0.05, 3.0)
+    beams = beam_angles(-math.pi, math.pi, 0.0261)
+    for (stamp, scan), eta in zip(scans, run.eta[::2]):
+        expected = cast_grid(grid, [eta[0]], [eta[1]], [eta[2] + beams], 30.0)[0]
+        assert np.array_equal(np.asarray(scan.ranges), expected.astype(np.float32))
+        assert scan.header.frame_id == 'base_scan' and len(scan.ranges) == 241
+    assert run_main(main, '--world', str(tmp_path / 'none.yaml'), '--bag',
+                    str(tmp_path / 'b2')) == 2
+
+
+def test_the_kits_bag_holds_the_scans(context, tmp_path):
+    """record_bag in a world: every scan the robot cast, as its kit handle read it."""
+    import numpy as np
+    from mobile_robot_kinematics.testing import SimWorld
+    from sensor_msgs.msg import LaserScan
+    world = SimWorld(context)
+    world.load_world('package://mobile_robot_kinematics/worlds/room.yaml')
+    robot = world.add_robot(cmd_timeout=0.0)
+    robot.node.plant.command(0, (0.3, 0.0, 0.2), None)
+    world.advance(2.0)
+    last = robot.scan.copy()
+    world.record_bag(str(tmp_path / 'kit_world'))
+    world.close()
+    scans = deserialized([m for m in bags.read(str(tmp_path / 'kit_world')) if m[0] == '/scan'],
+                         LaserScan)
+    assert len(scans) >= 20
+    assert np.array_equal(np.asarray(scans[-1][1].ranges, np.float32), last)

@@ -145,3 +145,25 @@ def test_launched_robots_in_walls_are_named():
     w = world_in(wall_grid(), robot_count=3, formation_spacing=1.0, formation_columns=3,
                  robot_radius=0.1)
     assert "robot 'robot_2'" in w.check_launched()
+
+
+def test_footprints_follow_their_robots_and_discs_hold_them():
+    w = World(config(robot_count=2, initial_poses=(1.0, 2.0, math.pi / 2, 5.0, 5.0, 0.0),
+                     footprint='[[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]]'),
+              yaml.safe_load, T0)
+    shapes = w.footprints()
+    assert shapes.shape == (2, 4, 2)
+    assert np.allclose(shapes[0], [[0.8, 2.3], [1.2, 2.3], [1.2, 1.7], [0.8, 1.7]])
+    _, x, y, radius = w.discs()
+    assert radius.tolist() == pytest.approx([math.hypot(0.3, 0.2)] * 2)
+    assert World(config(), yaml.safe_load, T0).footprints() is None
+    assert config(robot_radius=0.4).footprint_radius() == 0.4
+    assert config().footprint_radius() == pytest.approx(0.5 * math.hypot(0.3, 0.2))  # the body
+
+
+def test_a_bad_footprint_is_refused_by_its_spec():
+    from mobile_robot_kinematics.core.parameters import footprint_reason
+    assert footprint_reason('') is None
+    assert 'points' in footprint_reason('[[0, 0], [1, 0]]')
+    assert "'[[x0, y0]" in footprint_reason('[[0, 0], [1, 0], oops')
+    assert 'finite' in footprint_reason('[[0, 0], [1, 0], [1, NaN]]')

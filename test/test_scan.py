@@ -3,7 +3,7 @@
 import math
 
 from mobile_robot_kinematics.core.maps import grid_from_cells
-from mobile_robot_kinematics.core.scan import beam_angles, cast_discs, cast_grid
+from mobile_robot_kinematics.core.scan import beam_angles, cast_bodies, cast_grid
 import numpy as np
 import pytest
 
@@ -138,8 +138,8 @@ def test_robots_see_each_other_by_their_discs():
     beams = beam_angles(-math.pi, math.pi, 0.01)
     ranges = np.full((2, beams.size), np.inf)
     # robot 0 at the origin heading +y; robot 1 at (3, 0) heading pi; discs 0.4 and 0.25
-    cast_discs([0.0, 3.0], [0.0, 0.0], [math.pi / 2, math.pi], beams, ranges, [0.0, 3.0],
-               [0.0, 0.0], [0.4, 0.25], np.array([0, 1]))
+    cast_bodies([0.0, 3.0], [0.0, 0.0], [math.pi / 2, math.pi], beams, ranges, 30.0,
+                [0.0, 3.0], [0.0, 0.0], [0.4, 0.25], np.array([0, 1]))
     for row, (x, y, heading, cx, r) in enumerate(((0.0, 0.0, math.pi / 2, 3.0, 0.25),
                                                   (3.0, 0.0, math.pi, 0.0, 0.4))):
         for k, beam in enumerate(beams):
@@ -152,5 +152,54 @@ def test_robots_see_each_other_by_their_discs():
     assert np.isfinite(ranges).sum() > 20
     # a wall nearer than the other robot hides it
     near = np.full((1, beams.size), 1.0)
-    cast_discs([0.0], [0.0], [0.0], beams, near, [3.0], [0.0], [0.25], np.array([-1]))
+    cast_bodies([0.0], [0.0], [0.0], beams, near, 30.0, [3.0], [0.0], [0.25], np.array([-1]))
     assert (near == 1.0).all()
+
+
+def test_polygon_footprints_are_seen_by_their_edges():
+    beams = beam_angles(-math.pi, math.pi, 0.005)
+    ranges = np.full((1, beams.size), np.inf)
+    # a 0.6 x 0.4 box centred at (2, 0), turned by 90 degrees: its near face at x = 1.8
+    box = np.array([[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]])
+    turned = np.stack([2.0 - box[:, 1], box[:, 0]], axis=1)[None]   # rotated by +90 degrees
+    radius = math.hypot(0.3, 0.2)
+    cast_bodies([0.0], [0.0], [0.0], beams, ranges, 30.0, [2.0], [0.0], [radius],
+                np.array([-1]), turned)
+    for k, beam in enumerate(beams):
+        # the face x = 1.8, |y| <= 0.3 (the box's long side now along y)
+        y = 1.8 * math.tan(beam) if abs(beam) < math.pi / 2 else math.inf
+        expected = 1.8 / math.cos(beam) if abs(y) <= 0.3 else None
+        if expected is not None and abs(abs(y) - 0.3) > 1e-6:
+            assert ranges[0, k] == pytest.approx(expected, abs=1e-9)
+        elif expected is None and abs(beam) < math.pi / 2 and abs(y) > 0.3 + 0.01:
+            # past the face's end: the side faces (x from 1.8 to 2.2 at |y| = 0.3) or nothing
+            assert math.isinf(ranges[0, k]) or ranges[0, k] >= 1.8 / math.cos(beam) - 1e-9
+    assert np.isfinite(ranges).sum() > 30
+
+
+def test_bodies_agree_with_every_pair_tried():
+    rng = np.random.default_rng(3)
+    n = 30
+    x, y, heading = rng.uniform(0, 10, n), rng.uniform(0, 10, n), rng.uniform(-3, 3, n)
+    radius = rng.uniform(0.1, 0.4, n)
+    beams = beam_angles(-math.pi, math.pi, 0.0261)
+    walls = rng.uniform(1.0, 12.0, (n, beams.size))  # some beams end at a wall first
+    walls[rng.random(walls.shape) < 0.3] = np.inf
+    ranges = walls.copy()
+    cast_bodies(x, y, heading, beams, ranges, 30.0, x, y, radius, np.arange(n))
+    for i in range(n):
+        for k in range(0, beams.size, 7):
+            a = heading[i] + beams[k]
+            best = walls[i, k]
+            for j in range(n):
+                if j == i:
+                    continue
+                px, py = x[j] - x[i], y[j] - y[i]
+                if px * px + py * py <= radius[j] ** 2:
+                    continue  # a scan from inside another body sees out of it
+                along = math.cos(a) * px + math.sin(a) * py
+                h2 = radius[j] ** 2 - (px * px + py * py - along * along)
+                if h2 >= 0 and along > 0:
+                    best = min(best, along - math.sqrt(h2))
+            assert ranges[i, k] == pytest.approx(best, abs=1e-9) or (
+                math.isinf(best) and math.isinf(ranges[i, k]))

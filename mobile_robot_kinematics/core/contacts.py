@@ -9,6 +9,7 @@ then bisected to within ``TOLERANCE`` of the contact, and the robot is held at t
 that does not. Numpy only; the ``World`` applies it after every tick.
 """
 
+from mobile_robot_kinematics.core.events import Event, PlantEvent
 import numpy as np
 
 TOLERANCE = 1e-4  # m: how close to the contact a stopped robot stands
@@ -138,3 +139,74 @@ def _clear_of(a, b, r, cx, cy, radii, own):
         else:
             hi = mid
     return a + lo * (b - a)
+
+
+def bodies(groups):
+    """Return (entities, x, y, radius) of the robots of ``groups``, in their order."""
+    robots = [e for group in groups for e in group.entities]
+    eta = np.concatenate([g.plant.eta for g in groups]) if robots else np.zeros((0, 3))
+    radius = np.concatenate([np.full(len(g.entities), g.config.footprint_radius())
+                             for g in groups]) if robots else np.zeros(0)
+    return robots, eta[:, 0], eta[:, 1], radius
+
+
+def footprints(groups):
+    """Return the polygon footprints in the world (C, E, 2), NaN for discs; None: all discs."""
+    shapes = [g.config.footprint_polygon() for g in groups]
+    if not any(shapes):
+        return None
+    edges = max(len(shape) for shape in shapes if shape)
+    out = []
+    for group, shape in zip(groups, shapes):
+        eta = group.plant.eta
+        if not shape:
+            out.append(np.full((len(eta), edges, 2), np.nan))
+            continue
+        local = np.array(shape + shape[-1:] * (edges - len(shape)))  # (E, 2), last repeated
+        c, s = np.cos(eta[:, 2])[:, None], np.sin(eta[:, 2])[:, None]
+        out.append(np.stack([eta[:, 0:1] + c * local[:, 0] - s * local[:, 1],
+                             eta[:, 1:2] + s * local[:, 0] + c * local[:, 1]], axis=2))
+    return np.concatenate(out)
+
+
+def settle(grid, groups, colliding, before):
+    """
+    Hold every robot of the ``colliding`` groups at its first contact of this tick.
+
+    ``before``: each colliding group's poses at the start of its step. Returns
+    [(group, events)]: CONTACT when a robot starts touching (the map, or the robot it names),
+    CONTACT_ENDED when a command led it away; each entity's ``touching`` says what it touches.
+    """
+    robots, x, y, radius = bodies(groups)
+    offsets, k = {}, 0
+    for group in groups:
+        offsets[id(group)], k = k, k + len(group.entities)
+    reports = []
+    for group, eta0 in zip(colliding, before):
+        first, n = offsets[id(group)], len(group.entities)
+        # this group's discs first, then everybody else's
+        pick = np.r_[first:first + n, 0:first, first + n:len(robots)].astype(np.int64)
+        mine = slice(first, first + n)
+        poses, touched = cut(grid, eta0, group.plant.eta, radius[mine],
+                             (x[pick], y[pick], radius[pick]))
+        now = {row: what if what == 'map' else robots[pick[what[1]]].name
+               for row, what in touched}
+        if now:
+            rows = list(now)
+            group.plant.hold(rows, poses[rows])
+            x[first + np.array(rows)] = poses[rows, 0]
+            y[first + np.array(rows)] = poses[rows, 1]
+        moved = np.any(group.plant.eta[:, :2] != eta0[:, :2], axis=1).tolist()
+        events = []
+        for row, robot in enumerate(group.entities):
+            what = now.get(row)
+            if what is None and robot.touching is not None and moved[row]:
+                events.append(Event(PlantEvent.CONTACT_ENDED, row, robot.touching))
+                robot.touching = None
+            elif what is not None and what != robot.touching:
+                events.append(Event(PlantEvent.CONTACT, row, what))
+                robot.touching = what
+        if events:
+            reports.append((group, events))
+        group.settle()
+    return reports

@@ -68,6 +68,13 @@ class GridMap:
         dx, dy = np.asarray(x, float) - ox, np.asarray(y, float) - oy
         return (c * dx + s * dy) / self.resolution, (-s * dx + c * dy) / self.resolution
 
+    def cached(self, key, make):
+        """Return what ``make()`` derives from this map, made once (the map never changes)."""
+        cache = self.__dict__.setdefault('_cache', {})
+        if key not in cache:
+            cache[key] = make()
+        return cache[key]
+
     def clearance(self):
         """
         Return, per cell, the Chebyshev distance in cells to the nearest occupied cell.
@@ -76,11 +83,7 @@ class GridMap:
         anything inside it may move k - 1 cells in any direction without entering an occupied
         one (the beams' long steps). Computed once per map.
         """
-        cached = self.__dict__.get('_clearance')
-        if cached is None:
-            cached = chebyshev_clearance(self.occupied, CLEARANCE_CAP)
-            object.__setattr__(self, '_clearance', cached)
-        return cached
+        return self.cached('clearance', lambda: chebyshev_clearance(self.occupied, CLEARANCE_CAP))
 
 
 def chebyshev_clearance(occupied, cap):

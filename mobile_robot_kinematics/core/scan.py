@@ -43,7 +43,7 @@ def cast_grid(grid, x, y, angles, range_max):
     phi = angles.ravel() - grid.origin[2]
     dx, dy = np.cos(phi), np.sin(phi)
     limit = range_max / grid.resolution
-    t = _trace(grid.occupied, grid.clearance(), ox, oy, dx, dy, limit)
+    t = _trace(grid, ox, oy, dx, dy, limit)
     ranges = t * grid.resolution
     ranges[~(t <= limit)] = np.inf
     return ranges.reshape(shape)
@@ -61,8 +61,21 @@ def _entry(o, d, size):
     return t_in, t_out
 
 
-def _trace(occupied, clearance, ox, oy, dx, dy, limit):
+def _padded(occupied, clearance):
+    """Return (pad, stride, occupied, clearance) flat, with free cells around the grid."""
+    height, width = occupied.shape
+    pad = int(clearance.max()) + 1  # as wide as the longest step out of the grid
+    stride = width + 2 * pad
+    flat_occupied = np.zeros((height + 2 * pad, stride), bool)
+    flat_occupied[pad:-pad, pad:-pad] = occupied
+    flat_clearance = np.zeros((height + 2 * pad, stride), np.int64)
+    flat_clearance[pad:-pad, pad:-pad] = clearance
+    return pad, stride, flat_occupied.ravel(), flat_clearance.ravel()
+
+
+def _trace(grid, ox, oy, dx, dy, limit):
     """Return the distance in cells to the first occupied cell entered (inf: none by limit)."""
+    occupied = grid.occupied
     height, width = occupied.shape
     hit = np.full(ox.size, np.inf)
     xi, xo = _entry(ox, dx, width)
@@ -78,80 +91,81 @@ def _trace(occupied, clearance, ox, oy, dx, dy, limit):
     hit[live[first]] = tl[first]
     keep = ~first
     live, col, row = live[keep], col[keep], row[keep]
-    ox, oy, dx, dy, end = ox[live], oy[live], dx[live], dy[live], end[live]
+    pad, stride, flat_occupied, flat_clearance = grid.cached(
+        'padded', lambda: _padded(occupied, grid.clearance()))
+    ox, oy, dx, dy, end = ox[live] + pad, oy[live] + pad, dx[live], dy[live], end[live]
+    col, row = col + pad, row + pad
     sx, sy = np.where(dx >= 0.0, 1, -1), np.where(dy >= 0.0, 1, -1)
     with np.errstate(divide='ignore'):
         inv_x = np.where(dx != 0.0, 1.0 / dx, np.inf)
         inv_y = np.where(dy != 0.0, 1.0 / dy, np.inf)
-    # free cells around the grid, as wide as the longest step out of it: lookups need no clip
-    pad = int(clearance.max()) + 1
-    stride = width + 2 * pad
-    padded = np.zeros((height + 2 * pad, stride), bool)
-    padded[pad:-pad, pad:-pad] = occupied
-    padded = padded.ravel()
-    square = np.zeros((height + 2 * pad, stride), clearance.dtype)
-    square[pad:-pad, pad:-pad] = clearance
-    square = square.ravel()
-    col, row = col + pad, row + pad
+    # a square's far side along x is at col + 0.5 + sx (k - 0.5) = col + sx k + (1 - sx) / 2
+    bx, by = ox - 0.5 * (1 - sx), oy - 0.5 * (1 - sy)
+    lo, hi = pad, (width + pad, height + pad)
     while live.size:
         # every cell nearer than k (Chebyshev) to this one is free: cross that whole square
-        k = square[row * stride + col]
-        half = k - 0.5
-        tx = (col + (0.5 - pad) + sx * half - ox) * inv_x
-        ty = (row + (0.5 - pad) + sy * half - oy) * inv_y
+        k = flat_clearance[row * stride + col]
+        kx, ky = sx * k, sy * k
+        tx = (col + kx - bx) * inv_x
+        ty = (row + ky - by) * inv_y
         tn = np.minimum(tx, ty)
         corner = np.abs(tx - ty) <= CORNER
         reach = k - 1
-        c_in = np.floor(ox + tn * dx).astype(np.int64) + pad
-        r_in = np.floor(oy + tn * dy).astype(np.int64) + pad
+        c_in = np.floor(ox + tn * dx).astype(np.int64)
+        r_in = np.floor(oy + tn * dy).astype(np.int64)
         np.clip(c_in, col - reach, col + reach, out=c_in)
         np.clip(r_in, row - reach, row + reach, out=r_in)
-        col = np.where((tx < ty) | corner, col + sx * k, c_in)
-        row = np.where((ty < tx) | corner, row + sy * k, r_in)
-        hits = padded[row * stride + col]
+        col = np.where((tx < ty) | corner, col + kx, c_in)
+        row = np.where((ty < tx) | corner, row + ky, r_in)
+        index = row * stride + col
+        hits = flat_occupied[index]
         if corner.any():  # the two cells beside the corner, touched there
             c = np.nonzero(corner)[0]
-            hits[c] |= (padded[(row[c] - sy[c]) * stride + col[c]]
-                        | padded[row[c] * stride + col[c] - sx[c]])
+            hits[c] |= flat_occupied[index[c] - sy[c] * stride] | flat_occupied[index[c] - sx[c]]
         ok = tn <= end
         found = hits & ok
-        hit[live[found]] = tn[found]
-        keep = ~hits & ok & (col >= pad) & (col < width + pad) & (row >= pad) & (
-            row < height + pad)
+        if found.any():
+            hit[live[found]] = tn[found]
+        keep = ok & ~hits & (col >= lo) & (col < hi[0]) & (row >= lo) & (row < hi[1])
         if not keep.all():
-            live, col, row = live[keep], col[keep], row[keep]
-            ox, oy, dx, dy, end = ox[keep], oy[keep], dx[keep], dy[keep], end[keep]
-            sx, sy, inv_x, inv_y = sx[keep], sy[keep], inv_x[keep], inv_y[keep]
+            live, col, row, ox, oy, bx, by = (a[keep] for a in (live, col, row, ox, oy, bx, by))
+            dx, dy, end, sx, sy, inv_x, inv_y = (a[keep] for a in (dx, dy, end, sx, sy, inv_x,
+                                                                   inv_y))
     return hit
 
 
-def cast_discs(x, y, heading, beams, ranges, cx, cy, radius, own):
+def cast_bodies(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, polygons=None):
     """
-    Lower ``ranges`` (R, B) to where beams from (x, y) first meet another robot's disc.
+    Lower ``ranges`` (R, B) to where beams from (x, y) first meet another robot's footprint.
 
     x, y, heading: (R,) the scan origins and headings; beams: (B,) evenly spaced angles from
-    the heading; discs: (C,) centres and radii; own: (R,) each origin's own disc (-1: none).
-    Only the beams that can reach a disc are traced: per pair of a scan and a disc within its
-    longest range, those within asin(radius / distance) of the disc's bearing.
+    the heading (inf in ``ranges``: nothing up to range_max); bodies: (C,) centres and the
+    radii of the discs that hold them; own: (R,) each origin's own body (-1: none).
+    ``polygons``: None (every body its disc), or (C, E, 2) world vertices, NaN rows for a body
+    that is a disc. Only the beams that can reach a body are
+    traced: per pair of a scan and a body within its longest range and not behind the walls
+    of the sectors around it, those within asin(radius / distance) of its bearing.
     """
     x, y, heading = (np.asarray(v, float) for v in (x, y, heading))
     cx, cy, radius = (np.asarray(v, float) for v in (cx, cy, radius))
     if x.size == 0 or cx.size == 0:
         return ranges
-    reach = np.where(np.isfinite(ranges), ranges, np.inf).max(axis=1)   # (R,)
+    reach = np.where(np.isfinite(ranges), ranges, range_max).max(axis=1)   # (R,)
     rx, ry = cx[None, :] - x[:, None], cy[None, :] - y[:, None]         # (R, C)
-    dist = np.hypot(rx, ry)
-    near = dist - radius[None, :] < np.minimum(reach, 1e300)[:, None]
-    near[np.arange(x.size)[own >= 0], own[own >= 0]] = False
-    near &= dist > radius[None, :]  # an origin inside a disc (its own) sees out of it
+    d2 = rx * rx + ry * ry
+    near = (d2 < (reach[:, None] + radius[None, :]) ** 2) & (d2 > (radius * radius)[None, :])
+    mine = own >= 0
+    near[np.nonzero(mine)[0], own[mine]] = False  # a scan does not see its own robot
     a, c = np.nonzero(near)
     if a.size == 0:
         return ranges
+    px, py = rx[a, c], ry[a, c]
+    dist = np.sqrt(d2[a, c])
     first, count = beams[0], beams.size
     step = (beams[1] - beams[0]) if count > 1 else 1.0
-    half = np.arcsin(np.minimum(radius[c] / dist[a, c], 1.0))
-    bearing = np.mod(np.arctan2(ry[a, c], rx[a, c]) - heading[a] - first, 2.0 * np.pi)
-    # hidden behind a wall: every beam of the sectors around the disc ends before it
+    half = np.arcsin(np.minimum(radius[c] / dist, 1.0))
+    bearing = np.mod(np.arctan2(py, px) - heading[a] - first, 2.0 * np.pi)
+    # hidden behind a wall: every beam of the sectors around the body ends before it
     lo = np.floor((bearing - half) / step).astype(np.int64)
     hi = np.ceil((bearing + half) / step).astype(np.int64)
     sectors = -(-count // SECTOR)
@@ -163,10 +177,11 @@ def cast_discs(x, y, heading, beams, ranges, cx, cy, radius, own):
     s0c, s1c = np.clip(s0, 0, sectors - 1), np.clip(s1, 0, sectors - 1)
     window = np.maximum(np.maximum(far[a, s0c], far[a, s1c]),
                         far[a, np.minimum(s0c + 1, s1c)])
-    seen = ~known | (dist[a, c] - radius[c] < window)
-    a, c, half, bearing = a[seen], c[seen], half[seen], bearing[seen]
+    seen = ~known | (dist - radius[c] < window)
+    a, c, half, bearing, px, py = (v[seen] for v in (a, c, half, bearing, px, py))
+    shaped = None if polygons is None else ~np.isnan(polygons[:, 0, 0])
     flat = ranges.reshape(-1)
-    for turn in (-2.0 * np.pi, 0.0, 2.0 * np.pi):  # the disc's beams, a turn either way too
+    for turn in (-2.0 * np.pi, 0.0, 2.0 * np.pi):  # the body's beams, a turn either way too
         lo = np.maximum(np.ceil((bearing + turn - half) / step - 1e-9), 0).astype(np.int64)
         hi = np.minimum(np.floor((bearing + turn + half) / step + 1e-9),
                         count - 1).astype(np.int64)
@@ -177,32 +192,28 @@ def cast_discs(x, y, heading, beams, ranges, cx, cy, radius, own):
         kk = lo[p] + (np.arange(p.size) - np.repeat(np.cumsum(width) - width, width))
         angle = heading[a[p]] + beams[kk]
         dx, dy = np.cos(angle), np.sin(angle)
-        px, py = rx[a[p], c[p]], ry[a[p], c[p]]
-        along = dx * px + dy * py
-        half2 = radius[c[p]] ** 2 - (px * px + py * py - along * along)
-        hit = (half2 >= 0.0) & (along > 0.0)
-        t = along[hit] - np.sqrt(half2[hit])
-        np.minimum.at(flat, a[p][hit] * count + kk[hit], t)
+        qx, qy = px[p], py[p]
+        along = dx * qx + dy * qy
+        half2 = radius[c[p]] ** 2 - (qx * qx + qy * qy - along * along)
+        t = np.where((half2 >= 0.0) & (along > 0.0), along - np.sqrt(np.abs(half2)), np.inf)
+        if shaped is not None:
+            poly = np.nonzero(shaped[c[p]])[0]
+            if poly.size:
+                t[poly] = _ray_polygon(x[a[p[poly]]], y[a[p[poly]]], dx[poly], dy[poly],
+                                       polygons[c[p[poly]]])
+        hit = np.isfinite(t)
+        np.minimum.at(flat, a[p][hit] * count + kk[hit], t[hit])
     return ranges
 
 
-def cast_segments(x, y, angles, ax, ay, bx, by, owner, skip):
-    """
-    Return the ranges of beams from (x, y) to the nearest segment (a -> b) each crosses.
-
-    Segments are polygon footprints' edges (S,), ``owner`` the robot of each; a beam ignores its
-    own robot's edges (``skip``, (R,)). inf where no edge is crossed.
-    """
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    dx, dy = np.cos(angles)[:, :, None], np.sin(angles)[:, :, None]   # (R, B, 1)
-    ex, ey = (np.asarray(bx) - ax)[None, None, :], (np.asarray(by) - ay)[None, None, :]
-    wx = (np.asarray(ax)[None, :] - x[:, None])[:, None, :]           # (R, 1, S)
-    wy = (np.asarray(ay)[None, :] - y[:, None])[:, None, :]
-    den = dx * ey - dy * ex
+def _ray_polygon(x, y, dx, dy, vertices):
+    """Return the distance along each ray (x, y) + t (dx, dy) to its polygon's boundary."""
+    ax, ay = vertices[:, :, 0], vertices[:, :, 1]                  # (n, E)
+    ex, ey = np.roll(ax, -1, axis=1) - ax, np.roll(ay, -1, axis=1) - ay
+    wx, wy = ax - x[:, None], ay - y[:, None]
+    den = dx[:, None] * ey - dy[:, None] * ex
     with np.errstate(divide='ignore', invalid='ignore'):
         t = (wx * ey - wy * ex) / den
-        s = (wx * dy - wy * dx) / den
-    bad = (den == 0.0) | (s < 0.0) | (s > 1.0) | (t < 0.0)
-    own = np.asarray(owner)[None, None, :] == np.asarray(skip)[:, None, None]
-    t = np.where(bad | own, np.inf, t)
-    return t.min(axis=2) if t.shape[2] else np.full(angles.shape, np.inf)
+        s = (wx * dy[:, None] - wy * dx[:, None]) / den
+    t[(den == 0.0) | ~(s >= 0.0) | ~(s <= 1.0) | ~(t >= 0.0)] = np.inf
+    return t.min(axis=1)

@@ -18,11 +18,9 @@ import enum
 import math
 
 from mobile_robot_kinematics.core import contacts, resources
-from mobile_robot_kinematics.core.events import Event, PlantEvent
 from mobile_robot_kinematics.core.kinematics import body_to_world_cs, xyzw_yaw
 from mobile_robot_kinematics.core.plant import Plant
 from mobile_robot_kinematics.core.resources import SpawnError
-import numpy as np
 
 WORLD_FRAMES = ('', 'world')
 QUATERNION_TOLERANCE = 1e-3  # |q| may differ from 1 by this much (hand-written quaternions)
@@ -303,47 +301,15 @@ class World:
 
     def discs(self):
         """Return (entities, x, y, radius) of every robot as it stands (its footprint's disc)."""
-        robots = [e for group in self.groups for e in group.entities]
-        eta = np.concatenate([g.plant.eta for g in self.groups]) if robots else np.zeros((0, 3))
-        radius = np.concatenate([np.full(len(g.entities), g.config.footprint_radius())
-                                 for g in self.groups]) if robots else np.zeros(0)
-        return robots, eta[:, 0], eta[:, 1], radius
+        return contacts.bodies(self.groups)
+
+    def footprints(self):
+        """Return the polygon footprints in the world (C, E, 2), NaN for discs; None: all discs."""
+        return contacts.footprints(self.groups)
 
     def _contacts(self, colliding, before):
         """Hold every robot of ``colliding`` groups at its first contact of this tick."""
-        robots, x, y, radius = self.discs()
-        offsets, k = {}, 0
-        for group in self.groups:
-            offsets[id(group)], k = k, k + len(group.entities)
-        reports = []
-        for group, eta0 in zip(colliding, before):
-            first, n = offsets[id(group)], len(group.entities)
-            # this group's discs first, then everybody else's
-            pick = np.r_[first:first + n, 0:first, first + n:len(robots)].astype(np.int64)
-            mine = slice(first, first + n)
-            poses, touched = contacts.cut(self.grid, eta0, group.plant.eta, radius[mine],
-                                          (x[pick], y[pick], radius[pick]))
-            events, now = [], {}
-            for row, what in touched:
-                now[row] = what if what == 'map' else robots[pick[what[1]]].name
-            if touched:
-                rows = list(now)
-                group.plant.hold(rows, poses[rows])
-                x[first + np.array(rows)] = poses[rows, 0]
-                y[first + np.array(rows)] = poses[rows, 1]
-            moved = np.any(group.plant.eta[:, :2] != eta0[:, :2], axis=1).tolist()
-            for row, robot in enumerate(group.entities):
-                what = now.get(row)
-                if what is None and robot.touching is not None and moved[row]:
-                    events.append(Event(PlantEvent.CONTACT_ENDED, row, robot.touching))
-                    robot.touching = None
-                elif what is not None and what != robot.touching:
-                    events.append(Event(PlantEvent.CONTACT, row, what))
-                    robot.touching = what
-            if events:
-                reports.append((group, events))
-            group.settle()
-        return reports
+        return contacts.settle(self.grid, self.groups, colliding, before)
 
     def clear_of_walls(self, config, eta):
         """Return why a robot of ``config`` cannot stand at eta in the map, or None."""

@@ -9,6 +9,7 @@ serializes them (padding zero), so the same messages give the same bag byte for 
 serializer leaves padding bytes uninitialised).
 """
 
+import math
 import os
 
 QOS_DEFAULT = 'reliable'
@@ -117,11 +118,17 @@ def read(path):
                 for c, stamp, data in reader.messages()]
 
 
-def write_run(path, t, eta, zeta, odom_frame_id='odom', base_frame_id='base_link'):
+SCAN = {'angle_min': -math.pi, 'angle_max': math.pi, 'angle_increment': 0.0261,
+        'range_min': 0.05, 'range_max': 30.0, 'period_ns': 100_000_000}  # the defaults
+
+
+def write_run(path, t, eta, zeta, odom_frame_id='odom', base_frame_id='base_link', grid=None):
     """
     Write an offline run as a bag: /odom, /tf, /cmd_vel and /clock at each time of t (s).
 
-    Odometry and Twist are the bytes the simulator publishes (``conversions.CdrWriter``).
+    Odometry and Twist are the bytes the simulator publishes (``conversions.CdrWriter``). With
+    ``grid`` (a core.maps.GridMap) also /map once and /scan every 0.1 s, cast at once for
+    every scan of the run as the simulator casts them (the simulator's default scan).
     """
     from mobile_robot_kinematics.ros.conversions import CdrWriter
     store = typestore()
@@ -129,7 +136,10 @@ def write_run(path, t, eta, zeta, odom_frame_id='odom', base_frame_id='base_link
     Time = types['builtin_interfaces/msg/Time']
     odometry = CdrWriter('odometry', odom_frame_id, base_frame_id)
     twist = CdrWriter('twist')
+    scans = _scans(grid, t, eta) if grid is not None else {}
     with Bag(path) as bag:
+        if grid is not None:
+            bag.write_message('/map', _grid_message(grid, odom_frame_id), 0)
         for k, time_s in enumerate(t.tolist()):
             stamp_ns = int(round(time_s * 1e9))
             stamp = Time(sec=stamp_ns // 10 ** 9, nanosec=stamp_ns % 10 ** 9)
@@ -141,7 +151,54 @@ def write_run(path, t, eta, zeta, odom_frame_id='odom', base_frame_id='base_link
                                                 base_frame_id), stamp_ns)
             bag.write('/cmd_vel', 'geometry_msgs/msg/Twist', stamp_ns, twist.message(z))
             bag.write_message('/clock', types['rosgraph_msgs/msg/Clock'](clock=stamp), stamp_ns)
+            if k in scans:
+                bag.write_message('/scan', _scan_message(stamp, scans[k], 'base_scan'),
+                                  stamp_ns)
         return dict(bag.counts)
+
+
+def _scans(grid, t, eta):
+    """Return {sample index: float32 ranges} of a scan every SCAN['period_ns'] along a run."""
+    import numpy as np
+    from mobile_robot_kinematics.core.scan import beam_angles, cast_grid
+    stamps = np.round(np.asarray(t) * 1e9).astype(np.int64)
+    due = np.nonzero(stamps % SCAN['period_ns'] == 0)[0]
+    beams = beam_angles(SCAN['angle_min'], SCAN['angle_max'], SCAN['angle_increment'])
+    poses = np.asarray(eta)[due]
+    ranges = cast_grid(grid, poses[:, 0], poses[:, 1], poses[:, 2:3] + beams[None, :],
+                       SCAN['range_max']).astype(np.float32)
+    return dict(zip(due.tolist(), ranges))
+
+
+def _scan_message(stamp, ranges, frame_id):
+    """Return a rosbags sensor_msgs/LaserScan of one scan (the simulator's fields)."""
+    import numpy as np
+    types = typestore().types
+    header = types['std_msgs/msg/Header'](stamp=stamp, frame_id=frame_id)
+    last = SCAN['angle_min'] + SCAN['angle_increment'] * (len(ranges) - 1)
+    return types['sensor_msgs/msg/LaserScan'](
+        header=header, angle_min=SCAN['angle_min'], angle_max=last,
+        angle_increment=SCAN['angle_increment'], time_increment=0.0,
+        scan_time=SCAN['period_ns'] * 1e-9, range_min=SCAN['range_min'],
+        range_max=SCAN['range_max'], ranges=np.asarray(ranges, np.float32),
+        intensities=np.zeros(0, np.float32))
+
+
+def _grid_message(grid, frame_id):
+    """Return a rosbags nav_msgs/OccupancyGrid of a map (in the frame the run is in)."""
+    from mobile_robot_kinematics.ros.conversions import yaw_xyzw
+    types = typestore().types
+    time = types['builtin_interfaces/msg/Time'](sec=0, nanosec=0)
+    qx, qy, qz, qw = yaw_xyzw(grid.origin[2])
+    origin = types['geometry_msgs/msg/Pose'](
+        position=types['geometry_msgs/msg/Point'](x=grid.origin[0], y=grid.origin[1], z=0.0),
+        orientation=types['geometry_msgs/msg/Quaternion'](x=qx, y=qy, z=qz, w=qw))
+    info = types['nav_msgs/msg/MapMetaData'](map_load_time=time, resolution=grid.resolution,
+                                             width=grid.width, height=grid.height,
+                                             origin=origin)
+    return types['nav_msgs/msg/OccupancyGrid'](
+        header=types['std_msgs/msg/Header'](stamp=time, frame_id=frame_id), info=info,
+        data=grid.data.ravel().copy())
 
 
 def tf_message(stamp, eta, parent, child):

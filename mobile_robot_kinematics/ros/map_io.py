@@ -11,7 +11,6 @@ name) when the contact starts, '' when a command leads it away.
 
 from array import array
 import math
-import os
 import zlib
 
 from mobile_robot_kinematics.core import maps, scan as scans
@@ -19,7 +18,7 @@ from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.node_common import publisher, scoped
 from mobile_robot_kinematics.ros.parameters import ParameterError
-from mobile_robot_kinematics.tools.map_files import read_image, read_yaml
+from mobile_robot_kinematics.tools.map_files import load
 from nav_msgs.msg import OccupancyGrid
 import numpy as np
 from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,
@@ -31,29 +30,6 @@ MAP_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CONTACT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def resolve(uri):
-    """Return the file of a world URI: a path, file://PATH or package://PKG/PATH."""
-    if uri.startswith('file://'):
-        return uri[len('file://'):]
-    if uri.startswith('package://'):
-        package, _, rest = uri[len('package://'):].partition('/')
-        from ament_index_python.packages import (get_package_share_directory,
-                                                 PackageNotFoundError)
-        try:
-            return os.path.join(get_package_share_directory(package), rest)
-        except (PackageNotFoundError, ValueError):
-            raise maps.MapError('RESOURCE_PARSE_ERROR', f'{uri}: no package {package!r} '
-                                'in the ament index') from None
-    return os.path.expanduser(uri)
-
-
-def load(uri, resource_string=''):
-    """Return the GridMap of a world URI or map YAML text; MapError says why not."""
-    path = resolve(uri) if uri else ''
-    return maps.load_map(path, resource_string, read_yaml, read_image,
-                         name=os.path.splitext(os.path.basename(path))[0] if path else '')
 
 
 def grid_message(grid, stamp, frame_id):
@@ -109,8 +85,8 @@ class Scanner:
         first = sum(len(g.entities) for g in world.groups[:world.groups.index(group)])
         own = np.arange(first, first + len(group.entities))
         if len(robots) > 1:
-            scans.cast_discs(eta[:, 0], eta[:, 1], eta[:, 2], self.beams, ranges, x, y, radius,
-                             own)
+            scans.cast_bodies(eta[:, 0], eta[:, 1], eta[:, 2], self.beams, ranges,
+                              cfg.scan_range_max, x, y, radius, own, world.footprints())
         ranges[ranges > cfg.scan_range_max] = np.inf
         if cfg.scan_noise_std > 0.0:
             for row, entity in enumerate(group.entities):

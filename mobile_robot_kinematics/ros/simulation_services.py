@@ -14,8 +14,8 @@ import os
 import re
 
 from mobile_robot_kinematics.core import maps, resources
-from mobile_robot_kinematics.ros import map_io
 from mobile_robot_kinematics.ros.conversions import ns_to_stamp, yaw_to_quaternion
+from mobile_robot_kinematics.tools import map_files
 
 try:
     from simulation_interfaces import action as sim_action, msg as sim_msg, srv as sim_srv
@@ -52,7 +52,7 @@ def world_files(folder):
     for path in sorted(glob.glob(os.path.join(folder, '*.yaml'))):
         try:
             with open(path, encoding='utf-8') as stream:
-                doc = map_io.read_yaml(stream.read())
+                doc = map_files.read_yaml(stream.read())
         except (OSError, ValueError, UnicodeDecodeError):
             continue
         except Exception:  # noqa: B902 - a YAML error of another file: not a world
@@ -184,7 +184,7 @@ class SimulationServices:
         if default is not None:
             folders.append(default)
         for source in request.additional_sources:
-            folder = map_io.resolve(source) if source.startswith(('file://', 'package://')) \
+            folder = map_files.resolve(source) if source.startswith(('file://', 'package://')) \
                 else os.path.expanduser(source)
             (folders if os.path.isdir(folder) else failed).append(folder)
         if failed and not request.continue_on_error:
@@ -211,7 +211,7 @@ class SimulationServices:
 
     def _on_load_world(self, request, response):
         try:
-            grid = map_io.load(request.uri, request.resource_string)
+            grid = map_files.load(request.uri, request.resource_string)
         except maps.MapError as error:
             _result(response.result, error.code, str(error), sim_srv.LoadWorld)
             return response

@@ -1,13 +1,39 @@
 """
-Map files: reading a map image as map_server does, writing one as map_saver does.
+Map files: finding and reading a map as map_server does, writing one as map_saver does.
 
 The core (``core.maps``) decodes nothing itself; these are the readers the simulator hands it.
 Images are read by Pillow (PGM, PNG, and what else it decodes); a colour image is made gray by
 luminance (ITU-R 601-2), as GraphicsMagick's GrayscaleType does for map_server.
 """
 
+import os
+
+from mobile_robot_kinematics.core import maps
 import numpy as np
 import yaml
+
+
+def resolve(uri):
+    """Return the file of a world URI: a path, file://PATH or package://PKG/PATH."""
+    if uri.startswith('file://'):
+        return uri[len('file://'):]
+    if uri.startswith('package://'):
+        package, _, rest = uri[len('package://'):].partition('/')
+        from ament_index_python.packages import (get_package_share_directory,
+                                                 PackageNotFoundError)
+        try:
+            return os.path.join(get_package_share_directory(package), rest)
+        except (PackageNotFoundError, ValueError):
+            raise maps.MapError('RESOURCE_PARSE_ERROR', f'{uri}: no package {package!r} in '
+                                'the ament index') from None
+    return os.path.expanduser(uri)
+
+
+def load(uri, resource_string=''):
+    """Return the GridMap of a world URI or map YAML text; MapError says why not."""
+    path = resolve(uri) if uri else ''
+    return maps.load_map(path, resource_string, read_yaml, read_image,
+                         name=os.path.splitext(os.path.basename(path))[0] if path else '')
 
 
 def read_yaml(text):
@@ -41,7 +67,6 @@ def write_map(yaml_path, cells, resolution, origin, image_name=None):
     A trinary PGM (occupied 0, free 254, unknown 205) and its YAML (negate 0, occupied_thresh
     0.65, free_thresh 0.196: map_saver's fixed trinary thresholds); returns the image's path.
     """
-    import os
     from PIL import Image
     cells = np.asarray(cells)
     pixels = np.full(cells.shape, 205, dtype=np.uint8)

@@ -80,6 +80,10 @@ def build_parser():
     parser.add_argument('--animate', metavar='FILE.gif', help='write an animation of the robot')
     parser.add_argument('--bag', metavar='DIR', help='write the run as a rosbag2 bag (MCAP): '
                         '/odom, /tf, /cmd_vel and /clock at every step, stamped with t')
+    parser.add_argument('--world', metavar='MAP.yaml',
+                        help='with --bag: a map (nav2_map_server YAML, or package://PKG/...) '
+                        'the run is in; its /map and a 241-beam /scan every 0.1 s (exact to '
+                        'the grid, as the simulator casts them) go into the bag')
     parser.add_argument('--quiet', action='store_true', help='print nothing on success')
     return parser
 
@@ -155,6 +159,16 @@ def run(argv=None):
         why = check_output(args.bag)
         if why:
             raise UsageError(f'argument --bag: {why}')
+    grid = None
+    if args.world:
+        if not args.bag:
+            raise UsageError('argument --world: needs --bag (the scans go into the bag)')
+        from mobile_robot_kinematics.core.maps import MapError
+        from mobile_robot_kinematics.tools.map_files import load
+        try:
+            grid = load(args.world)
+        except MapError as error:
+            raise UsageError(f'argument --world: {error}') from None
     t = time_grid(args.dt, args.t_final)
     drive, omega = wheels_from_args(args, t)
     if omega is not None:
@@ -171,7 +185,7 @@ def run(argv=None):
         write_csv(result, args.csv, wheels)
     if args.bag:
         from mobile_robot_kinematics.ros.bags import write_run
-        write_run(args.bag, result.t, result.eta, result.zeta)
+        write_run(args.bag, result.t, result.eta, result.zeta, grid=grid)
     if args.plot:
         from mobile_robot_kinematics.tools.plotting import plot_run
         plot_run(result, args.plot, wheels=wheels)
