@@ -210,7 +210,7 @@ def test_record_follows_topics_as_they_appear(make_node, executor, tmp_path):
 
 
 def test_simulate_in_a_world_writes_its_map_and_scans(tmp_path):
-    """simulate --world: /map once and a /scan every 0.1 s, each as the simulator casts it."""
+    """The simulate tool in a world: /map once, a /scan every 0.1 s as the simulator casts."""
     import numpy as np
     from mobile_robot_kinematics.core.scan import beam_angles, cast_grid
     from mobile_robot_kinematics.core.simulation import simulate
