@@ -126,3 +126,16 @@ def run_installed(executable, *args, timeout=60):
     done = subprocess.run(['bash', '-c', command], cwd=REPO, capture_output=True, text=True,
                           timeout=timeout)
     return done.returncode, done.stdout, done.stderr
+
+
+def occupancy_grid(cells, resolution, origin):
+    """Return a nav_msgs/OccupancyGrid in frame map of int8 cells (row 0 at the bottom)."""
+    from nav_msgs.msg import OccupancyGrid
+    msg = OccupancyGrid()
+    msg.header.frame_id = 'map'
+    msg.info.resolution = resolution
+    msg.info.height, msg.info.width = cells.shape
+    msg.info.origin.position.x, msg.info.origin.position.y = origin
+    msg.info.origin.orientation.w = 1.0
+    msg.data = cells.ravel().tolist()
+    return msg

@@ -4,7 +4,7 @@ import ast
 import math
 import os
 
-from helpers import INSTALL, spin_until
+from helpers import INSTALL, occupancy_grid, spin_until
 from mobile_robot_kinematics.core.kinematics import map_to_odom
 from mobile_robot_kinematics.ros import loopback_plan
 from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
@@ -57,15 +57,9 @@ def test_the_drop_in_takes_map_servers_map_and_scans_on_its_clock(context, execu
     executor.add_node(node)
     assert node.get_name() == 'loopback_simulator' and node.config.dt == 0.02
     served = probe.create_publisher(OccupancyGrid, '/map', LATCHED)  # as map_server serves it
-    grid = OccupancyGrid()
-    grid.header.frame_id = 'map'
-    grid.info.resolution, grid.info.width, grid.info.height = 0.05, 200, 100
-    grid.info.origin.position.x, grid.info.origin.position.y = -5.0, -2.5
-    grid.info.origin.orientation.w = 1.0
     cells = np.zeros((100, 200), np.int8)
     cells[:, 150] = 100  # a wall at x = 2.5
-    grid.data = cells.ravel().tolist()
-    served.publish(grid)
+    served.publish(occupancy_grid(cells, 0.05, (-5.0, -2.5)))
     scans, odom, clock = [], [], []
     probe.create_subscription(LaserScan, 'scan', scans.append, qos_profile_sensor_data)
     probe.create_subscription(Odometry, 'odom', odom.append, 10)

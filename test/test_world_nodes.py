@@ -3,7 +3,7 @@
 import math
 import os
 
-from helpers import spin_until
+from helpers import occupancy_grid, spin_until
 from mobile_robot_kinematics.core.resources import URI_PREFIX
 from mobile_robot_kinematics.ros.map_io import grid_from_message
 from mobile_robot_kinematics.ros.parameters import ParameterError
@@ -207,15 +207,9 @@ def test_map_topic_takes_a_served_map(make_node, probe, executor, tmp_path):
     publisher = probe.create_publisher(OccupancyGrid, '/served_map', LATCHED)
     node = make_node(SimulatorNode, map_topic='/served_map', use_sim_time=True,
                      scan_angle_increment=math.pi / 2)
-    msg = OccupancyGrid()
-    msg.header.frame_id = 'map'
-    msg.info.resolution, msg.info.width, msg.info.height = 0.1, 20, 10
-    msg.info.origin.position.x, msg.info.origin.position.y = -1.0, -0.5
-    msg.info.origin.orientation.w = 1.0
     cells = np.zeros((10, 20), np.int8)
     cells[:, 15] = 100
-    msg.data = cells.ravel().tolist()
-    publisher.publish(msg)
+    publisher.publish(occupancy_grid(cells, 0.1, (-1.0, -0.5)))
     assert spin_until(executor, lambda: node.world.grid is not None, timeout=10.0)
     ticks(node, 1)
     ranges = node.terrain.last_scans['robot'][1]

@@ -50,6 +50,11 @@ def _flag(values, name):
 
 def simulator_parameters(params_file):
     """Return the simulator's ros__parameters in a parameter file ({} when it has none)."""
+    return section_parameters(params_file, 'simulator')
+
+
+def section_parameters(params_file, node_name):
+    """Return the ros__parameters of node_name (and of /**) in a parameter file."""
     with open(params_file) as stream:
         try:
             document = yaml.safe_load(stream) or {}
@@ -58,7 +63,7 @@ def simulator_parameters(params_file):
     if not isinstance(document, dict):
         raise ValueError(f'{params_file}: not a ROS parameter file (no node sections)')
     found = {}
-    for key in ('/**', '/**/simulator', 'simulator', '/simulator'):
+    for key in ('/**', '/**/' + node_name, node_name, '/' + node_name):
         found.update((document.get(key) or {}).get('ros__parameters', {}))
     return found
 

@@ -12,7 +12,7 @@ that nav2's map_server serves on /map.
 import os
 
 from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS
-import yaml
+from mobile_robot_kinematics.ros.launch_plan import section_parameters
 
 PACKAGE = 'mobile_robot_kinematics'
 NODE_NAME = 'loopback_simulator'
@@ -27,17 +27,7 @@ OURS = {spec.name for spec in SIMULATOR_SPECS} | {'use_sim_time'}
 
 def loopback_parameters(params_file):
     """Return the ros__parameters of the loopback_simulator section of a parameter file."""
-    with open(params_file) as stream:
-        try:
-            document = yaml.safe_load(stream) or {}
-        except yaml.YAMLError as error:
-            raise ValueError(f'{params_file}: not YAML: {str(error).splitlines()[0]}') from None
-    if not isinstance(document, dict):
-        raise ValueError(f'{params_file}: not a ROS parameter file (no node sections)')
-    found = {}
-    for key in ('/**', NODE_NAME, '/' + NODE_NAME, '/**/' + NODE_NAME):
-        found.update((document.get(key) or {}).get('ros__parameters', {}))
-    return found
+    return section_parameters(params_file, NODE_NAME)
 
 
 def translate(parameters):
