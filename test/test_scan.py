@@ -188,7 +188,7 @@ def test_bodies_agree_with_every_pair_tried():
     ranges = walls.copy()
     cast_bodies(x, y, heading, beams, ranges, 30.0, x, y, radius, np.arange(n))
     for i in range(n):
-        for k in range(0, beams.size, 7):
+        for k in range(beams.size):  # every beam: the seam at +-pi too
             a = heading[i] + beams[k]
             best = walls[i, k]
             for j in range(n):

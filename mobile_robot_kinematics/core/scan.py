@@ -18,7 +18,7 @@ travelling, so a pass costs what is left to trace.
 import numpy as np
 
 CORNER = 1e-9  # cells: two boundary crossings closer than this are one corner
-SECTOR = 8     # beams: the blocks whose longest range tells whether a robot may be seen
+BANDS = np.array([1.0, 2.0, 4.0, 8.0, 16.0])  # m: bodies traced nearest band first
 
 
 def beam_angles(angle_min, angle_max, angle_increment):
@@ -142,9 +142,10 @@ def cast_bodies(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, po
     the heading (inf in ``ranges``: nothing up to range_max); bodies: (C,) centres and the
     radii of the discs that hold them; own: (R,) each origin's own body (-1: none).
     ``polygons``: None (every body its disc), or (C, E, 2) world vertices, NaN rows for a body
-    that is a disc. Only the beams that can reach a body are
-    traced: per pair of a scan and a body within its longest range and not behind the walls
-    of the sectors around it, those within asin(radius / distance) of its bearing.
+    that is a disc. Only the beams that can reach a body are traced: per pair of a scan and a
+    body within its longest range, those within asin(radius / distance) of its bearing, the
+    nearest bodies first, and none to a body that every such beam ends before (a wall or a
+    nearer body hides it).
     """
     x, y, heading = (np.asarray(v, float) for v in (x, y, heading))
     cx, cy, radius = (np.asarray(v, float) for v in (cx, cy, radius))
@@ -165,44 +166,57 @@ def cast_bodies(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, po
     step = (beams[1] - beams[0]) if count > 1 else 1.0
     half = np.arcsin(np.minimum(radius[c] / dist, 1.0))
     bearing = np.mod(np.arctan2(py, px) - heading[a] - first, 2.0 * np.pi)
-    # hidden behind a wall: every beam of the sectors around the body ends before it
-    lo = np.floor((bearing - half) / step).astype(np.int64)
-    hi = np.ceil((bearing + half) / step).astype(np.int64)
-    sectors = -(-count // SECTOR)
-    padded = np.full((x.size, sectors * SECTOR), np.inf)
-    padded[:, :count] = ranges
-    far = padded.reshape(x.size, sectors, SECTOR).max(axis=2)
-    s0, s1 = lo // SECTOR, hi // SECTOR
-    known = (lo >= 0) & (hi < count) & (s1 - s0 <= 2)
-    s0c, s1c = np.clip(s0, 0, sectors - 1), np.clip(s1, 0, sectors - 1)
-    window = np.maximum(np.maximum(far[a, s0c], far[a, s1c]),
-                        far[a, np.minimum(s0c + 1, s1c)])
-    seen = ~known | (dist - radius[c] < window)
-    a, c, half, bearing, px, py = (v[seen] for v in (a, c, half, bearing, px, py))
+    lo = np.ceil((bearing - half) / step - 1e-9).astype(np.int64)
+    hi = np.floor((bearing + half) / step + 1e-9).astype(np.int64)
+    below, above = bearing - half < 0.0, bearing + half >= 2.0 * np.pi  # across the seam
+    seam = below | above
     shaped = None if polygons is None else ~np.isnan(polygons[:, 0, 0])
     flat = ranges.reshape(-1)
-    for turn in (-2.0 * np.pi, 0.0, 2.0 * np.pi):  # the body's beams, a turn either way too
-        lo = np.maximum(np.ceil((bearing + turn - half) / step - 1e-9), 0).astype(np.int64)
-        hi = np.minimum(np.floor((bearing + turn + half) / step + 1e-9),
-                        count - 1).astype(np.int64)
-        width = np.maximum(hi - lo + 1, 0)
-        if not width.any():
+    # nearest bodies first: the beams they stop need not be traced to the bodies behind them
+    band = np.searchsorted(BANDS, dist)
+    order = np.argsort(band, kind='stable')
+    edges = np.searchsorted(band[order], np.arange(BANDS.size + 2))
+    for start, stop in zip(edges[:-1].tolist(), edges[1:].tolist()):
+        if start == stop:
             continue
-        p = np.repeat(np.arange(a.size), width)
-        kk = lo[p] + (np.arange(p.size) - np.repeat(np.cumsum(width) - width, width))
-        angle = heading[a[p]] + beams[kk]
-        dx, dy = np.cos(angle), np.sin(angle)
-        qx, qy = px[p], py[p]
-        along = dx * qx + dy * qy
-        half2 = radius[c[p]] ** 2 - (qx * qx + qy * qy - along * along)
-        t = np.where((half2 >= 0.0) & (along > 0.0), along - np.sqrt(np.abs(half2)), np.inf)
-        if shaped is not None:
-            poly = np.nonzero(shaped[c[p]])[0]
-            if poly.size:
-                t[poly] = _ray_polygon(x[a[p[poly]]], y[a[p[poly]]], dx[poly], dy[poly],
-                                       polygons[c[p[poly]]])
-        hit = np.isfinite(t)
-        np.minimum.at(flat, a[p][hit] * count + kk[hit], t[hit])
+        pick = order[start:stop]
+        narrow = ~seam[pick] & (hi[pick] - lo[pick] <= 3)
+        if narrow.any():  # hidden: every beam that could reach the body ends before it
+            k0 = np.clip(lo[pick], 0, count - 1)
+            k1 = np.clip(hi[pick], 0, count - 1)
+            rows = a[pick]
+            window = np.maximum(np.maximum(ranges[rows, k0], ranges[rows, k1]),
+                                np.maximum(ranges[rows, np.minimum(k0 + 1, k1)],
+                                           ranges[rows, np.maximum(k1 - 1, k0)]))
+            pick = pick[~narrow | (dist[pick] - radius[c[pick]] < window)]
+        for turn in (0, 1, -1):  # the body's beams, a turn either way too (near the seam)
+            if turn:
+                wrap = pick[below[pick] if turn > 0 else above[pick]]
+                k_lo = np.ceil((bearing[wrap] + turn * 2.0 * np.pi - half[wrap]) / step - 1e-9)
+                k_hi = np.floor((bearing[wrap] + turn * 2.0 * np.pi + half[wrap]) / step + 1e-9)
+            else:
+                wrap, k_lo, k_hi = pick, lo[pick], hi[pick]
+            k_lo = np.maximum(k_lo, 0).astype(np.int64)
+            k_hi = np.minimum(k_hi, count - 1).astype(np.int64)
+            width = np.maximum(k_hi - k_lo + 1, 0)
+            if not width.any():
+                continue
+            p = np.repeat(wrap, width)
+            kk = np.repeat(k_lo, width) + (np.arange(p.size)
+                                           - np.repeat(np.cumsum(width) - width, width))
+            angle = heading[a[p]] + beams[kk]
+            dx, dy = np.cos(angle), np.sin(angle)
+            qx, qy = px[p], py[p]
+            along = dx * qx + dy * qy
+            half2 = radius[c[p]] ** 2 - (qx * qx + qy * qy - along * along)
+            t = np.where((half2 >= 0.0) & (along > 0.0), along - np.sqrt(np.abs(half2)), np.inf)
+            if shaped is not None:
+                poly = np.nonzero(shaped[c[p]])[0]
+                if poly.size:
+                    t[poly] = _ray_polygon(x[a[p[poly]]], y[a[p[poly]]], dx[poly], dy[poly],
+                                           polygons[c[p[poly]]])
+            hit = np.isfinite(t)
+            np.minimum.at(flat, a[p][hit] * count + kk[hit], t[hit])
     return ranges
 
 
