@@ -5,15 +5,15 @@ Benchmark 7b-7d: the pytest kit, a lock-step tick and a 1000-robot tick, beside 
 typed nav_msgs/Odometry in, geometry_msgs/Twist out, five parameters read with get_parameter in
 its callback. The kit ticks one robot at dt 0.1 for 60 simulated seconds with it. The floor is
 the same user node answering a bare Odometry publisher on one executor (so the floor holds the
-node's own work). 7c: a lock-step figure8 lap (both nodes in one process). 7d: one tick of a
-1000-robot simulator (``tick``, nothing subscribed). Each is run in a fresh process, today's
-code alternated with the code before issue 27 (``baseline/previous.py``) and with the floor.
+node's own work). 7c: a lock-step figure8 lap (both nodes in one process). Each is run in a
+fresh process, today's code alternated with the code before issue 27 (``baseline/previous.py``)
+and with the floor. 7d: one tick of a 1000-robot simulator (``tick``, nothing subscribed), both
+codes in one process (the code before under another package name), blocks alternated.
 
 ``python bench_kit.py measure MODE EXECUTOR`` is one such process; it prints seconds per tick.
 """
 
 import json
-import math
 import os
 import statistics
 import subprocess
@@ -139,38 +139,47 @@ def lockstep_tick(executor_name):
     return one_process_lap(executor_name)[0] / LAP_TICKS
 
 
-def fleet_tick(executor_name, robots=1000, ticks=100, repeats=5):
+def fleet_pair(executor_name, robots=1000, block=20, rounds=15):
     """
-    Return the CPU seconds per tick of 1000 robots ticked by their caller (nothing listens).
+    Return (now, before): CPU seconds per tick of 1000 robots, both codes in this process.
 
-    The best of ``repeats`` runs of ``ticks``: a noisy neighbour can only make a run worse.
+    The code before is the renamed package of ``baseline.previous`` (MRK_BEFORE_NAME on the
+    path); blocks of ``block`` ticks alternate between the two nodes, so that both run on the
+    same heap and CPU state (from one process to the next here the same code ran 3.6 or
+    11.6 ms a tick). Medians of ``rounds`` blocks each.
     """
-    from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
+    import importlib
     from rclpy.parameter import Parameter
+    before = importlib.import_module(os.environ['MRK_BEFORE_NAME'] + '.ros.simulator_node')
+    from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
     context = _context()
-    node = SimulatorNode(context=context, parameter_overrides=[
-        Parameter('robot_count', value=robots), Parameter('dt', value=0.02),
-        Parameter('use_sim_time', value=True)])
+    params = [Parameter('robot_count', value=robots), Parameter('dt', value=0.02),
+              Parameter('use_sim_time', value=True)]
+    nodes = [SimulatorNode(context=context, parameter_overrides=params, namespace='now'),
+             before.SimulatorNode(context=context, parameter_overrides=params,
+                                  namespace='before')]
     try:
         t, dt = 100 * 10 ** 9, 20_000_000
-        node.set_clock(t)
-        for _ in range(20):
-            t += dt
-            node.tick(t)
-        best = math.inf
-        for _ in range(repeats):
-            start = time.process_time()
-            for _ in range(ticks):
-                t += dt
-                node.tick(t)
-            best = min(best, (time.process_time() - start) / ticks)
-        return best
+        for node in nodes:
+            node.set_clock(t)
+        times = ([], [])
+        for round_ in range(rounds + 2):  # two rounds to warm up
+            t += block * dt
+            for k, node in enumerate(nodes):
+                start = time.process_time()
+                for i in range(block):
+                    node.tick(t + i * dt)
+                if round_ >= 2:
+                    times[k].append((time.process_time() - start) / block)
+        return statistics.median(times[0]), statistics.median(times[1])
     finally:
-        node.destroy_node()
+        for node in nodes:
+            node.destroy_node()
         context.try_shutdown()
 
 
-MODES = {'kit': kit_tick, 'floor': floor_tick, 'lockstep': lockstep_tick, 'fleet': fleet_tick}
+MODES = {'kit': kit_tick, 'floor': floor_tick, 'lockstep': lockstep_tick,
+         'fleet_pair': fleet_pair}
 
 
 def measure(mode, executor_name, package, user_package):
@@ -221,18 +230,37 @@ def kit_rows(repeats=3):
                   for name in ('single_threaded', 'events')], repeats)
 
 
-def world_rows(repeats=3, fleet_repeats=5):
+def world_rows(repeats=3):
     """
     7c/7d: a lock-step tick and a 1000-robot tick, beside the code before.
 
-    The 1000-robot tick is the best of five processes each: here the same code ran at 3.6 or
-    11.6 ms a tick depending on the process (steady within one), never in between.
+    The 1000-robot tick runs both codes in one process (the code before renamed), blocks of
+    ticks alternating: from one process to the next here the same code ran 3.6 or 11.6 ms a
+    tick, steady within one; in one process both meet the same heap and CPU.
     """
+    from baseline.previous import extract
     lockstep = _rows([('lock-step lap tick, one process', 'lockstep', name, False)
                       for name in ('single_threaded', 'events')], repeats)
-    fleet = _rows([('one tick of 1000 robots (tick(), no subscriber; CPU, best of 5 '
-                    'processes)', 'fleet', 'events', False)], fleet_repeats, min)
-    return lockstep + '\n' + fleet.split('\n', 2)[2]
+    pairs = []
+    with tempfile.TemporaryDirectory() as before:
+        extract(before, name='mrk_before')
+        env = ros_environment()
+        env['MRK_BEFORE_NAME'] = 'mrk_before'
+        env['PYTHONPATH'] = before + os.pathsep + env.get('PYTHONPATH', '')
+        for _ in range(repeats):
+            out = subprocess.run([sys.executable, os.path.abspath(__file__), 'measure',
+                                  'fleet_pair', 'events'], env=env, capture_output=True,
+                                 text=True, timeout=600)
+            if out.returncode:
+                raise RuntimeError(f'fleet_pair: {out.stderr[-2000:]}')
+            pairs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+            print(f'  fleet pair {pairs[-1]}', file=sys.stderr)
+    now, old = (statistics.median(p[k] for p in pairs) for k in (0, 1))
+    ratio = statistics.median(p[0] / p[1] for p in pairs)
+    row = ('| one tick of 1000 robots (tick(), no subscriber; CPU; both codes in one process, '
+           f'alternated blocks; median of {repeats} processes) | events | {1e3 * now:.3f} | '
+           f'{1e3 * old:.3f} | **{ratio:.2f}** |  |  |  |')
+    return lockstep + '\n' + row
 
 
 if __name__ == '__main__':

@@ -30,18 +30,22 @@ def _grid(name):
 
 
 def free_poses(grid, count, radius=0.3, seed=1):
-    """Return ``count`` seeded random poses (N, 3) whose discs are clear of the grid's walls."""
+    """Return ``count`` seeded random poses (N, 3), discs clear of the walls and each other."""
     import numpy as np
     from mobile_robot_kinematics.core.contacts import grid_overlaps
     rng = np.random.default_rng(seed)
     x0, y0, _ = grid.origin
     width, height = grid.width * grid.resolution, grid.height * grid.resolution
-    poses = []
+    poses = np.zeros((0, 3))
     while len(poses) < count:
         x, y = x0 + rng.uniform(0, width, 4 * count), y0 + rng.uniform(0, height, 4 * count)
         ok = ~grid_overlaps(grid, x, y, np.full(x.size, radius))
-        poses += [(a, b, rng.uniform(-math.pi, math.pi)) for a, b in zip(x[ok], y[ok])]
-    return np.array(poses[:count])
+        for a, b in zip(x[ok], y[ok]):
+            if len(poses) == count:
+                break
+            if not len(poses) or np.min(np.hypot(poses[:, 0] - a, poses[:, 1] - b)) > 2 * radius:
+                poses = np.vstack([poses, (a, b, rng.uniform(-math.pi, math.pi))])
+    return poses
 
 
 def cast_rows(robots=1000, repeats=5):

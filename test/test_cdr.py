@@ -91,3 +91,18 @@ def test_xcdr2_is_read_through_rclpy():
     assert stamp == 7 * 10**9 + 3
     twist = b'\x00\x07\x00\x00' + serialize_message(conversions.zeta_to_twist(zeta))[4:]
     assert conversions.twist_from_cdr(twist) == (zeta, None)
+
+
+def test_a_batch_writes_the_bytes_of_each_robots_writer():
+    """OdometryBatch: every row's message is the single writer's, frames of any length."""
+    names = ['robot_0', 'robot_10', 'r', 'robot_100', 'robot_1']
+    writers = [CdrWriter('odometry', f'{n}/odom', f'{n}/base_link') for n in names]
+    writers[2].covariances([float(k) for k in range(36)], [0.5] * 36)
+    batch = conversions.OdometryBatch(writers)
+    rng = np.random.default_rng(5)
+    for stamp in (0, 123_456_789_012, 10 ** 9):
+        eta, zeta = rng.normal(size=(5, 3)) * 10, rng.normal(size=(5, 3))
+        got = dict(batch.messages(eta, zeta, stamp))
+        assert sorted(got) == list(range(5))
+        for row, writer in enumerate(writers):
+            assert got[row] == writer.message(zeta[row].tolist(), eta[row].tolist(), stamp)

@@ -14,9 +14,25 @@ COMMIT = '994aae873ad6f26e4319faf2a9890cc2a26cc44a'  # main before issue 27
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def extract(folder):
-    """Write mobile_robot_kinematics/ of COMMIT into ``folder``; return the folder."""
+def extract(folder, name=None):
+    """
+    Write mobile_robot_kinematics/ of COMMIT into ``folder``; return the folder.
+
+    With ``name`` the package is renamed (its folder and every import of it), so that it loads
+    beside today's in one process: both then run on the same interpreter, heap and CPU.
+    """
     archive = subprocess.run(['git', '-C', REPO, 'archive', COMMIT, 'mobile_robot_kinematics'],
                              check=True, capture_output=True).stdout
     subprocess.run(['tar', '-x', '-C', folder], input=archive, check=True)
+    if name:
+        old = os.path.join(folder, 'mobile_robot_kinematics')
+        for root, _, files in os.walk(old):
+            for file in files:
+                if file.endswith('.py'):
+                    path = os.path.join(root, file)
+                    with open(path) as stream:
+                        text = stream.read()
+                    with open(path, 'w') as stream:
+                        stream.write(text.replace('mobile_robot_kinematics', name))
+        os.rename(old, os.path.join(folder, name))
     return folder

@@ -54,6 +54,17 @@ def grid_overlaps(grid, x, y, radius):
     return out
 
 
+def _clearance_at(grid, x, y):
+    """Return the Chebyshev clearance (cells) of the cells under points; 0 outside the grid."""
+    gx, gy = grid.to_grid(x, y)
+    col, row = np.floor(gx).astype(np.int64), np.floor(gy).astype(np.int64)
+    height, width = grid.occupied.shape
+    inside = (col >= 0) & (col < width) & (row >= 0) & (row < height)
+    clear = np.zeros(col.shape, np.int64)
+    clear[inside] = grid.clearance()[row[inside], col[inside]]
+    return clear
+
+
 def body_overlaps(x, y, radius):
     """Return, per disc, the index of another disc it overlaps (-1: none)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
@@ -83,12 +94,16 @@ def cut(grid, before, after, radius, others=None):
     if n == 0:
         return poses, touched
     step = np.hypot(*(after[:, :2] - before[:, :2]).T)
+    # far from every wall: the whole step stays in the free square around its start cell
+    clear = _clearance_at(grid, before[:, 0], before[:, 1])
+    near = np.nonzero((clear - 1) * grid.resolution < radius + step)[0]
     spacing = np.minimum(0.5 * grid.resolution, 0.5 * np.maximum(radius, grid.resolution))
-    count = int(np.ceil((step / spacing).max())) if step.max() > 0.0 else 0
+    count = int(np.ceil((step[near] / spacing[near]).max())) if near.size else 0
     fractions = np.linspace(0.0, 1.0, count + 1)[1:] if count else np.array([1.0])
     first = np.full(n, -1)
-    for k, s in enumerate(fractions):
-        open_rows = np.nonzero(first < 0)[0]
+    first[np.setdiff1d(np.arange(n), near)] = -2  # not sampled
+    for k, s in enumerate(fractions if near.size else ()):
+        open_rows = np.nonzero(first == -1)[0]
         p = before[open_rows, :2] + s * (after[open_rows, :2] - before[open_rows, :2])
         bad = grid_overlaps(grid, p[:, 0], p[:, 1], radius[open_rows])
         first[open_rows[bad]] = k
@@ -106,13 +121,14 @@ def cut(grid, before, after, radius, others=None):
                 break
         poses[rows, :2] = a + lo[:, None] * (b - a)
         touched += [(int(i), 'map') for i in rows]
-    if others is not None:
+    if others is not None and len(others[0]) > 1:
         ox, oy, orad = (np.asarray(v, float) for v in others)
         cx, cy = np.concatenate([poses[:, 0], ox[n:]]), np.concatenate([poses[:, 1], oy[n:]])
         other = body_overlaps(cx, cy, np.concatenate([radius, orad[n:]]))[:n]
         moved = step > 0.0
+        held = {row for row, _ in touched}
         for i in np.nonzero((other >= 0) & moved)[0].tolist():
-            if any(row == i for row, _ in touched):
+            if i in held:
                 continue
             poses[i, :2] = _clear_of(before[i, :2], poses[i, :2], radius[i], cx, cy,
                                      np.concatenate([radius, orad[n:]]), i)
@@ -183,6 +199,9 @@ def settle(grid, groups, colliding, before):
         offsets[id(group)], k = k, k + len(group.entities)
     reports = []
     for group, eta0 in zip(colliding, before):
+        if not np.any(group.plant.eta[:, :2] != eta0[:, :2]):  # nobody moved: nothing to cut
+            group.settle()
+            continue
         first, n = offsets[id(group)], len(group.entities)
         # this group's discs first, then everybody else's
         pick = np.r_[first:first + n, 0:first, first + n:len(robots)].astype(np.int64)

@@ -102,7 +102,12 @@ def _trace(grid, ox, oy, dx, dy, limit):
     # a square's far side along x is at col + 0.5 + sx (k - 0.5) = col + sx k + (1 - sx) / 2
     bx, by = ox - 0.5 * (1 - sx), oy - 0.5 * (1 - sy)
     lo, hi = pad, (width + pad, height + pad)
-    while live.size:
+    # each beam's state as two arrays' columns: one fancy index drops the beams that ended
+    floats = np.stack([ox, oy, dx, dy, end, inv_x, inv_y, bx, by])
+    ints = np.stack([live, col, row, sx, sy])
+    while ints.shape[1]:
+        ox, oy, dx, dy, end, inv_x, inv_y, bx, by = floats
+        live, col, row, sx, sy = ints
         # every cell nearer than k (Chebyshev) to this one is free: cross that whole square
         k = flat_clearance[row * stride + col]
         kx, ky = sx * k, sy * k
@@ -115,8 +120,8 @@ def _trace(grid, ox, oy, dx, dy, limit):
         r_in = np.floor(oy + tn * dy).astype(np.int64)
         np.clip(c_in, col - reach, col + reach, out=c_in)
         np.clip(r_in, row - reach, row + reach, out=r_in)
-        col = np.where((tx < ty) | corner, col + kx, c_in)
-        row = np.where((ty < tx) | corner, row + ky, r_in)
+        col = ints[1] = np.where((tx < ty) | corner, col + kx, c_in)
+        row = ints[2] = np.where((ty < tx) | corner, row + ky, r_in)
         index = row * stride + col
         hits = flat_occupied[index]
         if corner.any():  # the two cells beside the corner, touched there
@@ -128,9 +133,8 @@ def _trace(grid, ox, oy, dx, dy, limit):
             hit[live[found]] = tn[found]
         keep = ok & ~hits & (col >= lo) & (col < hi[0]) & (row >= lo) & (row < hi[1])
         if not keep.all():
-            live, col, row, ox, oy, bx, by = (a[keep] for a in (live, col, row, ox, oy, bx, by))
-            dx, dy, end, sx, sy, inv_x, inv_y = (a[keep] for a in (dx, dy, end, sx, sy, inv_x,
-                                                                   inv_y))
+            kept = np.flatnonzero(keep)
+            floats, ints = floats.take(kept, axis=1), ints.take(kept, axis=1)
     return hit
 
 

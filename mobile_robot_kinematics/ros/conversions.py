@@ -308,6 +308,11 @@ class CdrWriter:
         _COVARIANCE.pack_into(self._buffer, at + _COVARIANCE.size + _TWIST.size,
                               *map(float, twist_covariance))
 
+    @property
+    def layout(self):
+        """Return (the message's bytes as they stand, offset of its pose) for OdometryBatch."""
+        return bytes(self._buffer), self._at
+
     def message(self, zeta, eta=None, stamp_ns=None):
         """Return the bytes of the message carrying zeta (and eta), stamped stamp_ns (>= 0)."""
         buffer, at = self._buffer, self._at
@@ -321,3 +326,48 @@ class CdrWriter:
         _TWIST.pack_into(buffer, at, float(zeta[0]), float(zeta[1]), 0.0, 0.0, 0.0,
                          float(zeta[2]))
         return bytes(buffer)
+
+
+class OdometryBatch:
+    """
+    The serialized Odometry of many robots in one numpy fill a tick (``CdrWriter``'s bytes).
+
+    Made from the robots' writers (their frames and covariances as they stand); the messages
+    of one layout (frame names of one length) are the rows of one array whose stamp, pose and
+    twist fields are written at once; each robot's message is then a slice of its bytes. The
+    quaternion is computed by ``math`` as the single writer does, so the bytes are the same.
+    """
+
+    def __init__(self, writers):
+        """Lay out the messages of ``writers`` (one per robot, in row order)."""
+        by_layout = {}
+        for row, writer in enumerate(writers):
+            data, at = writer.layout
+            by_layout.setdefault((len(data), at), []).append((row, data))
+        self._classes = []
+        for (size, at), members in by_layout.items():
+            twist = at + _POSE.size + _COVARIANCE.size
+            fields = {'sec': ('<i4', 4), 'nanosec': ('<u4', 8), 'x': ('<f8', at),
+                      'y': ('<f8', at + 8), 'qz': ('<f8', at + 40), 'qw': ('<f8', at + 48),
+                      'u': ('<f8', twist), 'v': ('<f8', twist + 8), 'r': ('<f8', twist + 40)}
+            dtype = np.dtype({'names': list(fields), 'formats': [f for f, _ in fields.values()],
+                              'offsets': [o for _, o in fields.values()], 'itemsize': size})
+            raw = np.frombuffer(b''.join(data for _, data in members), np.uint8).copy()
+            rows = np.array([row for row, _ in members])
+            self._classes.append((rows, raw, raw.view(dtype), size))
+
+    def messages(self, eta, zeta, stamp_ns):
+        """Return [(row, bytes)] of every robot's Odometry: eta, zeta (N, 3), stamped stamp_ns."""
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        out = []
+        for rows, raw, records, size in self._classes:
+            pose, twist = eta[rows], zeta[rows]
+            records['sec'], records['nanosec'] = sec, nanosec
+            records['x'], records['y'] = pose[:, 0], pose[:, 1]
+            halves = (0.5 * pose[:, 2]).tolist()
+            records['qz'] = [math.sin(h) for h in halves]
+            records['qw'] = [math.cos(h) for h in halves]
+            records['u'], records['v'], records['r'] = twist[:, 0], twist[:, 1], twist[:, 2]
+            data = raw.tobytes()
+            out += [(row, data[k * size:(k + 1) * size]) for k, row in enumerate(rows.tolist())]
+        return out

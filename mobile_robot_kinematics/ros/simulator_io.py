@@ -124,7 +124,7 @@ class GroupIO:
         self.joint_names = group.joint_names
         self.log = EventLog(node, MESSAGES, Labels(group))
         self._truth = self._tf = self._tf_on = self._pose_cov = None
-        self._senders, self._version = [], None  # (publish, message) by row, while unchanged
+        self._senders, self._version = None, None  # (publishes, batch) by row, while unchanged
         self.scanner = None  # the map I/O's scans of this group
         for entity in group.entities:
             self.attach(entity)
@@ -160,6 +160,7 @@ class GroupIO:
         entities = self._group.entities
         for entity in entities:
             entity.io.writer.covariances(self._pose_cov, self._twist_cov)
+        self._version = None  # the batch takes the writers' bytes as they stand
         if not self._truth and (cfg.publish_ground_truth or self._group.plant.noisy):
             self._truth = True
             for entity in entities:
@@ -176,16 +177,19 @@ class GroupIO:
             return
         stamp_ns = plant.time_ns or 0
         entities = rows if entities is None else entities
-        eta, zeta = plant.odom_eta.tolist(), plant.odom_zeta.tolist()
         noisy, tap = plant.noisy, self.tap
         each = entities
-        if entities is rows and not noisy and tap is None:  # a tick: one pass over the rows
+        if entities is rows and not noisy and tap is None:  # a tick: every row in one fill
             if self._version != group.version:
-                self._senders = [(e.io.odom.publish, e.io.writer.message) for e in rows]
+                self._senders = ([e.io.odom.publish for e in rows],
+                                 conversions.OdometryBatch([e.io.writer for e in rows]))
                 self._version = group.version
-            for (send, message), z, h in zip(self._senders, zeta, eta):
-                send(message(z, h, stamp_ns))
+            sends, batch = self._senders
+            for row, data in batch.messages(plant.odom_eta, plant.odom_zeta, stamp_ns):
+                sends[row](data)
             each = ()
+        if each or self._tf is not None:
+            eta, zeta = plant.odom_eta.tolist(), plant.odom_zeta.tolist()
         for entity in each:
             io, i = entity.io, entity.row
             if noisy:
