@@ -98,7 +98,7 @@ def test_namespace_prefixes_frames_and_rviz_and_drive_reaches_every_node():
     joints = [j.get('name') for j in ElementTree.fromstring(rsp['robot_description'])
               .iter('joint')]
     assert joints == ['front_left_wheel_joint', 'front_right_wheel_joint',
-                      'rear_left_wheel_joint', 'rear_right_wheel_joint']
+                      'rear_left_wheel_joint', 'rear_right_wheel_joint', 'base_scan_joint']
     arguments = nodes['rviz2']['arguments']
     assert arguments == ['-d', os.path.join(SHARE, 'rviz', 'simulation.rviz'), '-f', 'r1/odom']
     assert os.path.exists(arguments[1])

@@ -51,13 +51,15 @@ def test_wheel_joints_are_the_joint_states_names_at_the_wheel_positions(drive):
     """Joint names and order as in joint_states; origins at W's wheel positions."""
     wheels = make_drive(drive, **GEOMETRY)
     _, _, joints = parse(urdf(drive, wheel_joint_prefix='r1_', **GEOMETRY))
-    assert list(joints) == ['r1_' + name for name in wheels.wheel_names]
+    assert list(joints) == ['r1_' + name for name in wheels.wheel_names] + ['base_scan_joint']
+    del joints['base_scan_joint']
     for joint, position in zip(joints.values(), wheels.positions):
         assert joint.get('type') == 'continuous'
         np.testing.assert_allclose(numbers(joint.find('origin'), 'xyz'), [*position, 0.0],
                                    atol=1e-9)
     cylinders = [link.find('visual/geometry/cylinder') for link in
-                 ElementTree.fromstring(urdf(drive, **GEOMETRY)).iter('link')][1:]
+                 ElementTree.fromstring(urdf(drive, scan_frame_id='', **GEOMETRY))
+                 .iter('link')][1:]
     assert all(float(c.get('radius')) == GEOMETRY['wheel_radius'] for c in cylinders)
 
 
@@ -65,7 +67,8 @@ def body_twist_from_urdf(text, omega, radius, drive):
     """Solve the rolling constraints of the URDF's wheels (origins, axes) for zeta."""
     _, _, joints = parse(text)
     rows, speeds = [], []
-    for i, joint in enumerate(joints.values()):
+    wheels = [joint for joint in joints.values() if joint.get('type') == 'continuous']
+    for i, joint in enumerate(wheels):
         px, py, _ = numbers(joint.find('origin'), 'xyz')
         ax, ay, _ = numbers(joint.find('axis'), 'xyz')
         d = np.array([ay, -ax])           # rolling direction: axis x z
@@ -97,7 +100,7 @@ def test_rolling_the_wheels_by_w_plus_moves_the_robot_as_w_says(drive):
 
 def test_forward_rolling_axis_is_plus_y_for_standard_wheels():
     """A positive wheel speed rolls the robot forward: axis +y (REP 103)."""
-    _, _, joints = parse(urdf('differential', **GEOMETRY))
+    _, _, joints = parse(urdf('differential', scan_frame_id='', **GEOMETRY))
     for joint in joints.values():
         assert numbers(joint.find('axis'), 'xyz') == pytest.approx([0.0, 1.0, 0.0])
 
@@ -112,7 +115,7 @@ def test_defaults_are_the_simulator_parameters():
             default = parameter.default
             assert (list(default) if isinstance(default, tuple) else default) == declared[name]
             checked += 1
-    assert checked == 9  # drive, the six geometry values, the joint prefix, the base frame
+    assert checked == 10  # drive, the six geometry values, the joint prefix, two frames
 
 
 def test_installed_tool_prints_the_urdf(tmp_path):
@@ -150,3 +153,14 @@ def test_geometry_read_back(drive):
     assert name == 'r2' and values == {'drive': drive, **GEOMETRY}
     with pytest.raises(ValueError, match='none'):
         read_geometry('<robot name="other"><link name="base_link"/></robot>')
+
+
+@pytest.mark.parametrize('drive', ['body', 'differential', 'omni'])
+def test_the_laser_is_mounted_at_the_base_origin_by_a_fixed_joint(drive):
+    """scan_frame_id: a link of that name, fixed to the base at its origin (the scans' origin)."""
+    root, links, joints = parse(urdf(drive, **GEOMETRY))  # mounted by default
+    assert 'base_scan' in links
+    joint = joints['base_scan_joint']
+    assert joint.get('type') == 'fixed' and joint.find('parent').get('link') == 'base_link'
+    assert numbers(joint.find('origin'), 'xyz') == [0.0, 0.0, 0.0]
+    assert 'base_scan' not in parse(urdf(drive, scan_frame_id='', **GEOMETRY))[1]

@@ -60,8 +60,13 @@ def body_radius(drive='body', wheel_radius=0.05, track_width=0.3, half_length=0.
 
 def urdf(drive='body', wheel_radius=0.05, track_width=0.3, half_length=0.15, half_width=0.15,
          base_radius=0.15, omni_angles=(0.0, 120.0, 240.0), wheel_joint_prefix='',
-         base_frame_id='base_link', name='mobile_robot'):
-    """Return the URDF (an XML string) of a robot with the simulator's geometry parameters."""
+         base_frame_id='base_link', name='mobile_robot', scan_frame_id='base_scan'):
+    """
+    Return the URDF (an XML string) of a robot with the simulator's geometry parameters.
+
+    A laser link ``scan_frame_id`` ('' = none) is mounted by a fixed joint at the base origin,
+    where the simulator casts its scans.
+    """
     robot = ElementTree.Element('robot', name=name)
     # The simulator's own parameters, read back when the URDF spawns a robot (URDF parsers
     # ignore elements they do not know).
@@ -71,6 +76,7 @@ def urdf(drive='body', wheel_radius=0.05, track_width=0.3, half_length=0.15, hal
                            omni_angles=_fmt(*omni_angles))
     if drive == 'body':
         _link(robot, base_frame_id, 'box', {'size': _fmt(*BODY_SIZE)})
+        _scanner(robot, base_frame_id, scan_frame_id)
         return _text(robot)
     wheels = make_drive(drive, wheel_radius, track_width, half_length, half_width,
                         base_radius, omni_angles)
@@ -96,7 +102,20 @@ def urdf(drive='body', wheel_radius=0.05, track_width=0.3, half_length=0.15, hal
         ElementTree.SubElement(joint, 'child', link=link_name)
         ElementTree.SubElement(joint, 'origin', xyz=_fmt(xs[i], ys[i], 0.0), rpy='0 0 0')
         ElementTree.SubElement(joint, 'axis', xyz=_fmt(axis[0], axis[1], 0.0))
+    _scanner(robot, base_frame_id, scan_frame_id)
     return _text(robot)
+
+
+def _scanner(robot, base_frame_id, scan_frame_id):
+    """Mount the laser link (a small cylinder) at the base origin, by a fixed joint."""
+    if not scan_frame_id:
+        return
+    _link(robot, scan_frame_id, 'cylinder', {'radius': 0.03, 'length': 0.04},
+          colour=(0.2, 0.2, 0.2))
+    joint = ElementTree.SubElement(robot, 'joint', name=f'{scan_frame_id}_joint', type='fixed')
+    ElementTree.SubElement(joint, 'parent', link=base_frame_id)
+    ElementTree.SubElement(joint, 'child', link=scan_frame_id)
+    ElementTree.SubElement(joint, 'origin', xyz='0 0 0', rpy='0 0 0')
 
 
 def _text(robot):

@@ -79,7 +79,9 @@ def plan(values, share):
     clock = _flag(values, 'publish_clock')
     common = {'use_sim_time': clock or _flag(values, 'use_sim_time'), 'drive': drive,
               'odom_frame_id': f'{prefix}odom', 'base_frame_id': f'{prefix}base_link'}
-    nodes = [_node('simulator', namespace, [params_file, dict(common, publish_clock=clock)])]
+    scan = simulator_parameters(params_file).get('scan_frame_id', 'base_scan')
+    nodes = [_node('simulator', namespace, [params_file, dict(
+        common, publish_clock=clock, scan_frame_id=f'{prefix}{scan}')])]
     if _flag(values, 'controller'):
         nodes.append(_node('controller', namespace, [params_file, dict(
             common, trajectory=values['trajectory'],
@@ -87,7 +89,7 @@ def plan(values, share):
     if _flag(values, 'robot_state_publisher'):
         geometry = {key: value for key, value in simulator_parameters(params_file).items()
                     if key in GEOMETRY}
-        description = robot_description.urdf(drive, **geometry)
+        description = robot_description.urdf(drive, **geometry, scan_frame_id=scan)
         nodes.append({'package': 'robot_state_publisher', 'executable': 'robot_state_publisher',
                       'name': 'robot_state_publisher', 'namespace': namespace,
                       'output': 'screen', 'parameters': [{
