@@ -56,6 +56,20 @@ def test_installed_simulator_empty_list_exits_2():
                            'has no type; expected a list of numbers such as [1.0, 2.0])'), err
 
 
+@pytest.mark.parametrize('args,words', [
+    (['-p', 'world:=/nowhere/room.yaml'], "parameter 'world': /nowhere/room.yaml: cannot be read"),
+    (['-p', 'world:=package://mobile_robot_kinematics/worlds/room.yaml', '-p', 'robot_count:=4',
+      '-p', 'formation_spacing:=2.5', '-p', 'formation_columns:=4'],
+     "parameter 'world': robot 'robot_2': x=5.000 y=0.000 is in a wall of 'room'"),
+])
+def test_installed_simulator_bad_world_exits_2_with_one_line(args, words):
+    """A world that cannot load, or a launched robot in a wall: one line, exit code 2."""
+    process = start('simulator', '--ros-args', *args)
+    _, err = process.communicate(timeout=30)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert process.returncode == 2 and len(lines) == 1 and words in lines[0], err
+
+
 def test_installed_simulator_unknown_argument_exits_2():
     """A stray argument outside --ros-args is named; exit code 2."""
     process = start('simulator', '--speed', 'fast')

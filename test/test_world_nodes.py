@@ -214,3 +214,41 @@ def test_map_topic_takes_a_served_map(make_node, probe, executor, tmp_path):
     ticks(node, 1)
     ranges = node.terrain.last_scans['robot'][1]
     assert ranges[2] == pytest.approx(0.5, abs=1e-6)  # beam 0 rad: the wall at x = 0.5
+
+
+def test_scan_use_inf_false_reads_above_range_max(make_node, tmp_path):
+    path = box_map(str(tmp_path), size=(400, 40))  # 20 m long: the far wall beyond 5 m
+    node = make_node(SimulatorNode, world=path, use_sim_time=True, scan_range_max=5.0,
+                     scan_use_inf=False, scan_angle_increment=math.pi / 2)
+    ticks(node, 1)
+    ranges = node.terrain.last_scans['robot'][1]  # beams -pi, -pi/2, 0, pi/2, pi
+    assert ranges[2] == pytest.approx(6.0) and ranges[1] == pytest.approx(0.95)
+    assert np.isfinite(ranges).all()
+
+
+def test_a_spawned_robot_carries_its_own_scan(make_node, client, tmp_path):
+    node = make_node(SimulatorNode, world=box_map(str(tmp_path)), use_sim_time=True)
+    response = client.spawn('fine', uri='', resource='drive: omni\nscan_angle_increment: 0.5\n'
+                            'scan_range_max: 1.5\n', pose=(0.5, 0.0, 0.0))
+    assert response.result.result == R.RESULT_OK, response.result.error_message
+    ticks(node, 1)
+    mine, theirs = node.terrain.last_scans['fine'][1], node.terrain.last_scans['robot'][1]
+    assert mine.size == 13 and theirs.size == 241
+    assert np.isinf(mine).sum() > 0 and np.isfinite(theirs).all()  # 1.5 m does not reach
+
+
+def test_initialpose_in_the_map_frame_places_the_robot(make_node, probe, executor, tmp_path):
+    from geometry_msgs.msg import PoseWithCovarianceStamped
+    node = make_node(SimulatorNode, world=box_map(str(tmp_path)), use_sim_time=True)
+    pub = probe.create_publisher(PoseWithCovarianceStamped, 'initialpose', 10)
+    msg = PoseWithCovarianceStamped()
+    msg.header.frame_id = 'map'
+    msg.pose.pose.position.x, msg.pose.pose.orientation.w = 1.2, 1.0
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
+    pub.publish(msg)
+    assert spin_until(executor, lambda: node.eta[0] == pytest.approx(1.2), timeout=10.0)
+    msg.header.frame_id = 'elsewhere'
+    msg.pose.pose.position.x = 0.3
+    pub.publish(msg)
+    assert spin_until(executor, lambda: node.refused_poses == 1, timeout=10.0)
+    assert node.eta[0] == pytest.approx(1.2)
