@@ -56,6 +56,16 @@ def test_lockstep_waits_for_every_controller_and_the_right_stamp():
     assert clock.wall_tick(10 * MS + S - 1) == (False, [])
 
 
+def test_a_first_answer_short_of_all_waits_and_times_out_from_then():
+    """One of two controllers answers first: no step yet, and the timeout counts from then."""
+    clock = SimulatedClock(0, 10, lockstep=True, timeout_ns=100)
+    assert clock.answer(0, 2) == (False, [])
+    assert clock.started and clock.wall_tick(1_000) == (False, [])  # the wait starts here
+    assert clock.wall_tick(1_099) == (False, [])
+    step, events = clock.wall_tick(1_100)
+    assert step and [e.kind for e in events] == [ClockEvent.TIMED_OUT]
+
+
 def test_lockstep_times_out_once_runs_free_and_resumes():
     """No answer within the timeout: one event, free-running, then lock-step again."""
     clock = SimulatedClock(START, 20 * MS, lockstep=True, timeout_ns=S)

@@ -42,6 +42,9 @@ class SimulatedClock:
             return True, []
         if not self.started:
             return False, [Event(ClockEvent.WAITING)]
+        if self._deadline is None:  # started by a first answer that did not step: wait from now
+            self._deadline = wall_ns + self.timeout_ns
+            return False, []
         if wall_ns >= self._deadline:
             self.free_running = True
             return True, [Event(ClockEvent.TIMED_OUT, value=self.timeout_ns * 1e-9)]
