@@ -64,6 +64,9 @@ def who(robot):
     return f'{robot.name}: ' if robot.scope else ''
 
 
+BATCH = 8  # robots in a group from which its tick's odometry is written in one numpy fill
+
+
 class Labels:
     """Row i's log name, read from the group as it is now (rows move when a robot goes)."""
 
@@ -179,7 +182,7 @@ class GroupIO:
         entities = rows if entities is None else entities
         noisy, tap = plant.noisy, self.tap
         each = entities
-        if entities is rows and not noisy and tap is None:  # a tick: every row in one fill
+        if entities is rows and not noisy and tap is None and len(rows) >= BATCH:
             if self._version != group.version:
                 self._senders = ([e.io.odom.publish for e in rows],
                                  conversions.OdometryBatch([e.io.writer for e in rows]))
