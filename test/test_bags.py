@@ -256,3 +256,31 @@ def test_the_kits_bag_holds_the_scans(context, tmp_path):
                          LaserScan)
     assert len(scans) >= 20
     assert np.array_equal(np.asarray(scans[-1][1].ranges, np.float32), last)
+
+
+def test_record_takes_the_scans_of_a_world(tmp_path, probe, executor):
+    """The record executable beside a simulator in a world: its scans (sensor QoS) and map."""
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import LaserScan
+    simulator = start('simulator', '--ros-args', '-p', 'dt:=0.05', '-p',
+                      'world:=package://mobile_robot_kinematics/worlds/room.yaml')
+    path = str(tmp_path / 'world_bag')
+    recorder = start('record', '--ros-args', '-p', f'output:={path}')
+    try:
+        def recording():
+            return any(i.node_name == 'record' for i in probe.get_subscriptions_info_by_topic(
+                '/scan'))
+        assert spin_until(executor, recording, timeout=30.0)
+        seen = []
+        probe.create_subscription(LaserScan, '/scan', seen.append, qos_profile_sensor_data)
+        assert spin_until(executor, lambda: len(seen) > 5, timeout=30.0)
+        code, err = stop(recorder)
+        assert code == 0, err
+    finally:
+        if recorder.poll() is None:
+            stop(recorder)
+        stop(simulator)
+    topics = {t['topic_metadata']['name'] for t in metadata(path)['topics_with_message_count']}
+    assert {'/scan', '/map', '/odom'} <= topics
+    scans = deserialized([m for m in bags.read(path) if m[0] == '/scan'], LaserScan)
+    assert len(scans) >= 5 and len(scans[-1][1].ranges) == 241

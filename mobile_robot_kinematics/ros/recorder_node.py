@@ -17,7 +17,7 @@ from mobile_robot_kinematics.ros import bags
 from mobile_robot_kinematics.ros.node_main import run
 from mobile_robot_kinematics.ros.parameters import ParameterError, ParameterTable
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 SKIPPED = ('/rosout', '/parameter_events')
 DISCOVERY_PERIOD = 0.2  # s of wall time between looks at the graph
@@ -110,8 +110,24 @@ class RecorderNode(Node):
             self._recorded[topic] = self.create_subscription(
                 message_class(type_name), topic,
                 lambda data, topic=topic, type_name=type_name: self._on_message(
-                    data, topic, type_name), QoSProfile(depth=1000), raw=True)
+                    data, topic, type_name), self._qos_for(topic), raw=True)
             self.get_logger().info(f'recording {topic} ({type_name})')
+
+    def _qos_for(self, topic):
+        """
+        Return a QoS that every publisher of ``topic`` matches, as rosbag2 adapts its own.
+
+        Reliable unless a publisher is best effort (sensor data, scans); transient local when
+        every publisher is (a latched /map is recorded too).
+        """
+        offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+        reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+        latched = bool(offered) and all(
+            q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+        return QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE if reliable
+                          else ReliabilityPolicy.BEST_EFFORT,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                          else DurabilityPolicy.VOLATILE)
 
     def _why_not(self, type_name):
         if message_class(type_name) is None:
