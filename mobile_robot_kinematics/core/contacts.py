@@ -24,12 +24,8 @@ def grid_overlaps(grid, x, y, radius):
     if grid is None or x.size == 0:
         return out
     res = grid.resolution
-    gx, gy = grid.to_grid(x, y)
-    col, row = np.floor(gx).astype(np.int64), np.floor(gy).astype(np.int64)
     height, width = grid.occupied.shape
-    inside = (col >= 0) & (col < width) & (row >= 0) & (row < height)
-    clearance = np.zeros(x.shape, np.int64)
-    clearance[inside] = grid.clearance()[row[inside], col[inside]]
+    gx, gy, col, row, inside, clearance = _cells(grid, x, y)
     # far from every wall (or outside the grid, beyond its reach): no overlap
     reach = np.ceil(radius / res).astype(np.int64) + 1
     near = np.nonzero(inside & ((clearance - 1) * res < radius)
@@ -54,15 +50,15 @@ def grid_overlaps(grid, x, y, radius):
     return out
 
 
-def _clearance_at(grid, x, y):
-    """Return the Chebyshev clearance (cells) of the cells under points; 0 outside the grid."""
+def _cells(grid, x, y):
+    """Return (gx, gy, col, row, inside, clearance) of points: clearance 0 outside the grid."""
     gx, gy = grid.to_grid(x, y)
     col, row = np.floor(gx).astype(np.int64), np.floor(gy).astype(np.int64)
     height, width = grid.occupied.shape
     inside = (col >= 0) & (col < width) & (row >= 0) & (row < height)
-    clear = np.zeros(col.shape, np.int64)
-    clear[inside] = grid.clearance()[row[inside], col[inside]]
-    return clear
+    clearance = np.zeros(col.shape, np.int64)
+    clearance[inside] = grid.clearance()[row[inside], col[inside]]
+    return gx, gy, col, row, inside, clearance
 
 
 def body_overlaps(x, y, radius):
@@ -95,7 +91,7 @@ def cut(grid, before, after, radius, others=None):
         return poses, touched
     step = np.hypot(*(after[:, :2] - before[:, :2]).T)
     # far from every wall: the whole step stays in the free square around its start cell
-    clear = _clearance_at(grid, before[:, 0], before[:, 1])
+    clear = _cells(grid, before[:, 0], before[:, 1])[5]
     near = np.nonzero((clear - 1) * grid.resolution < radius + step)[0]
     spacing = np.minimum(0.5 * grid.resolution, 0.5 * np.maximum(radius, grid.resolution))
     count = int(np.ceil((step[near] / spacing[near]).max())) if near.size else 0

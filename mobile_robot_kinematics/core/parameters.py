@@ -6,6 +6,7 @@ From these rows come the nodes' descriptors and frozen configs (``SimulatorConfi
 README tables (``parameter_docs``).
 """
 
+import functools
 import json
 import math
 import re
@@ -140,8 +141,9 @@ SIMULATOR_SPECS = (
 ) + fleet_specs()
 
 
+@functools.lru_cache(maxsize=64)
 def parse_footprint(value):
-    """Return the points [(x, y), ...] of a footprint string, or raise ValueError."""
+    """Return the points ((x, y), ...) of a footprint string (cached), or raise ValueError."""
     try:
         points = json.loads(value)
     except ValueError:
@@ -152,7 +154,7 @@ def parse_footprint(value):
                                and math.isfinite(c) for c in p) for p in points)):
         raise ValueError(f'must hold 3 or more points [x, y] of finite numbers (got '
                          f'{value[:100]!r})')
-    return [(float(x), float(y)) for x, y in points]
+    return tuple((float(x), float(y)) for x, y in points)
 
 
 def footprint_reason(value):
