@@ -225,6 +225,8 @@ class SimWorld:
         Add a SimulatorNode (namespaced by ``name``) with use_sim_time; return its Robot.
 
         With ``robot_count`` > 1 (a fleet in one node) return the list of its robots' handles.
+        The simulation standard's services are off unless ``simulation_services=True``: the
+        world itself adds, ticks and loads, and some twenty idle services cost every spin.
         """
         from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
 
@@ -233,6 +235,7 @@ class SimWorld:
             node.set_tap(self._tap)
         if self.world:
             simulator_parameters.setdefault('world', self.world)
+        simulator_parameters.setdefault('simulation_services', False)
         node = self._construct(SimulatorNode, name, simulator_parameters, driven)
         dt = node.config.dt
         if self.dt is None:
@@ -334,6 +337,28 @@ class SimWorld:
         self._settle()
         self._publishers[topic].publish(msg)
         self._deliver()
+
+    def call(self, client, request, timeout=2.0):
+        """
+        Send ``request`` on ``client`` (a client of a node in the world); return the response.
+
+        Answered at the current simulated time, as ``publish`` delivers: the world spins until
+        the service is there and has answered (AssertionError after ``timeout`` s of wall
+        time), then delivers what the answer caused.
+        """
+        self._settle()
+        deadline = time.monotonic() + timeout
+        future = None
+        while future is None or not future.done():
+            if time.monotonic() > deadline:
+                state = 'did not answer' if future else 'is not offered in the domain'
+                raise AssertionError(f'the sim world: service {client.service_name} {state} '
+                                     f'after {timeout:g} s of wall time')
+            if future is None and client.service_is_ready():
+                future = client.call_async(request)
+            self._executor.spin_once(timeout_sec=0.01)
+        self._deliver()
+        return future.result()
 
     # Time -------------------------------------------------------------------------------------
 
@@ -442,8 +467,12 @@ class SimWorld:
         self._stale = True
 
     def _counted_publish(self, publisher, publish):
+        msg_type, serialize = publisher.msg_type, self._serialize
+
         def counted(msg):
-            publish(msg)
+            if isinstance(msg, msg_type):  # serialized once: sent, and kept for record_bag
+                msg = serialize(msg)
+            publish(msg)  # rclpy refuses what is neither its type nor bytes
             self._on_publish(publisher, msg)
         return counted
 

@@ -208,3 +208,57 @@ def test_teardown_runs_no_callback_on_a_destroyed_entity(executor_name):
                 world.close()  # twice: harmless
     finally:
         context.try_shutdown()
+
+
+class Spawner(Node):
+    """A user node with a client of the simulator's spawn_entity service."""
+
+    def __init__(self, **kwargs):
+        """Make the client."""
+        super().__init__('spawner', **kwargs)
+        from simulation_interfaces.srv import SpawnEntity
+        self.client = self.create_client(SpawnEntity, '/simulator/spawn_entity')
+
+
+def test_simulation_services_are_off_unless_asked(sim):
+    """The world adds and ticks robots itself: a robot offers no standard's services idle."""
+    robot = sim.add_robot()
+    assert not robot.node.world_services
+    assert not [s for s in robot.node.services if s.srv_name.endswith('spawn_entity')]
+    spawner = sim.add_node(Spawner)
+    with pytest.raises(AssertionError, match='/simulator/spawn_entity is not offered'):
+        sim.call(spawner.client, spawner.client.srv_type.Request(), timeout=0.3)
+
+
+@pytest.mark.parametrize('executor_name', ['single_threaded', 'events'])
+def test_asked_for_the_services_answer_through_call(ros_context, executor_name):
+    """simulation_services=True: sim.call spawns a robot at the current simulated time."""
+    from mobile_robot_kinematics.core.resources import URI_PREFIX
+    world = SimWorld(ros_context, executor_name)
+    try:
+        robot = world.add_robot(simulation_services=True)
+        spawner = world.add_node(Spawner)
+        world.advance(0.5)
+        request = spawner.client.srv_type.Request(name='second', uri=URI_PREFIX + 'differential')
+        request.initial_pose.pose.position.x = 2.0
+        response = world.call(spawner.client, request)
+        assert response.result.result == response.result.RESULT_OK, response.result
+        assert response.entity_name == 'second' and 'second' in robot.node.entities
+        world.advance(0.5)
+        assert world.time == pytest.approx(CLOCK_START + 1.0)
+    finally:
+        world.close()
+
+
+def test_a_message_of_another_type_is_refused_not_recorded(sim, tmp_path):
+    """A world node publishing the wrong type gets rclpy's TypeError; the bag holds only Twists."""
+    sim.add_robot()
+    user = sim.add_node(TimerDriver)
+    commands = sim.record('cmd_vel', Twist)
+    sim.advance(0.4)
+    with pytest.raises(TypeError):
+        user.pub.publish(Odometry())
+    sim.advance(0.2)
+    counts = sim.record_bag(str(tmp_path / 'bag'), topics=['cmd_vel'])
+    assert len(commands) >= 3 and counts == {'/cmd_vel': len(commands)}
+    assert all(isinstance(msg, Twist) for msg in commands)
