@@ -71,7 +71,7 @@ class PlantConfig:
 
 
 def _finite(values):
-    return all(math.isfinite(value) for value in values)
+    return all(map(math.isfinite, values))
 
 
 class Plant:
@@ -250,6 +250,11 @@ class Plant:
         if self._timeout_ns <= 0:
             self._deadline_bound = FOREVER
             return
+        if self.count == 1 and robots is None:  # one robot: its deadline, without arrays
+            commanded = self._cmd_time.item(0)
+            if commanded < 0 or commanded + self._timeout_ns > t_ns:
+                self._deadline_bound = FOREVER if commanded < 0 else commanded + self._timeout_ns
+                return
         cmd_time = self._cmd_time if robots is None else self._cmd_time[robots]
         due = (cmd_time >= 0) & (cmd_time + self._timeout_ns <= t_ns)
         for k in np.flatnonzero(due).tolist():
@@ -389,12 +394,10 @@ class Plant:
 
     def _commanded(self, i, t_cmd):
         if t_cmd is None:
-            self._cmd_time[i] = PENDING if self._t is None else self._t
-        else:
-            self._cmd_time[i] = t_cmd
-        if self._timeout_ns > 0 and self._cmd_time[i] >= 0:
-            self._deadline_bound = min(self._deadline_bound,
-                                       int(self._cmd_time[i]) + self._timeout_ns)
+            t_cmd = PENDING if self._t is None else self._t
+        self._cmd_time[i] = t_cmd
+        if self._timeout_ns > 0 and t_cmd >= 0:
+            self._deadline_bound = min(self._deadline_bound, int(t_cmd) + self._timeout_ns)
 
     # Commands ---------------------------------------------------------------------------------
 
@@ -402,7 +405,7 @@ class Plant:
         """Apply the body velocity zeta to robot i from t_ns (or its stamp); return events."""
         events = []
         t_cmd = self._arrive(i, t_ns, stamp_ns, events)
-        zeta = tuple(float(c) for c in zeta)
+        zeta = tuple(map(float, zeta))
         cfg = self.config
         if not _finite(zeta):
             events.append(Event(PlantEvent.REFUSED_COMMAND, i, zeta))

@@ -285,7 +285,8 @@ class World:
             events = group.plant.advance(t_ns)
             if events:
                 reports.append((group, events))
-            group.settle()
+            if self.grid is not None:  # where the next step starts, for the contact checks
+                group.settle()
         return reports
 
     def tick(self, t_ns):
