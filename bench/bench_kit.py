@@ -5,10 +5,13 @@ Benchmark 7b-7d: the pytest kit, a lock-step tick and a 1000-robot tick, beside 
 typed nav_msgs/Odometry in, geometry_msgs/Twist out, five parameters read with get_parameter in
 its callback. The kit ticks one robot at dt 0.1 for 60 simulated seconds with it. The floor is
 the same user node answering a bare Odometry publisher on one executor (so the floor holds the
-node's own work). 7c: a lock-step figure8 lap (both nodes in one process). Each is run in a
-fresh process, today's code alternated with the code before issue 27 (``baseline/previous.py``)
-and with the floor. 7d: one tick of a 1000-robot simulator (``tick``, nothing subscribed), both
-codes in one process (the code before under another package name), blocks alternated.
+node's own work). The floor, today's kit and the kit before issue 27 (``baseline/previous.py``,
+under another package name) share one process, each on its own Context and namespace, and run
+in alternated blocks of ticks: from one process to the next here the same code ran up to 2x
+slower, within one process all three meet the same heap and CPU. 7c: a lock-step figure8 lap
+(both nodes in one process), each code in a fresh process, alternated. 7d: one tick of a
+1000-robot simulator (``tick``, nothing subscribed), both codes in one process, blocks
+alternated.
 
 ``python bench_kit.py measure MODE EXECUTOR`` is one such process; it prints seconds per tick.
 """
@@ -76,61 +79,96 @@ def _context():
     return context
 
 
-def kit_tick(executor_name):
-    """Seconds per kit tick: one robot at dt 0.1 and the user's node, 60 simulated seconds."""
-    from mobile_robot_kinematics.testing import SimWorld
-    context = _context()
-    world = SimWorld(context, executor_name)
-    try:
-        world.add_robot(dt=0.1)
-        world.add_node(_follower())
-        world.advance(1.0)
-        start = time.perf_counter()
-        world.advance(TICKS * 0.1)
-        return (time.perf_counter() - start) / TICKS
-    finally:
-        world.close()
-        context.try_shutdown()
+class _Floor:
+    """The floor of 7b: the user's node answering a bare Odometry publisher, in ``namespace``."""
 
+    def __init__(self, executor_name, namespace):
+        from geometry_msgs.msg import Twist
+        from mobile_robot_kinematics.ros.node_main import make_executor
+        from nav_msgs.msg import Odometry
+        import rclpy
+        self.context = _context()
+        self.nodes = [rclpy.create_node('bare_odometry', context=self.context,
+                                        namespace=namespace),
+                      _follower()(context=self.context, namespace=namespace)]
+        bare, user = self.nodes
+        pub = bare.create_publisher(Odometry, 'odom', 10)
+        msg, self.answers = Odometry(), []
+        msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
+        msg.pose.pose.orientation.w = 1.0
 
-def floor_tick(executor_name):
-    """Seconds per round trip: a bare Odometry publisher and the user's node on one executor."""
-    from geometry_msgs.msg import Twist
-    from mobile_robot_kinematics.ros.node_main import make_executor
-    from nav_msgs.msg import Odometry
-    import rclpy
-    context = _context()
-    bare = rclpy.create_node('bare_odometry', context=context)
-    user = _follower()(context=context)
-    pub = bare.create_publisher(Odometry, 'odom', 10)
-    msg, answers = Odometry(), []
-    msg.header.frame_id, msg.child_frame_id, msg.pose.pose.orientation.w = 'odom', 'base_link', 1.0
-
-    def on_twist(twist):
-        answers.append(1)
-        msg.header.stamp.nanosec = len(answers)
-        pub.publish(msg)
-    bare.create_subscription(Twist, 'cmd_vel', on_twist, 10)
-    executor = make_executor(executor_name, context=context)
-    executor.add_node(bare)
-    executor.add_node(user)
-    try:
+        def on_twist(twist):
+            self.answers.append(1)
+            msg.header.stamp.nanosec = len(self.answers)
+            pub.publish(msg)
+        bare.create_subscription(Twist, 'cmd_vel', on_twist, 10)
+        self.executor = make_executor(executor_name, context=self.context)
+        for node in self.nodes:
+            self.executor.add_node(node)
         deadline = time.monotonic() + 20.0
         while pub.get_subscription_count() < 1 or user.pub.get_subscription_count() < 1:
-            executor.spin_once(timeout_sec=0.01)
+            self.executor.spin_once(timeout_sec=0.01)
             assert time.monotonic() < deadline, 'the floor never matched'
         pub.publish(msg)
-        while len(answers) < 10:
-            executor.spin_once(timeout_sec=0.1)
-        count, start = len(answers), time.perf_counter()
-        while len(answers) < count + TICKS:
-            executor.spin_once(timeout_sec=0.1)
-        return (time.perf_counter() - start) / TICKS
+        self.run(10)
+
+    def run(self, ticks):
+        """Answer ``ticks`` round trips."""
+        count = len(self.answers)
+        while len(self.answers) < count + ticks:
+            self.executor.spin_once(timeout_sec=0.1)
+
+    def close(self):
+        self.executor.shutdown()
+        for node in self.nodes:
+            node.destroy_node()
+        self.context.try_shutdown()
+
+
+class _Kit:
+    """One robot at dt 0.1 and the user's node in a SimWorld of ``testing`` (either code)."""
+
+    def __init__(self, testing, executor_name, namespace):
+        self.context = _context()
+        self.world = testing.SimWorld(self.context, executor_name)
+        self.world.add_robot(namespace, dt=0.1)
+        self.world.add_node(_follower(), namespace=namespace)
+        self.world.advance(1.0)
+
+    def run(self, ticks):
+        """Tick ``ticks`` times."""
+        self.world.advance(ticks * 0.1)
+
+    def close(self):
+        self.world.close()
+        self.context.try_shutdown()
+
+
+def kit_pair(executor_name, block=50, rounds=12):
+    """
+    Return {floor, now, before}: seconds per tick, medians of alternated blocks in this process.
+
+    ``block`` ticks of each in turn, ``rounds`` times (two more first, to warm up): 600 ticks,
+    60 simulated seconds of each code, as the issue times them.
+    """
+    import importlib
+    before = importlib.import_module(os.environ['MRK_BEFORE_NAME'] + '.testing')
+    from mobile_robot_kinematics import testing
+    subjects = {'floor': _Floor(executor_name, 'floor'),
+                'now': _Kit(testing, executor_name, 'now'),
+                'before': _Kit(before, executor_name, 'before')}
+    times = {key: [] for key in subjects}
+    try:
+        for round_ in range(rounds + 2):
+            for key, subject in subjects.items():
+                start = time.perf_counter()
+                subject.run(block)
+                if round_ >= 2:
+                    times[key].append((time.perf_counter() - start) / block)
+        return {key: statistics.median(values) for key, values in times.items()}
     finally:
-        executor.shutdown()
-        bare.destroy_node()
-        user.destroy_node()
-        context.try_shutdown()
+        for subject in subjects.values():
+            subject.close()
 
 
 def lockstep_tick(executor_name):
@@ -178,8 +216,7 @@ def fleet_pair(executor_name, robots=1000, block=20, rounds=15):
         context.try_shutdown()
 
 
-MODES = {'kit': kit_tick, 'floor': floor_tick, 'lockstep': lockstep_tick,
-         'fleet_pair': fleet_pair}
+MODES = {'lockstep': lockstep_tick, 'fleet_pair': fleet_pair, 'kit_pair': kit_pair}
 
 
 def measure(mode, executor_name, package, user_package):
@@ -203,31 +240,57 @@ def _rows(cases, repeats, summary=statistics.median):
         with open(os.path.join(user, 'follower.py'), 'w') as stream:
             stream.write(USER_NODE)
         extract(before)
-        for what, mode, executor_name, with_floor in cases:
-            now, old, floor = [], [], []
+        for what, mode, executor_name in cases:
+            now, old = [], []
             for _ in range(repeats):
-                if with_floor:
-                    floor.append(measure('floor', executor_name, None, user))
                 now.append(measure(mode, executor_name, None, user))
                 old.append(measure(mode, executor_name, before, user))
             now, old = summary(now), summary(old)
-            row = [what, executor_name, f'{1e3 * now:.3f}', f'{1e3 * old:.3f}',
-                   f'**{now / old:.2f}**']
-            if with_floor:
-                floor = statistics.median(floor)
-                row += [f'{1e3 * floor:.3f}', f'**{now / floor:.2f}**', f'{old / floor:.2f}']
-            else:
-                row += ['', '', '']
-            rows.append(row)
-            print(f'  {row}', file=sys.stderr)
+            rows.append([what, executor_name, f'{1e3 * now:.3f}', f'{1e3 * old:.3f}',
+                         f'**{now / old:.2f}**', '', '', ''])
+            print(f'  {rows[-1]}', file=sys.stderr)
     return table(['what', 'executor', 'per tick [ms]', 'before issue 27 [ms]', 'now / before',
                   'floor [ms]', 'now / floor', 'before / floor'], rows)
 
 
 def kit_rows(repeats=3):
-    """7b: the kit's tick with a user node from outside, beside the floor and the code before."""
-    return _rows([('kit tick, a user node from outside the package', 'kit', name, True)
-                  for name in ('single_threaded', 'events')], repeats)
+    """
+    7b: the kit's tick with a user node from outside, beside the floor and the code before.
+
+    Each executor in ``repeats`` processes (``kit_pair``); the ratios are the medians of the
+    processes' own ratios, the times the medians of their times.
+    """
+    from baseline.previous import extract
+    rows = []
+    with tempfile.TemporaryDirectory() as user, tempfile.TemporaryDirectory() as before:
+        with open(os.path.join(user, 'follower.py'), 'w') as stream:
+            stream.write(USER_NODE)
+        extract(before, name='mrk_before')
+        env = ros_environment()
+        env['MRK_USER_PACKAGE'], env['MRK_BEFORE_NAME'] = user, 'mrk_before'
+        env['PYTHONPATH'] = before + os.pathsep + env.get('PYTHONPATH', '')
+        for executor_name in ('single_threaded', 'events'):
+            runs = []
+            for _ in range(repeats):
+                out = subprocess.run([sys.executable, os.path.abspath(__file__), 'measure',
+                                      'kit_pair', executor_name], env=env, capture_output=True,
+                                     text=True, timeout=600)
+                if out.returncode:
+                    raise RuntimeError(f'kit_pair {executor_name}: {out.stderr[-2000:]}')
+                runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+                print(f'  kit pair {executor_name} {runs[-1]}', file=sys.stderr)
+            now, old, floor = (statistics.median(run[key] for run in runs)
+                               for key in ('now', 'before', 'floor'))
+            ratio = {key: statistics.median(run[a] / run[b] for run in runs)
+                     for key, a, b in (('now/old', 'now', 'before'), ('now/floor', 'now', 'floor'),
+                                       ('old/floor', 'before', 'floor'))}
+            rows.append(['kit tick, a user node from outside the package (the three in one '
+                         f'process, alternated blocks; median of {repeats} processes)',
+                         executor_name, f'{1e3 * now:.3f}', f'{1e3 * old:.3f}',
+                         f'**{ratio["now/old"]:.2f}**', f'{1e3 * floor:.3f}',
+                         f'**{ratio["now/floor"]:.2f}**', f'{ratio["old/floor"]:.2f}'])
+    return table(['what', 'executor', 'per tick [ms]', 'before issue 27 [ms]', 'now / before',
+                  'floor [ms]', 'now / floor', 'before / floor'], rows)
 
 
 def world_rows(repeats=3):
@@ -239,7 +302,7 @@ def world_rows(repeats=3):
     tick, steady within one; in one process both meet the same heap and CPU.
     """
     from baseline.previous import extract
-    lockstep = _rows([('lock-step lap tick, one process', 'lockstep', name, False)
+    lockstep = _rows([('lock-step lap tick, one process', 'lockstep', name)
                       for name in ('single_threaded', 'events')], repeats)
     pairs = []
     with tempfile.TemporaryDirectory() as before:
