@@ -65,17 +65,18 @@ def process_lap(simulator_args, controller_args, namespace, timeout=90.0, execut
     return finished - started, rms
 
 
-def one_process_lap(executor_name):
+def one_process_lap(executor_name, package='mobile_robot_kinematics', domain_id=None):
     """Both nodes in this process on one executor, in lock-step; return (wall s, RMS m)."""
+    import importlib
     import rclpy
-    from mobile_robot_kinematics.ros.controller_node import ControllerNode
-    from mobile_robot_kinematics.ros.node_main import make_executor
-    from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
-    from mobile_robot_kinematics.core.tracker import State
     from rclpy.context import Context
     from rclpy.parameter import Parameter
+    ControllerNode = importlib.import_module(f'{package}.ros.controller_node').ControllerNode
+    make_executor = importlib.import_module(f'{package}.ros.node_main').make_executor
+    SimulatorNode = importlib.import_module(f'{package}.ros.simulator_node').SimulatorNode
+    State = importlib.import_module(f'{package}.core.tracker').State
     context = Context()
-    rclpy.init(context=context)
+    rclpy.init(context=context, domain_id=domain_id)
     sim = SimulatorNode(context=context, parameter_overrides=[
         Parameter('dt', value=0.02), Parameter('publish_clock', value=True),
         Parameter('lockstep', value=True), Parameter('initial_pose', value=FIG8_START),

@@ -9,8 +9,8 @@ node's own work). The floor, today's kit and the kit before issue 27 (``baseline
 under another package name) share one process, each on its own Context and namespace, and run
 in alternated blocks of ticks: from one process to the next here the same code ran up to 2x
 slower, within one process all three meet the same heap and CPU. 7c: a lock-step figure8 lap
-(both nodes in one process), each code in a fresh process, alternated. 7d: one tick of a
-1000-robot simulator (``tick``, nothing subscribed), both codes in one process, blocks
+(both nodes in one process), both codes in one process, whole laps alternated. 7d: one tick of
+a 1000-robot simulator (``tick``, nothing subscribed), both codes in one process, blocks
 alternated.
 
 ``python bench_kit.py measure MODE EXECUTOR`` is one such process; it prints seconds per tick.
@@ -171,10 +171,24 @@ def kit_pair(executor_name, block=50, rounds=12):
             subject.close()
 
 
-def lockstep_tick(executor_name):
-    """Seconds per tick of a lock-step figure8 lap, both nodes in this process (1000 ticks)."""
+def lockstep_pair(executor_name, rounds=6):
+    """
+    Return (now, before): seconds per tick of a lock-step figure8 lap, both codes here.
+
+    Whole laps (1000 ticks, both nodes on one executor) alternate between the two codes, each
+    lap on a fresh Context in a domain of its code's own, ``rounds`` laps of each after one to
+    warm up; medians.
+    """
     from bench_clock import one_process_lap, TICKS as LAP_TICKS
-    return one_process_lap(executor_name)[0] / LAP_TICKS
+    base = int(os.environ.get('ROS_DOMAIN_ID', '0'))
+    packages = ('mobile_robot_kinematics', os.environ['MRK_BEFORE_NAME'])
+    times = ([], [])
+    for round_ in range(rounds + 1):
+        for k, package in enumerate(packages):
+            wall = one_process_lap(executor_name, package, (base + 1 + k) % 100)[0]
+            if round_ >= 1:
+                times[k].append(wall / LAP_TICKS)
+    return statistics.median(times[0]), statistics.median(times[1])
 
 
 def fleet_pair(executor_name, robots=1000, block=20, rounds=15):
@@ -216,41 +230,7 @@ def fleet_pair(executor_name, robots=1000, block=20, rounds=15):
         context.try_shutdown()
 
 
-MODES = {'lockstep': lockstep_tick, 'fleet_pair': fleet_pair, 'kit_pair': kit_pair}
-
-
-def measure(mode, executor_name, package, user_package):
-    """Run MODE in a fresh process on ``package`` (a baseline folder, or None: today's)."""
-    env = ros_environment()
-    env['MRK_USER_PACKAGE'] = user_package
-    if package:
-        env['PYTHONPATH'] = package + os.pathsep + env.get('PYTHONPATH', '')
-    out = subprocess.run([sys.executable, os.path.abspath(__file__), 'measure', mode,
-                          executor_name], env=env, capture_output=True, text=True, timeout=300)
-    if out.returncode:
-        raise RuntimeError(f'{mode} {executor_name}: {out.stderr[-2000:]}')
-    return json.loads(out.stdout.strip().splitlines()[-1])
-
-
-def _rows(cases, repeats, summary=statistics.median):
-    """Alternate every case ``repeats`` times; one row per case of ``summary`` (the median)."""
-    from baseline.previous import extract
-    rows = []
-    with tempfile.TemporaryDirectory() as user, tempfile.TemporaryDirectory() as before:
-        with open(os.path.join(user, 'follower.py'), 'w') as stream:
-            stream.write(USER_NODE)
-        extract(before)
-        for what, mode, executor_name in cases:
-            now, old = [], []
-            for _ in range(repeats):
-                now.append(measure(mode, executor_name, None, user))
-                old.append(measure(mode, executor_name, before, user))
-            now, old = summary(now), summary(old)
-            rows.append([what, executor_name, f'{1e3 * now:.3f}', f'{1e3 * old:.3f}',
-                         f'**{now / old:.2f}**', '', '', ''])
-            print(f'  {rows[-1]}', file=sys.stderr)
-    return table(['what', 'executor', 'per tick [ms]', 'before issue 27 [ms]', 'now / before',
-                  'floor [ms]', 'now / floor', 'before / floor'], rows)
+MODES = {'lockstep_pair': lockstep_pair, 'fleet_pair': fleet_pair, 'kit_pair': kit_pair}
 
 
 def kit_rows(repeats=3):
@@ -293,37 +273,49 @@ def kit_rows(repeats=3):
                   'floor [ms]', 'now / floor', 'before / floor'], rows)
 
 
-def world_rows(repeats=3):
-    """
-    7c/7d: a lock-step tick and a 1000-robot tick, beside the code before.
-
-    The 1000-robot tick runs both codes in one process (the code before renamed), blocks of
-    ticks alternating: from one process to the next here the same code ran 3.6 or 11.6 ms a
-    tick, steady within one; in one process both meet the same heap and CPU.
-    """
+def _pairs(mode, executor_name, repeats):
+    """Run MODE (a pair: both codes in one process) in ``repeats`` processes; their results."""
     from baseline.previous import extract
-    lockstep = _rows([('lock-step lap tick, one process', 'lockstep', name)
-                      for name in ('single_threaded', 'events')], repeats)
-    pairs = []
+    results = []
     with tempfile.TemporaryDirectory() as before:
         extract(before, name='mrk_before')
         env = ros_environment()
         env['MRK_BEFORE_NAME'] = 'mrk_before'
         env['PYTHONPATH'] = before + os.pathsep + env.get('PYTHONPATH', '')
         for _ in range(repeats):
-            out = subprocess.run([sys.executable, os.path.abspath(__file__), 'measure',
-                                  'fleet_pair', 'events'], env=env, capture_output=True,
-                                 text=True, timeout=600)
+            out = subprocess.run([sys.executable, os.path.abspath(__file__), 'measure', mode,
+                                  executor_name], env=env, capture_output=True, text=True,
+                                 timeout=600)
             if out.returncode:
-                raise RuntimeError(f'fleet_pair: {out.stderr[-2000:]}')
-            pairs.append(json.loads(out.stdout.strip().splitlines()[-1]))
-            print(f'  fleet pair {pairs[-1]}', file=sys.stderr)
-    now, old = (statistics.median(p[k] for p in pairs) for k in (0, 1))
-    ratio = statistics.median(p[0] / p[1] for p in pairs)
-    row = ('| one tick of 1000 robots (tick(), no subscriber; CPU; both codes in one process, '
-           f'alternated blocks; median of {repeats} processes) | events | {1e3 * now:.3f} | '
-           f'{1e3 * old:.3f} | **{ratio:.2f}** |  |  |  |')
-    return lockstep + '\n' + row
+                raise RuntimeError(f'{mode} {executor_name}: {out.stderr[-2000:]}')
+            results.append(json.loads(out.stdout.strip().splitlines()[-1]))
+            print(f'  {mode} {executor_name} {results[-1]}', file=sys.stderr)
+    return results
+
+
+def world_rows(repeats=3):
+    """
+    7c/7d: a lock-step tick and a 1000-robot tick, beside the code before.
+
+    Both codes in one process (the code before renamed), alternated: whole laps for the
+    lock-step tick, blocks of ticks for the 1000 robots. From one process to the next here the
+    same code ran 3.6 or 11.6 ms a tick, steady within one. Ratios: medians of the processes'.
+    """
+    cases = [(f'lock-step lap tick, one process (both codes in one process, alternated laps; '
+              f'median of {repeats} processes)', 'lockstep_pair', name)
+             for name in ('single_threaded', 'events')]
+    cases.append(('one tick of 1000 robots (tick(), no subscriber; CPU; both codes in one '
+                  f'process, alternated blocks; median of {repeats} processes)', 'fleet_pair',
+                  'events'))
+    rows = []
+    for what, mode, executor_name in cases:
+        pairs = _pairs(mode, executor_name, repeats)
+        now, old = (statistics.median(p[k] for p in pairs) for k in (0, 1))
+        ratio = statistics.median(p[0] / p[1] for p in pairs)
+        rows.append([what, executor_name, f'{1e3 * now:.3f}', f'{1e3 * old:.3f}',
+                     f'**{ratio:.2f}**'])
+    return table(['what', 'executor', 'per tick [ms]', 'before issue 27 [ms]', 'now / before'],
+                 rows)
 
 
 if __name__ == '__main__':
