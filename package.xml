@@ -10,6 +10,9 @@
   <maintainer email="mobile-robot-kinematics@example.org">mobile_robot_kinematics maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- the scan cast's C kernel (core/_cast.c): a C compiler and the Python headers -->
+  <build_depend>python3-dev</build_depend>
+
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>

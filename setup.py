@@ -3,7 +3,7 @@
 from glob import glob
 import os
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 package_name = 'mobile_robot_kinematics'
 
@@ -20,8 +20,12 @@ setup(
         (os.path.join('share', package_name, 'foxglove'), glob('foxglove/*.json')),
         (os.path.join('share', package_name, 'worlds'), glob('worlds/*')),
     ],
+    # the scan cast's C kernel, called through ctypes (core/scan.py casts with numpy without
+    # it); nothing fused or reordered, so that both give the same ranges bit for bit
+    ext_modules=[Extension(package_name + '.core._cast', [package_name + '/core/_cast.c'],
+                           extra_compile_args=['-O2', '-ffp-contract=off', '-fno-math-errno'])],
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='mobile_robot_kinematics maintainers',
     maintainer_email='mobile-robot-kinematics@example.org',
     description='Kinematic simulation and control of a land-based mobile robot.',

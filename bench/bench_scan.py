@@ -1,8 +1,8 @@
 """
 Benchmark 12: worlds with walls (maps, scans, contacts).
 
-12a: the cast alone (rays per second for 1000 robots x 241 beams
-on the warehouse) and the contact check of a 1000-robot tick beside the same tick without a map.
+12a: the cast alone (rays per second for 1000 robots x 241 beams on the warehouse), by the C
+kernel beside the numpy path, and the contact check of a 1000-robot tick.
 12b: 100 robots scanning at 10 Hz on the warehouse in real time, beside the same fleet without
 scans. 12c: one robot on the room beside nav2_loopback_sim 1.3.x doing the same (only where the
 peer is built: LOOPBACK_SIM_ENV names the env.sh of ../shared/realclients' peers).
@@ -49,26 +49,30 @@ def free_poses(grid, count, radius=0.3, seed=1):
 
 
 def cast_rows(robots=1000, repeats=5):
-    """12a: rays per second of the whole scan path, and the contact check of one tick."""
+    """12a: rays per second of the whole scan path by either kernel, and the contact check."""
     import numpy as np
     from mobile_robot_kinematics.core import contacts
-    from mobile_robot_kinematics.core.scan import beam_angles, cast_bodies, cast_grid
+    from mobile_robot_kinematics.core.scan import beam_angles, cast_bodies, cast_grid, KERNEL
+    assert KERNEL == 'c', 'the C kernel of the scan cast is not built'
     grid = _grid('warehouse')
     grid.clearance()  # once per map, at load
     poses = free_poses(grid, robots)
     beams = beam_angles(-math.pi, math.pi, 0.0261)
-    angles = poses[:, 2:3] + beams[None, :]
     radius = np.full(robots, 0.22)
-    walls, both = [], []
+    walls = {'c': [], 'numpy': []}
+    both = {'c': [], 'numpy': []}
     for _ in range(repeats):
-        start = time.process_time()
-        ranges = cast_grid(grid, poses[:, 0], poses[:, 1], angles, 30.0)
-        walls.append(time.process_time() - start)
-        start = time.process_time()
-        ranges = cast_grid(grid, poses[:, 0], poses[:, 1], angles, 30.0)
-        cast_bodies(poses[:, 0], poses[:, 1], poses[:, 2], beams, ranges, 30.0, poses[:, 0],
-                    poses[:, 1], radius, np.arange(robots))
-        both.append(time.process_time() - start)
+        for kernel in ('c', 'numpy'):  # alternated
+            start = time.process_time()
+            ranges = cast_grid(grid, poses[:, 0], poses[:, 1], (poses[:, 2], beams), 30.0,
+                               kernel=kernel)
+            walls[kernel].append(time.process_time() - start)
+            start = time.process_time()
+            ranges = cast_grid(grid, poses[:, 0], poses[:, 1], (poses[:, 2], beams), 30.0,
+                               kernel=kernel)
+            cast_bodies(poses[:, 0], poses[:, 1], poses[:, 2], beams, ranges, 30.0, poses[:, 0],
+                        poses[:, 1], radius, np.arange(robots), kernel=kernel)
+            both[kernel].append(time.process_time() - start)
     rays = robots * beams.size
     step = poses.copy()
     step[:, 0] += 0.05 * np.cos(poses[:, 2])  # one tick at 0.5 m/s, dt 0.1
@@ -78,18 +82,24 @@ def cast_rows(robots=1000, repeats=5):
         start = time.process_time()
         contacts.cut(grid, poses, step, radius, (step[:, 0], step[:, 1], radius))
         checks.append(time.process_time() - start)
-    rows = [
-        [f'{robots} robots x {beams.size} beams, walls only (cast_grid)',
-         f'{1e3 * statistics.median(walls):.1f}', f'{rays / statistics.median(walls) / 1e6:.2f}',
-         f'{rays / min(walls) / 1e6:.2f}'],
-        [f'{robots} robots x {beams.size} beams, walls and the other robots (the scan path)',
-         f'{1e3 * statistics.median(both):.1f}', f'{rays / statistics.median(both) / 1e6:.2f}',
-         f'{rays / min(both) / 1e6:.2f}'],
-        [f'contact check of one tick, {robots} robots (walls and robots)',
-         f'{1e3 * statistics.median(checks):.1f}', '', ''],
-    ]
-    return table(['what (warehouse, range_max 30 m, one core, CPU time)', 'median [ms]',
-                  'M rays/s (median)', 'M rays/s (best)'], rows)
+
+    def row(what, times, baseline=None):
+        median = statistics.median(times)
+        ratio = '' if baseline is None else f'**{statistics.median(baseline) / median:.1f}x**'
+        return [what, f'{1e3 * median:.1f}', f'{rays / median / 1e6:.2f}',
+                f'{rays / min(times) / 1e6:.2f}', ratio]
+    what = f'{robots} robots x {beams.size} beams'
+    rows = [row(f'{what}, walls only (cast_grid), C kernel', walls['c'], walls['numpy']),
+            row(f'{what}, walls only, numpy path (the baseline)', walls['numpy']),
+            row(f'{what}, walls and the other robots (the scan path), C kernel', both['c'],
+                both['numpy']),
+            row(f'{what}, walls and the other robots, numpy path (the baseline)',
+                both['numpy']),
+            [f'contact check of one tick, {robots} robots (walls and robots)',
+             f'{1e3 * statistics.median(checks):.1f}', '', '', '']]
+    return table(['what (warehouse, range_max 30 m, one core, CPU time; kernels alternated)',
+                  'median [ms]', 'M rays/s (median)', 'M rays/s (best)', 'C / numpy speed'],
+                 rows)
 
 
 def _proc_cpu(pid):

@@ -232,7 +232,7 @@ def test_simulate_in_a_world_writes_its_map_and_scans(tmp_path):
     run = simulate((0.4, 0.0, 0.3), (0.0, 0.0, 0.0), 0.05, 3.0)
     beams = beam_angles(-math.pi, math.pi, 0.0261)
     for (stamp, scan), eta in zip(scans, run.eta[::2]):
-        expected = cast_grid(grid, [eta[0]], [eta[1]], [eta[2] + beams], 30.0)[0]
+        expected = cast_grid(grid, [eta[0]], [eta[1]], ([eta[2]], beams), 30.0)[0]
         assert np.array_equal(np.asarray(scan.ranges), expected.astype(np.float32))
         assert scan.header.frame_id == 'base_scan' and len(scan.ranges) == 241
     assert run_main(main, '--world', str(tmp_path / 'none.yaml'), '--bag',

@@ -21,8 +21,9 @@ def core_modules():
 
 def _modules_after(statements):
     code = f'import json, sys\n{statements}\nprint(json.dumps(sorted(sys.modules)))\n'
+    # from the install folder, so that the installed package is imported (not the source tree)
     out = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True,
-                         text=True, env=os.environ.copy(), timeout=60).stdout
+                         text=True, env=os.environ.copy(), timeout=60, cwd=INSTALL).stdout
     return {name.split('.')[0] for name in json.loads(out)}
 
 

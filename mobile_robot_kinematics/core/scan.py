@@ -11,14 +11,45 @@ cell and touches the two beside it: any of the three occupied is a hit at that c
 cells and everything outside the grid let beams through. Other robots are seen by their
 footprints (circles or polygons), also exactly.
 
-All beams of all robots advance together as numpy arrays; each pass keeps only the beams still
-travelling, so a pass costs what is left to trace.
+Two paths give the same ranges bit for bit: a C kernel (``_cast.c``, built with the package and
+loaded with ctypes) traces one beam at a time, several times faster; without it (a source tree
+not built) all beams of all robots advance together as numpy arrays, each pass keeping only the
+beams still travelling. ``KERNEL`` says which one casts.
 """
+
+import ctypes
 
 import numpy as np
 
 CORNER = 1e-9  # cells: two boundary crossings closer than this are one corner
 BANDS = np.array([1.0, 2.0, 4.0, 8.0, 16.0])  # m: bodies traced nearest band first
+BEARING_ERROR = 2e-5  # rad: what _bearing may be off by (1e-5 and rounding)
+HIDDEN = 1e-9  # m: a body is hidden behind ranges this much shorter than its nearest point
+
+
+def _load_kernel():
+    """Return the C kernel (ctypes) built beside this module, or None where it is not built."""
+    try:
+        from . import _cast
+    except ImportError:
+        return None
+    library = ctypes.CDLL(_cast.__file__)
+    i64, f64 = ctypes.c_int64, ctypes.c_double
+    ptr = ctypes.c_void_p
+    library.mrk_trace.restype = None
+    library.mrk_trace.argtypes = [i64, ptr, ptr, ptr, ptr, f64, ptr, i64, i64, i64, i64, ptr]
+    library.mrk_bodies.restype = None
+    library.mrk_bodies.argtypes = [i64, ptr, ptr, ptr, ptr, i64, f64, f64, ptr, ptr, ptr, ptr,
+                                   ptr, i64, ptr, ptr, ptr, ptr, i64, ptr]
+    return library
+
+
+_LIBRARY = _load_kernel()
+KERNEL = 'c' if _LIBRARY is not None else 'numpy'
+
+
+def _address(array):
+    return array.ctypes.data
 
 
 def beam_angles(angle_min, angle_max, angle_increment):
@@ -27,26 +58,42 @@ def beam_angles(angle_min, angle_max, angle_increment):
     return angle_min + angle_increment * np.arange(count)
 
 
-def cast_grid(grid, x, y, angles, range_max):
+def cast_grid(grid, x, y, angles, range_max, kernel=None):
     """
     Return the ranges [m] of beams from (x, y) at world angles ``angles`` on ``grid``.
 
-    x, y: arrays of shape (R,), the scan origins in the map's world frame; angles: (R, B).
-    Ranges beyond range_max are inf.
+    x, y: arrays of shape (R,), the scan origins in the map's world frame; angles: (R, B), or
+    a pair (heading (R,), beams (B,)) for heading[:, None] + beams[None, :], whose directions
+    are rotations of the beams' (two sines a scan and a beam, none per ray). Ranges beyond
+    range_max are inf. ``kernel``: 'c' or 'numpy' (None: ``KERNEL``).
     """
     x, y = np.asarray(x, float), np.asarray(y, float)
-    angles = np.asarray(angles, float)
-    shape = angles.shape
     gx, gy = grid.to_grid(x, y)
-    ox = np.repeat(gx, shape[1]) if angles.ndim == 2 else np.broadcast_to(gx, shape).ravel()
-    oy = np.repeat(gy, shape[1]) if angles.ndim == 2 else np.broadcast_to(gy, shape).ravel()
-    phi = angles.ravel() - grid.origin[2]
-    dx, dy = np.cos(phi), np.sin(phi)
+    if isinstance(angles, tuple):
+        heading, beams = (np.asarray(v, float) for v in angles)
+        shape = (heading.size, beams.size)
+        dx, dy = _directions(heading - grid.origin[2], beams)
+        dx, dy = dx.ravel(), dy.ravel()
+    else:
+        angles = np.asarray(angles, float)
+        shape = angles.shape
+        phi = angles.ravel() - grid.origin[2]
+        dx, dy = np.cos(phi), np.sin(phi)
+    ox = np.repeat(gx, shape[1]) if len(shape) == 2 else np.broadcast_to(gx, shape).ravel()
+    oy = np.repeat(gy, shape[1]) if len(shape) == 2 else np.broadcast_to(gy, shape).ravel()
     limit = range_max / grid.resolution
-    t = _trace(grid, ox, oy, dx, dy, limit)
+    trace = _trace if (kernel or KERNEL) == 'numpy' else _trace_c
+    t = trace(grid, ox, oy, dx, dy, limit)
     ranges = t * grid.resolution
     ranges[~(t <= limit)] = np.inf
     return ranges.reshape(shape)
+
+
+def _directions(heading, beams):
+    """Return (dx, dy) (R, B) of the angles heading[:, None] + beams[None, :], by rotation."""
+    ch, sh = np.cos(heading)[:, None], np.sin(heading)[:, None]
+    cb, sb = np.cos(beams)[None, :], np.sin(beams)[None, :]
+    return ch * cb - sh * sb, sh * cb + ch * sb
 
 
 def _entry(o, d, size):
@@ -68,9 +115,31 @@ def _padded(occupied, clearance):
     stride = width + 2 * pad
     flat_occupied = np.zeros((height + 2 * pad, stride), bool)
     flat_occupied[pad:-pad, pad:-pad] = occupied
-    flat_clearance = np.zeros((height + 2 * pad, stride), np.int64)
+    flat_clearance = np.zeros((height + 2 * pad, stride), np.int32)
     flat_clearance[pad:-pad, pad:-pad] = clearance
     return pad, stride, flat_occupied.ravel(), flat_clearance.ravel()
+
+
+def _trace_c(grid, ox, oy, dx, dy, limit):
+    """``_trace`` by the C kernel, one beam at a time."""
+    height, width = grid.occupied.shape
+    pad, stride, clearance = grid.cached('kernel grid', lambda: _kernel_grid(grid.clearance()))
+    ox, oy, dx, dy = (np.ascontiguousarray(v, float) for v in (ox, oy, dx, dy))
+    hit = np.empty(ox.size)
+    _LIBRARY.mrk_trace(ox.size, _address(ox), _address(oy), _address(dx), _address(dy),
+                       float(limit), _address(clearance), pad, stride, width, height,
+                       _address(hit))
+    return hit
+
+
+def _kernel_grid(clearance):
+    """Return (pad, stride, clearance) for the C kernel: one byte a cell, 0 where occupied."""
+    height, width = clearance.shape
+    pad = int(clearance.max()) + 1
+    stride = width + 2 * pad
+    flat = np.ones((height + 2 * pad, stride), np.uint8)  # the free space around the map
+    flat[pad:-pad, pad:-pad] = np.minimum(clearance, 255)
+    return pad, stride, flat.ravel()
 
 
 def _trace(grid, ox, oy, dx, dy, limit):
@@ -138,7 +207,8 @@ def _trace(grid, ox, oy, dx, dy, limit):
     return hit
 
 
-def cast_bodies(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, polygons=None):
+def cast_bodies(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, polygons=None,
+                kernel=None):
     """
     Lower ``ranges`` (R, B) to where beams from (x, y) first meet another robot's footprint.
 
@@ -147,15 +217,29 @@ def cast_bodies(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, po
     radii of the discs that hold them; own: (R,) each origin's own body (-1: none).
     ``polygons``: None (every body its disc), or (C, E, 2) world vertices, NaN rows for a body
     that is a disc. Only the beams that can reach a body are traced: per pair of a scan and a
-    body within its longest range, those within asin(radius / distance) of its bearing, the
-    nearest bodies first, and none to a body that every such beam ends before (a wall or a
-    nearer body hides it).
+    body within its longest range, those within tan(asin(radius / distance)) of its bearing
+    (a bound on the half angle, cheaper than asin) widened by the bearing's own error
+    (BEARING_ERROR; the hit test decides), and none to a body that every such beam ends
+    before (a wall or a nearer body hides it). ``kernel``: 'c' or 'numpy' (None: ``KERNEL``).
     """
     x, y, heading = (np.asarray(v, float) for v in (x, y, heading))
     cx, cy, radius = (np.asarray(v, float) for v in (cx, cy, radius))
     if x.size == 0 or cx.size == 0:
         return ranges
-    reach = np.where(np.isfinite(ranges), ranges, range_max).max(axis=1)   # (R,)
+    work = np.ascontiguousarray(ranges, float)  # lowered in place, then copied back
+    cast = _bodies_c if (kernel or KERNEL) == 'c' else _bodies_numpy
+    cast(x, y, heading, beams, work, range_max, cx, cy, radius, np.asarray(own, np.int64),
+         polygons)
+    if work is not ranges:
+        ranges[...] = work
+    return ranges
+
+
+def _bodies_numpy(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, polygons):
+    """``cast_bodies`` in numpy: every pair near enough at once, the nearest bodies first."""
+    reach, base, per_beam = _windows(heading, beams, ranges, range_max)
+    count = beams.size
+    cos_h, sin_h, cos_b, sin_b = np.cos(heading), np.sin(heading), np.cos(beams), np.sin(beams)
     rx, ry = cx[None, :] - x[:, None], cy[None, :] - y[:, None]         # (R, C)
     d2 = rx * rx + ry * ry
     near = (d2 < (reach[:, None] + radius[None, :]) ** 2) & (d2 > (radius * radius)[None, :])
@@ -163,17 +247,19 @@ def cast_bodies(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, po
     near[np.nonzero(mine)[0], own[mine]] = False  # a scan does not see its own robot
     a, c = np.nonzero(near)
     if a.size == 0:
-        return ranges
+        return
     px, py = rx[a, c], ry[a, c]
     dist = np.sqrt(d2[a, c])
-    first, count = beams[0], beams.size
-    step = (beams[1] - beams[0]) if count > 1 else 1.0
-    half = np.arcsin(np.minimum(radius[c] / dist, 1.0))
-    bearing = np.mod(np.arctan2(py, px) - heading[a] - first, 2.0 * np.pi)
-    lo = np.ceil((bearing - half) / step - 1e-9).astype(np.int64)
-    hi = np.floor((bearing + half) / step + 1e-9).astype(np.int64)
-    below, above = bearing - half < 0.0, bearing + half >= 2.0 * np.pi  # across the seam
-    seam = below | above
+    half = _half(radius[c], d2[a, c])
+    bearing = _bearing(py, px, base[a])
+    windows = []  # per turn (the body's beams, a turn either way too, near the seam)
+    for turn in (0, 1, -1):
+        centre = bearing + turn * 2.0 * np.pi if turn else bearing
+        k_lo = np.ceil((centre - half - BEARING_ERROR) * per_beam).astype(np.int64)
+        k_hi = np.floor((centre + half + BEARING_ERROR) * per_beam).astype(np.int64)
+        k_lo, k_hi = np.maximum(k_lo, 0), np.minimum(k_hi, count - 1)
+        windows.append((k_lo, k_hi, np.maximum(k_hi - k_lo + 1, 0)))
+    (lo, hi, beams_in), (_, _, after), (_, _, before) = windows
     shaped = None if polygons is None else ~np.isnan(polygons[:, 0, 0])
     flat = ranges.reshape(-1)
     # nearest bodies first: the beams they stop need not be traced to the bodies behind them
@@ -184,32 +270,24 @@ def cast_bodies(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, po
         if start == stop:
             continue
         pick = order[start:stop]
-        narrow = ~seam[pick] & (hi[pick] - lo[pick] <= 3)
+        narrow = (after[pick] == 0) & (before[pick] == 0) & (beams_in[pick] <= 6)
         if narrow.any():  # hidden: every beam that could reach the body ends before it
-            k0 = np.clip(lo[pick], 0, count - 1)
-            k1 = np.clip(hi[pick], 0, count - 1)
+            k0 = np.minimum(lo[pick], count - 1)
+            k1 = np.maximum(hi[pick], k0)
             rows = a[pick]
-            window = np.maximum(np.maximum(ranges[rows, k0], ranges[rows, k1]),
-                                np.maximum(ranges[rows, np.minimum(k0 + 1, k1)],
-                                           ranges[rows, np.maximum(k1 - 1, k0)]))
-            pick = pick[~narrow | (dist[pick] - radius[c[pick]] < window)]
-        for turn in (0, 1, -1):  # the body's beams, a turn either way too (near the seam)
-            if turn:
-                wrap = pick[below[pick] if turn > 0 else above[pick]]
-                k_lo = np.ceil((bearing[wrap] + turn * 2.0 * np.pi - half[wrap]) / step - 1e-9)
-                k_hi = np.floor((bearing[wrap] + turn * 2.0 * np.pi + half[wrap]) / step + 1e-9)
-            else:
-                wrap, k_lo, k_hi = pick, lo[pick], hi[pick]
-            k_lo = np.maximum(k_lo, 0).astype(np.int64)
-            k_hi = np.minimum(k_hi, count - 1).astype(np.int64)
-            width = np.maximum(k_hi - k_lo + 1, 0)
+            window = ranges[rows, k0]
+            for j in range(1, 6):
+                window = np.maximum(window, ranges[rows, np.minimum(k0 + j, k1)])
+            pick = pick[~narrow | (dist[pick] - radius[c[pick]] - HIDDEN < window)]
+        for k_lo, k_hi, width in windows:
+            k_lo, width = k_lo[pick], width[pick]
             if not width.any():
                 continue
-            p = np.repeat(wrap, width)
+            p = np.repeat(pick, width)
             kk = np.repeat(k_lo, width) + (np.arange(p.size)
                                            - np.repeat(np.cumsum(width) - width, width))
-            angle = heading[a[p]] + beams[kk]
-            dx, dy = np.cos(angle), np.sin(angle)
+            ch, sh, cb, sb = cos_h[a[p]], sin_h[a[p]], cos_b[kk], sin_b[kk]
+            dx, dy = ch * cb - sh * sb, sh * cb + ch * sb  # heading + beam, as _directions
             qx, qy = px[p], py[p]
             along = dx * qx + dy * qy
             half2 = radius[c[p]] ** 2 - (qx * qx + qy * qy - along * along)
@@ -221,7 +299,55 @@ def cast_bodies(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, po
                                            polygons[c[p[poly]]])
             hit = np.isfinite(t)
             np.minimum.at(flat, a[p][hit] * count + kk[hit], t[hit])
-    return ranges
+
+
+def _half(radius, d2):
+    """Return tan(asin(r / d)) = r / sqrt(d2 - r2), at least the half angle a disc subtends."""
+    half = radius / np.sqrt(d2 - radius * radius)
+    return np.where(half < np.pi, half, np.pi)
+
+
+def _atan_unit(z):
+    """Return atan(z) on [0, 1] within 1e-5 rad (Abramowitz and Stegun 4.4.49)."""
+    z2 = z * z
+    inner = -0.0851330 + z2 * 0.0208351
+    return z * (0.9998660 + z2 * (-0.3302995 + z2 * (0.1801410 + z2 * inner)))
+
+
+def _bearing(y, x, base):
+    """Return atan2(y, x) - base in [0, 2 pi) within BEARING_ERROR: the windows widen by it."""
+    ax, ay = np.abs(x), np.abs(y)
+    wide = ax >= ay
+    a = _atan_unit(np.where(wide, ay, ax) / np.where(wide, ax, ay))
+    a = np.where(wide, a, np.pi / 2 - a)
+    a = np.where(x < 0.0, np.pi - a, a)
+    b = np.where(y < 0.0, -a, a) - base
+    b = np.where(b < 0.0, b + 2.0 * np.pi, b)
+    return np.where(b < 0.0, b + 2.0 * np.pi, b)
+
+
+def _bodies_c(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, polygons):
+    """``cast_bodies`` by the C kernel, every pair in one call (``ranges`` lowered in place)."""
+    reach, base, per_beam = _windows(heading, beams, ranges, range_max)
+    cos_h, sin_h, cos_b, sin_b = np.cos(heading), np.sin(heading), np.cos(beams), np.sin(beams)
+    x, y, base, reach, cx, cy, radius = (np.ascontiguousarray(v, float) for v in (
+        x, y, base, reach, cx, cy, radius))
+    own = np.ascontiguousarray(own, np.int64)
+    shapes = None if polygons is None else np.ascontiguousarray(polygons, float)
+    _LIBRARY.mrk_bodies(x.size, _address(x), _address(y), _address(base), _address(reach),
+                        beams.size, float(per_beam), BEARING_ERROR, _address(cos_h),
+                        _address(sin_h), _address(cos_b), _address(sin_b), _address(ranges),
+                        cx.size, _address(cx), _address(cy), _address(radius), _address(own),
+                        0 if shapes is None else shapes.shape[1],
+                        None if shapes is None else _address(shapes))
+
+
+def _windows(heading, beams, ranges, range_max):
+    """Return each scan's longest range and first beam in [0, 2 pi), and 1 / beam spacing."""
+    reach = np.where(np.isfinite(ranges), ranges, range_max).max(axis=1)   # (R,)
+    base = np.mod(heading + beams[0], 2.0 * np.pi)
+    per_beam = 1.0 / (beams[1] - beams[0]) if beams.size > 1 else 1.0 / (2.0 * np.pi)
+    return reach, base, per_beam
 
 
 def _ray_polygon(x, y, dx, dy, vertices):

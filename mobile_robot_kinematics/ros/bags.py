@@ -165,7 +165,7 @@ def _scans(grid, t, eta):
     due = np.nonzero(stamps % SCAN['period_ns'] == 0)[0]
     beams = beam_angles(SCAN['angle_min'], SCAN['angle_max'], SCAN['angle_increment'])
     poses = np.asarray(eta)[due]
-    ranges = cast_grid(grid, poses[:, 0], poses[:, 1], poses[:, 2:3] + beams[None, :],
+    ranges = cast_grid(grid, poses[:, 0], poses[:, 1], (poses[:, 2], beams),
                        SCAN['range_max']).astype(np.float32)
     return dict(zip(due.tolist(), ranges))
 

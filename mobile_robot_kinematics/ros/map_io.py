@@ -79,8 +79,8 @@ class Scanner:
         """Return the (R, B) float32 ranges of the group's robots, now."""
         cfg, plant = self.config, group.plant
         eta = plant.eta
-        angles = eta[:, 2:3] + self.beams[None, :]
-        ranges = scans.cast_grid(world.grid, eta[:, 0], eta[:, 1], angles, cfg.scan_range_max)
+        ranges = scans.cast_grid(world.grid, eta[:, 0], eta[:, 1], (eta[:, 2], self.beams),
+                                 cfg.scan_range_max)
         robots, x, y, radius = world.discs()
         first = sum(len(g.entities) for g in world.groups[:world.groups.index(group)])
         own = np.arange(first, first + len(group.entities))
