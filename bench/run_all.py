@@ -23,15 +23,14 @@ from common import machine
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def replace_sections(path, sections, facts):
+def replace_sections(path, sections, facts, only):
     """Return the report at path with ``sections`` measured now in place of (or after) theirs."""
     with open(path) as stream:
         text = stream.read()
     for title, run in sections:
         print(f'{title} ...', file=sys.stderr)
         body = (f"## {title}\n\n(measured {facts['date']} with `make bench BENCH_ARGS=--only="
-                f"{title.split('.')[0].rstrip('abcd')}`, after the sections above)\n\n"
-                f'{run()}\n\n')
+                f"{only}`, after the sections above)\n\n{run()}\n\n")
         head = f'## {title}\n'
         if head in text:
             begin = text.index(head)
@@ -108,7 +107,8 @@ def main():
               'alternately in the same run; each time is a median over repeats.', '']
     if args.only:
         text = replace_sections(args.output, [(title, run) for title, run in sections
-                                              if title.startswith(args.only)], facts)
+                                              if title.startswith(args.only)], facts,
+                                 args.only)
     else:
         for title, run in sections:
             print(f'{title} ...', file=sys.stderr)
