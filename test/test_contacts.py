@@ -94,6 +94,39 @@ def test_robots_stop_at_each_other():
     assert touched and {who for _, who in touched} <= {'robot_0', 'robot_1'}
 
 
+def test_a_fast_robot_never_passes_through_another_in_one_step():
+    # at dt 1 s and 1 m/s the step (1 m) is longer than both discs (0.4 m): the end is clear
+    w = world_in(wall_grid(col=79), robot_radius=0.1, dt=1.0, cmd_timeout=0.0, robot_count=2,
+                 initial_poses=(0.5, 0.0, 0.0, 1.0, 0.0, 0.0), max_catchup=3600.0)
+    plant, t = w.base.plant, T0
+    w.tick(t)
+    plant.command(0, (1.0, 0.0, 0.0), t)
+    reports = w.tick(t + 10 ** 9)
+    x = plant.pose(0)[0]
+    assert 0.8 - contacts.TOLERANCE - 1e-9 <= x <= 0.8  # touching robot_1's disc at x = 0.8
+    assert plant.pose(1)[:2] == pytest.approx((1.0, 0.0), abs=1e-12)
+    assert events(reports, PlantEvent.CONTACT) == [(0, 'robot_1')]
+
+
+def test_crossing_robots_touch_where_they_meet_though_both_ends_are_clear():
+    # A up the line x = 1, B along y = 0, both at 1 m/s for 1 s: they meet when
+    # sqrt(2) (0.5 - t) = 0.2, though where each ends is 0.71 m from the other
+    w = world_in(wall_grid(col=79), robot_radius=0.1, dt=1.0, cmd_timeout=0.0, robot_count=2,
+                 initial_poses=(1.0, -0.5, math.pi / 2, 0.5, 0.0, 0.0), max_catchup=3600.0,
+                 integration_method='exact')
+    plant, t = w.base.plant, T0
+    w.tick(t)
+    plant.command(0, (1.0, 0.0, 0.0), t)
+    plant.command(1, (1.0, 0.0, 0.0), t)
+    reports = w.tick(t + 10 ** 9)
+    meet = 0.5 - 0.2 / math.sqrt(2.0)
+    a, b = plant.pose(0), plant.pose(1)
+    assert a[1] == pytest.approx(-0.5 + meet, abs=2 * contacts.TOLERANCE) and a[1] <= -0.5 + meet
+    assert b[0] == pytest.approx(0.5 + meet, abs=2 * contacts.TOLERANCE) and b[0] <= 0.5 + meet
+    assert math.hypot(a[0] - b[0], a[1] - b[1]) >= 0.2
+    assert sorted(events(reports, PlantEvent.CONTACT)) == [(0, 'robot_1'), (1, 'robot_0')]
+
+
 def test_collisions_false_passes_through_as_before():
     w = world_in(wall_grid(), robot_radius=0.2, dt=0.5, initial_pose=(0.5, 0.0, 0.0),
                  cmd_timeout=0.0, collisions=False)

@@ -6,7 +6,9 @@ A disc overlaps the map when an occupied cell's square comes nearer its centre t
 pose before to the pose after, at points at most half a cell (or half a radius) apart, so no
 robot passes through a one-cell wall however fast it goes; the first point that overlaps is
 then bisected to within ``TOLERANCE`` of the contact, and the robot is held at the last pose
-that does not. Numpy only; the ``World`` applies it after every tick.
+that does not. Against the other robots the first touch over the step is solved exactly (a
+quadratic per pair in their relative motion), so no robot passes through another either. Numpy only; the ``World``
+applies it after every tick.
 """
 
 from mobile_robot_kinematics.core.events import Event, PlantEvent
@@ -61,19 +63,6 @@ def _cells(grid, x, y):
     return gx, gy, col, row, inside, clearance
 
 
-def body_overlaps(x, y, radius):
-    """Return, per disc, the index of another disc it overlaps (-1: none)."""
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    radius = np.broadcast_to(np.asarray(radius, float), x.shape)
-    if x.size < 2:
-        return np.full(x.shape, -1)
-    d2 = (x[:, None] - x[None, :]) ** 2 + (y[:, None] - y[None, :]) ** 2
-    r = radius[:, None] + radius[None, :]
-    hit = d2 < r * r - 1e-12
-    np.fill_diagonal(hit, False)
-    return np.where(hit.any(axis=1), hit.argmax(axis=1), -1)
-
-
 def cut(grid, before, after, radius, others=None):
     """
     Return (poses, touched) after the steps before -> after ((N, 3) arrays) are cut at contact.
@@ -118,39 +107,78 @@ def cut(grid, before, after, radius, others=None):
         poses[rows, :2] = a + lo[:, None] * (b - a)
         touched += [(int(i), 'map') for i in rows]
     if others is not None and len(others[0]) > 1:
-        ox, oy, orad = (np.asarray(v, float) for v in others)
-        cx, cy = np.concatenate([poses[:, 0], ox[n:]]), np.concatenate([poses[:, 1], oy[n:]])
-        other = body_overlaps(cx, cy, np.concatenate([radius, orad[n:]]))[:n]
-        moved = step > 0.0
-        held = {row for row, _ in touched}
-        for i in np.nonzero((other >= 0) & moved)[0].tolist():
-            if i in held:
-                continue
-            poses[i, :2] = _clear_of(before[i, :2], poses[i, :2], radius[i], cx, cy,
-                                     np.concatenate([radius, orad[n:]]), i)
-            cx[i], cy[i] = poses[i, 0], poses[i, 1]
-            touched.append((i, ('robot', int(other[i]))))
+        _cut_at_robots(before, poses, radius, others, touched)
     return poses, touched
 
 
-def _clear_of(a, b, r, cx, cy, radii, own):
-    """Return the point on a -> b nearest b whose disc r overlaps none of the others."""
-    keep = np.arange(cx.size) != own
-    ox, oy, orad = cx[keep], cy[keep], radii[keep]
+def _cut_at_robots(before, poses, radius, others, touched):
+    """
+    Cut each robot's step (before -> poses, after the walls) at its first touch of another disc.
 
-    def clear(p):
-        return np.all((ox - p[0]) ** 2 + (oy - p[1]) ** 2 >= (orad + r) ** 2 - 1e-12)
+    This call's own robots move along their steps together; the other discs of ``others``
+    stand. Two discs moving along straight steps first touch at the smaller root of a quadratic
+    in their relative motion: exact, however long the step. A robot that starts touching may
+    only move away. A robot cut short has a shorter step, which may now meet another robot's
+    step later or not at all: the cut is repeated until no step touches anything (each repeat
+    only shortens steps).
+    """
+    n = before.shape[0]
+    ox, oy, orad = (np.asarray(v, float) for v in others)
+    start = before[:, :2]
+    x0, y0 = np.concatenate([start[:, 0], ox[n:]]), np.concatenate([start[:, 1], oy[n:]])
+    radii = np.concatenate([radius, orad[n:]])
+    by_row = dict(touched)
+    for _ in range(n):
+        rows = np.nonzero(np.any(poses[:, :2] != start, axis=1))[0]
+        if rows.size == 0:
+            break
+        ex, ey = np.zeros(x0.size), np.zeros(x0.size)
+        ex[:n], ey[:n] = poses[:, 0] - start[:, 0], poses[:, 1] - start[:, 1]
+        t, who = _first_touch(rows, radius[rows], x0, y0, ex, ey, radii)
+        hit = t < 1.0
+        if not hit.any():
+            break
+        rows, t, who = rows[hit], t[hit], who[hit]
+        a, b = start[rows], poses[rows, :2]
+        length = np.hypot(*(b - a).T)
+        hold = np.where(t > 0.0, np.maximum(t - TOLERANCE / length, 0.0), 0.0)
+        poses[rows, :2] = a + hold[:, None] * (b - a)
+        by_row.update({int(i): ('robot', int(j)) for i, j in zip(rows, who)})
+    touched[:] = list(by_row.items())
 
-    if not clear(a):  # it started in contact: it may only move away, so it stays
-        return a
-    lo, hi = 0.0, 1.0
-    for _ in range(BISECTIONS):
-        mid = 0.5 * (lo + hi)
-        if clear(a + mid * (b - a)):
-            lo = mid
-        else:
-            hi = mid
-    return a + lo * (b - a)
+
+def _first_touch(rows, r, x0, y0, ex, ey, radii):
+    """
+    Return (t, who): where along its step (0..1) each disc ``rows`` (radius r) first touches
+    another, and which (t = 1, who = -1: none). Disc k moves from (x0, y0)[k] by (ex, ey)[k]
+    over the step (0: it stands). A disc that starts touching another and nears it: t = 0.
+    """
+    wx, wy = x0[rows, None] - x0[None, :], y0[rows, None] - y0[None, :]   # (M, K) at the start
+    steps = np.hypot(ex, ey)
+    span = steps[rows] + r + steps.max() + radii.max()  # (M,): no pair further can meet
+    m, k = np.nonzero(wx * wx + wy * wy < (span * span)[:, None])
+    keep = k != rows[m]
+    m, k = m[keep], k[keep]
+    t = np.full(rows.size, np.inf)
+    who = np.full(rows.size, -1)
+    if m.size:
+        px, py = wx[m, k], wy[m, k]
+        dx, dy = ex[rows[m]] - ex[k], ey[rows[m]] - ey[k]  # their relative motion
+        qa = dx * dx + dy * dy
+        qb = 2.0 * (px * dx + py * dy)
+        qc = px * px + py * py - (r[m] + radii[k]) ** 2
+        disc = qb * qb - 4.0 * qa * qc
+        with np.errstate(invalid='ignore', divide='ignore'):
+            root = (-qb - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * qa)
+        pair = np.where((qa > 0.0) & (disc >= 0.0) & (root >= 0.0) & (root < 1.0), root,
+                        np.inf)
+        pair[(qc <= 1e-12) & (qb < 0.0)] = 0.0  # touching at the start and nearing
+        order = np.lexsort((pair, m))  # per disc, its earliest touch first
+        m, k, pair = m[order], k[order], pair[order]
+        first = np.r_[True, m[1:] != m[:-1]]
+        t[m[first]], who[m[first]] = pair[first], k[first]
+    found = np.isfinite(t)
+    return np.where(found, t, 1.0), np.where(found, who, -1)
 
 
 def bodies(groups):
