@@ -30,7 +30,7 @@ def replace_sections(path, sections, facts, only):
     for title, run in sections:
         print(f'{title} ...', file=sys.stderr)
         body = (f"## {title}\n\n(measured {facts['date']} with `make bench BENCH_ARGS=--only="
-                f"{only}`, after the sections above)\n\n{run()}\n\n")
+                f'{only}`, after the sections above)\n\n{run()}\n\n')
         head = f'## {title}\n'
         if head in text:
             begin = text.index(head)
@@ -106,9 +106,8 @@ def main():
               'Reproduce with `make bench`. Every speed beside its baseline was measured '
               'alternately in the same run; each time is a median over repeats.', '']
     if args.only:
-        text = replace_sections(args.output, [(title, run) for title, run in sections
-                                              if title.startswith(args.only)], facts,
-                                 args.only)
+        chosen = [(title, run) for title, run in sections if title.startswith(args.only)]
+        text = replace_sections(args.output, chosen, facts, args.only)
     else:
         for title, run in sections:
             print(f'{title} ...', file=sys.stderr)

@@ -7,8 +7,8 @@ pose before to the pose after, at points at most half a cell (or half a radius) 
 robot passes through a one-cell wall however fast it goes; the first point that overlaps is
 then bisected to within ``TOLERANCE`` of the contact, and the robot is held at the last pose
 that does not. Against the other robots the first touch over the step is solved exactly (a
-quadratic per pair in their relative motion), so no robot passes through another either. Numpy only; the ``World``
-applies it after every tick.
+quadratic per pair in their relative motion), so no robot passes through another either.
+Numpy only; the ``World`` applies it after every tick.
 """
 
 from mobile_robot_kinematics.core.events import Event, PlantEvent
@@ -149,9 +149,11 @@ def _cut_at_robots(before, poses, radius, others, touched):
 
 def _first_touch(rows, r, x0, y0, ex, ey, radii):
     """
-    Return (t, who): where along its step (0..1) each disc ``rows`` (radius r) first touches
-    another, and which (t = 1, who = -1: none). Disc k moves from (x0, y0)[k] by (ex, ey)[k]
-    over the step (0: it stands). A disc that starts touching another and nears it: t = 0.
+    Return (t, who): where along its step (0..1) each disc of ``rows`` first touches another.
+
+    who: the other disc (t = 1, who = -1: none); r: the radii of ``rows``. Disc k moves from
+    (x0, y0)[k] by (ex, ey)[k] over the step (0: it stands). A disc that starts touching
+    another and nears it: t = 0.
     """
     wx, wy = x0[rows, None] - x0[None, :], y0[rows, None] - y0[None, :]   # (M, K) at the start
     steps = np.hypot(ex, ey)
