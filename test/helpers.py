@@ -101,15 +101,26 @@ def kinds(events):
     return [event.kind for event in getattr(events, 'events', events)]
 
 
-def call(probe, executor, name, srv_type=None, request=None, timeout=10.0):
-    """Call service ``name`` (std_srvs/Trigger unless given) from ``probe``; return the reply."""
+def call(probe, executor, name, srv_type=None, request=None, timeout=10.0, resend=None):
+    """
+    Call service ``name`` (std_srvs/Trigger unless given) from ``probe``; return the reply.
+
+    ``resend``: for a request that may be repeated (a read), the seconds after which it is sent
+    again: a reply can be lost while the server's side of a new client is still matching (a
+    DDS race seen under load).
+    """
     if srv_type is None:
         from std_srvs.srv import Trigger as srv_type
     client = probe.create_client(srv_type, name)
     assert client.wait_for_service(timeout_sec=20.0), f'{name} never appeared'
-    future = client.call_async(srv_type.Request() if request is None else request)
-    assert spin_until(executor, future.done, timeout=timeout), f'{name} never answered'
-    return future.result()
+    request = srv_type.Request() if request is None else request
+    deadline = time.monotonic() + timeout
+    futures = [client.call_async(request)]
+    while not spin_until(executor, lambda: any(f.done() for f in futures),
+                         timeout=min(resend or timeout, max(deadline - time.monotonic(), 0.0))):
+        assert resend and time.monotonic() < deadline, f'{name} never answered'
+        futures.append(client.call_async(request))
+    return next(f for f in futures if f.done()).result()
 
 
 def run_main(main, *args):

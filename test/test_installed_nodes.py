@@ -94,12 +94,12 @@ def test_installed_simulator_on_each_executor(probe, executor, executor_name):
         # Every tick on the timer's grid, each once: 50 Hz, whatever the scheduling jitter.
         assert {b - a for a, b in zip(stamps, stamps[1:])} == {20_000_000}
         got = call(probe, executor, f'{ns}/simulator/get_parameters', GetParameters,
-                   GetParameters.Request(names=['dt']))
+                   GetParameters.Request(names=['dt']), resend=2.0)
         assert got.values[0].double_value == 0.02
         request = SetParameters.Request(parameters=[
             Parameter('max_linear_speed', value=0.5).to_parameter_msg()])
         assert call(probe, executor, f'{ns}/simulator/set_parameters', SetParameters,
-                    request).results[0].successful
+                    request, resend=2.0).results[0].successful  # the same value twice: harmless
     finally:
         code, err = stop(process)
     assert code == 0, err
@@ -114,7 +114,7 @@ def test_installed_controller_on_each_executor(probe, executor, executor_name):
                     f'__ns:={ns}')
     try:
         got = call(probe, executor, f'{ns}/controller/get_parameters', GetParameters,
-                   GetParameters.Request(names=['trajectory']))
+                   GetParameters.Request(names=['trajectory']), resend=2.0)
         assert got.values[0].string_value == 'figure8'
     finally:
         code, err = stop(process)
