@@ -127,6 +127,45 @@ def test_crossing_robots_touch_where_they_meet_though_both_ends_are_clear():
     assert sorted(events(reports, PlantEvent.CONTACT)) == [(0, 'robot_1'), (1, 'robot_0')]
 
 
+def test_robots_of_two_groups_touch_where_their_steps_meet():
+    # as the crossing above, but the second robot is of another group (its own values)
+    w = world_in(wall_grid(col=79), robot_radius=0.1, dt=1.0, cmd_timeout=0.0,
+                 initial_pose=(1.0, -0.5, math.pi / 2), max_catchup=3600.0,
+                 integration_method='exact')
+    reply = w.spawn('b', False, '', 'robot_radius: 0.1\nmax_linear_speed: 2.0', '',
+                    (0.5, 0.0, 0.0), Q0, '', T0)
+    assert reply.ok and len(w.groups) == 2
+    a_plant, b_plant, t = w.groups[0].plant, w.groups[1].plant, T0
+    w.tick(t)
+    a_plant.command(0, (1.0, 0.0, 0.0), t)
+    b_plant.command(0, (1.0, 0.0, 0.0), t)
+    reports = w.tick(t + 10 ** 9)
+    meet = 0.5 - 0.2 / math.sqrt(2.0)
+    a, b = a_plant.pose(0), b_plant.pose(0)
+    assert math.hypot(a[0] - b[0], a[1] - b[1]) >= 0.2
+    # neither went past where they meet (the later held by the earlier, standing there)
+    assert a[1] + 0.5 == pytest.approx(meet, abs=2 * contacts.TOLERANCE)
+    assert b[0] - 0.5 == pytest.approx(meet, abs=2 * contacts.TOLERANCE)
+    assert events(reports, PlantEvent.CONTACT)
+
+
+def test_a_robot_stopped_early_stands_in_the_way_of_the_others():
+    # robot_0 runs up x = 1 into robot_2 (standing at y = 0.3) and stands at y = 0.1 from
+    # t = 0.3 s; robot_1 dashes along y = 0.1 at 2 m/s and meets it standing: at x = 0.8
+    w = world_in(wall_grid(col=79), robot_radius=0.1, dt=1.0, cmd_timeout=0.0, robot_count=3,
+                 initial_poses=(1.0, -0.2, math.pi / 2, 0.0, 0.1, 0.0, 1.0, 0.3, 0.0),
+                 max_catchup=3600.0, max_linear_speed=3.0)
+    plant, t = w.base.plant, T0
+    w.tick(t)
+    plant.command(0, (1.0, 0.0, 0.0), t)
+    plant.command(1, (2.0, 0.0, 0.0), t)
+    reports = w.tick(t + 10 ** 9)
+    assert plant.pose(0)[1] == pytest.approx(0.1, abs=2 * contacts.TOLERANCE)
+    assert plant.pose(1)[0] == pytest.approx(0.8, abs=2 * contacts.TOLERANCE)
+    assert plant.pose(1)[0] <= 0.8
+    assert sorted(events(reports, PlantEvent.CONTACT)) == [(0, 'robot_2'), (1, 'robot_0')]
+
+
 def test_collisions_false_passes_through_as_before():
     w = world_in(wall_grid(), robot_radius=0.2, dt=0.5, initial_pose=(0.5, 0.0, 0.0),
                  cmd_timeout=0.0, collisions=False)

@@ -164,13 +164,13 @@ def test_lockstep_waits_times_out_and_resumes(make_node, probe, executor):
 
     One warning for the timeout; the odometry watcher never holds the clock.
     """
-    sim = make_node(SimulatorNode, dt=0.1, publish_clock=True, lockstep=True,
-                    lockstep_timeout=0.3, speed_factor=2.0)
+    sim = make_node(SimulatorNode, namespace='waits', dt=0.1, publish_clock=True,
+                    lockstep=True, lockstep_timeout=0.3, speed_factor=2.0)
     odom, warnings = [], []
-    probe.create_subscription(Odometry, 'odom', odom.append, 100)
+    probe.create_subscription(Odometry, 'waits/odom', odom.append, 100)
     probe.create_subscription(Log, '/rosout', lambda m: warnings.append(m.msg)
-                              if m.name == 'simulator' and m.level >= 30 else None, 100)
-    cmd = probe.create_publisher(Twist, 'cmd_vel', 10)
+                              if m.name == 'waits.simulator' and m.level >= 30 else None, 100)
+    cmd = probe.create_publisher(Twist, 'waits/cmd_vel', 10)
     assert spin_until(executor, lambda: len(odom) >= 5 and cmd.get_subscription_count())
     assert {Time.from_msg(m.header.stamp).nanoseconds for m in odom} == {START}  # it stands
     answered = 0
@@ -184,7 +184,11 @@ def test_lockstep_waits_times_out_and_resumes(make_node, probe, executor):
     # Silence: after the 0.3 s timeout, one warning, then a tick every 0.05 s of wall time.
     assert spin_until(executor, lambda: sim.ticks - count >= 10, timeout=5.0)
     assert time.monotonic() - start >= 0.3 + 9 * 0.05 * 0.9
-    assert sum('no answer within lockstep_timeout' in w for w in warnings) == 1
+
+    def timeouts():
+        return sum('no answer within lockstep_timeout' in w for w in warnings)
+    assert spin_until(executor, lambda: timeouts() >= 1)  # /rosout arrives on its own time
+    assert timeouts() == 1
     cmd.publish(Twist())
     assert spin_until(executor, lambda: any('answers are back' in w for w in warnings))
     count = sim.ticks

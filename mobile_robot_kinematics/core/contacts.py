@@ -69,13 +69,16 @@ def cut(grid, before, after, radius, others=None):
 
     ``touched`` is a list of (row, what): 'map' or ('robot', index of the other disc in
     ``others``), for every robot held short of its step. ``others`` = (x, y, radius) of the
-    discs to keep clear of (the robots as they stand after the tick), each robot's own disc
-    excluded by index when ``others`` holds the same rows first.
+    discs to keep clear of (standing where the tick leaves them), each robot's own disc
+    excluded by index when ``others`` holds the same rows first; or (x, y, radius, x0, y0,
+    stop): each disc runs at a steady speed from (x0, y0) towards (x, y) over the tick and
+    stands from the fraction ``stop`` of it on (1: it ran its whole step).
     """
     before, after = np.asarray(before, float), np.asarray(after, float)
     radius = np.broadcast_to(np.asarray(radius, float), before.shape[:1])
     poses, touched = after.copy(), []
     n = before.shape[0]
+    stop = np.ones(n)  # the fraction of its step each robot runs before it stands
     if n == 0:
         return poses, touched
     step = np.hypot(*(after[:, :2] - before[:, :2]).T)
@@ -106,81 +109,101 @@ def cut(grid, before, after, radius, others=None):
                 break
         poses[rows, :2] = a + lo[:, None] * (b - a)
         touched += [(int(i), 'map') for i in rows]
+        stop[rows] = lo
     if others is not None and len(others[0]) > 1:
-        _cut_at_robots(before, poses, radius, others, touched)
+        stop = _cut_at_robots(before, after, stop, radius, others, touched)
+        poses[:, :2] = before[:, :2] + stop[:, None] * (after[:, :2] - before[:, :2])
     return poses, touched
 
 
-def _cut_at_robots(before, poses, radius, others, touched):
+def _cut_at_robots(before, after, stop, radius, others, touched):
     """
-    Cut each robot's step (before -> poses, after the walls) at its first touch of another disc.
+    Return where (a fraction of its step) each robot stops at its first touch of another disc.
 
-    This call's own robots move along their steps together; the other discs of ``others``
-    stand. Two discs moving along straight steps first touch at the smaller root of a quadratic
-    in their relative motion: exact, however long the step. A robot that starts touching may
-    only move away. A robot cut short has a shorter step, which may now meet another robot's
-    step later or not at all: the cut is repeated until no step touches anything (each repeat
-    only shortens steps).
+    Every disc runs its step at a steady speed and stands from its stop on: this call's own
+    robots from ``before`` towards ``after`` (``stop``: where the walls hold them), the others
+    as ``others`` says. Between two discs' stops their relative motion is straight, so their
+    first touch is the smaller root of a quadratic on one of two pieces: exact, however long
+    the step. A robot that starts touching may only move away. A robot stopped earlier stands
+    where another may now meet it: the cut is repeated until no robot touches anything before
+    its stop (each repeat only moves stops earlier).
     """
     n = before.shape[0]
-    ox, oy, orad = (np.asarray(v, float) for v in others)
-    start = before[:, :2]
-    x0, y0 = np.concatenate([start[:, 0], ox[n:]]), np.concatenate([start[:, 1], oy[n:]])
+    ox, oy, orad = (np.asarray(v, float) for v in others[:3])
+    if len(others) > 3:
+        sx, sy, ostop = (np.asarray(v, float) for v in others[3:])
+    else:
+        sx, sy, ostop = ox, oy, np.ones(ox.size)
+    x0 = np.concatenate([before[:, 0], sx[n:]])
+    y0 = np.concatenate([before[:, 1], sy[n:]])
+    ex = np.concatenate([after[:, 0] - before[:, 0], ox[n:] - sx[n:]])
+    ey = np.concatenate([after[:, 1] - before[:, 1], oy[n:] - sy[n:]])
     radii = np.concatenate([radius, orad[n:]])
+    stops = np.concatenate([stop, ostop[n:]])
+    length = np.hypot(ex, ey)
     by_row = dict(touched)
-    for _ in range(n):
-        rows = np.nonzero(np.any(poses[:, :2] != start, axis=1))[0]
+    for _ in range(n + 1):
+        rows = np.nonzero((stops[:n] > 0.0) & (length[:n] > 0.0))[0]
         if rows.size == 0:
             break
-        ex, ey = np.zeros(x0.size), np.zeros(x0.size)
-        ex[:n], ey[:n] = poses[:, 0] - start[:, 0], poses[:, 1] - start[:, 1]
-        t, who = _first_touch(rows, radius[rows], x0, y0, ex, ey, radii)
-        hit = t < 1.0
+        t, who = _first_touch(rows, x0, y0, ex, ey, stops, radii)
+        hit = t < stops[rows]
         if not hit.any():
             break
         rows, t, who = rows[hit], t[hit], who[hit]
-        a, b = start[rows], poses[rows, :2]
-        length = np.hypot(*(b - a).T)
-        hold = np.where(t > 0.0, np.maximum(t - TOLERANCE / length, 0.0), 0.0)
-        poses[rows, :2] = a + hold[:, None] * (b - a)
+        stops[rows] = np.where(t > 0.0, np.maximum(t - TOLERANCE / length[rows], 0.0), 0.0)
         by_row.update({int(i): ('robot', int(j)) for i, j in zip(rows, who)})
     touched[:] = list(by_row.items())
+    return stops[:n]
 
 
-def _first_touch(rows, r, x0, y0, ex, ey, radii):
+def _first_touch(rows, x0, y0, ex, ey, stops, radii):
     """
-    Return (t, who): where along its step (0..1) each disc of ``rows`` first touches another.
+    Return (t, who): when (0..1 of the tick) each disc of ``rows`` first touches another.
 
-    who: the other disc (t = 1, who = -1: none); r: the radii of ``rows``. Disc k moves from
-    (x0, y0)[k] by (ex, ey)[k] over the step (0: it stands). A disc that starts touching
-    another and nears it: t = 0.
+    who: the other disc (t = inf, who = -1: none). Disc k runs from (x0, y0)[k] by
+    (ex, ey)[k] a tick and stands from stops[k] on. A disc that starts touching another and
+    nears it: t = 0.
     """
     wx, wy = x0[rows, None] - x0[None, :], y0[rows, None] - y0[None, :]   # (M, K) at the start
-    steps = np.hypot(ex, ey)
-    span = steps[rows] + r + steps.max() + radii.max()  # (M,): no pair further can meet
+    length = np.hypot(ex, ey)
+    span = length[rows] + radii[rows] + length.max() + radii.max()  # (M,): beyond, none meet
     m, k = np.nonzero(wx * wx + wy * wy < (span * span)[:, None])
     keep = k != rows[m]
     m, k = m[keep], k[keep]
     t = np.full(rows.size, np.inf)
     who = np.full(rows.size, -1)
-    if m.size:
-        px, py = wx[m, k], wy[m, k]
-        dx, dy = ex[rows[m]] - ex[k], ey[rows[m]] - ey[k]  # their relative motion
-        qa = dx * dx + dy * dy
-        qb = 2.0 * (px * dx + py * dy)
-        qc = px * px + py * py - (r[m] + radii[k]) ** 2
+    if m.size == 0:
+        return t, who
+    i = rows[m]
+    px, py, reach = wx[m, k], wy[m, k], (radii[i] + radii[k]) ** 2
+    first, last = np.minimum(stops[i], stops[k]), np.maximum(stops[i], stops[k])
+    i_first = stops[i] <= stops[k]
+    # piece 1, both running; piece 2, the one that stopped first standing
+    pieces = [(px, py, ex[i] - ex[k], ey[i] - ey[k], 0.0, first),
+              (np.where(i_first, px + stops[i] * ex[i], px - stops[k] * ex[k]),
+               np.where(i_first, py + stops[i] * ey[i], py - stops[k] * ey[k]),
+               np.where(i_first, -ex[k], ex[i]), np.where(i_first, -ey[k], ey[i]), first, last)]
+    pair = np.full(m.size, np.inf)
+    for cx, cy, vx, vy, begin, end in pieces:
+        qa = vx * vx + vy * vy
+        qb = 2.0 * (cx * vx + cy * vy)
+        qc = cx * cx + cy * cy - reach
         disc = qb * qb - 4.0 * qa * qc
         with np.errstate(invalid='ignore', divide='ignore'):
             root = (-qb - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * qa)
-        pair = np.where((qa > 0.0) & (disc >= 0.0) & (root >= 0.0) & (root < 1.0), root,
-                        np.inf)
-        pair[(qc <= 1e-12) & (qb < 0.0)] = 0.0  # touching at the start and nearing
-        order = np.lexsort((pair, m))  # per disc, its earliest touch first
-        m, k, pair = m[order], k[order], pair[order]
-        first = np.r_[True, m[1:] != m[:-1]]
-        t[m[first]], who[m[first]] = pair[first], k[first]
-    found = np.isfinite(t)
-    return np.where(found, t, 1.0), np.where(found, who, -1)
+        ok = (qa > 0.0) & (disc >= 0.0) & (root >= begin) & (root < end)
+        pair = np.minimum(pair, np.where(ok, root, np.inf))
+    vx0 = np.where(stops[i] > 0.0, ex[i], 0.0) - np.where(stops[k] > 0.0, ex[k], 0.0)
+    vy0 = np.where(stops[i] > 0.0, ey[i], 0.0) - np.where(stops[k] > 0.0, ey[k], 0.0)
+    nearing = px * vx0 + py * vy0 < 0.0
+    pair[(px * px + py * py - reach <= 1e-12) & nearing] = 0.0  # touching at the start
+    order = np.lexsort((pair, m))  # per disc, its earliest touch first
+    m, k, pair = m[order], k[order], pair[order]
+    head = np.r_[True, m[1:] != m[:-1]]
+    t[m[head]], who[m[head]] = pair[head], k[head]
+    who[~np.isfinite(t)] = -1
+    return t, who
 
 
 def bodies(groups):
@@ -223,6 +246,11 @@ def settle(grid, groups, colliding, before):
     offsets, k = {}, 0
     for group in groups:
         offsets[id(group)], k = k, k + len(group.entities)
+    # every robot runs from where it stood before the tick towards (x, y), to its stop
+    x0, y0, stop = x.copy(), y.copy(), np.ones(x.size)
+    for group, eta0 in zip(colliding, before):
+        first = offsets[id(group)]
+        x0[first:first + len(eta0)], y0[first:first + len(eta0)] = eta0[:, 0], eta0[:, 1]
     reports = []
     for group, eta0 in zip(colliding, before):
         if not np.any(group.plant.eta[:, :2] != eta0[:, :2]):  # nobody moved: nothing to cut
@@ -232,15 +260,18 @@ def settle(grid, groups, colliding, before):
         # this group's discs first, then everybody else's
         pick = np.r_[first:first + n, 0:first, first + n:len(robots)].astype(np.int64)
         mine = slice(first, first + n)
-        poses, touched = cut(grid, eta0, group.plant.eta, radius[mine],
-                             (x[pick], y[pick], radius[pick]))
+        after = group.plant.eta.copy()
+        poses, touched = cut(grid, eta0, after, radius[mine],
+                             (x[pick], y[pick], radius[pick], x0[pick], y0[pick], stop[pick]))
         now = {row: what if what == 'map' else robots[pick[what[1]]].name
                for row, what in touched}
         if now:
             rows = list(now)
             group.plant.hold(rows, poses[rows])
-            x[first + np.array(rows)] = poses[rows, 0]
-            y[first + np.array(rows)] = poses[rows, 1]
+            full = np.hypot(*(after[rows, :2] - eta0[rows, :2]).T)
+            ran = np.hypot(*(poses[rows, :2] - eta0[rows, :2]).T)
+            stop[first + np.array(rows)] = np.where(full > 0.0, ran / np.where(full > 0.0, full,
+                                                                               1.0), 0.0)
         moved = np.any(group.plant.eta[:, :2] != eta0[:, :2], axis=1).tolist()
         events = []
         for row, robot in enumerate(group.entities):
