@@ -119,11 +119,12 @@ def test_kit_bags_are_deterministic_and_faithful(context, tmp_path):
     for (topic, msgtype, stamp, data), (t_ns, sent_topic, msg_type, sent_data) in zip(got, sent):
         assert (topic, stamp, msgtype) == (sent_topic, t_ns, bags.type_name(msg_type))
         assert deserialize_message(data, msg_type) == deserialize_message(sent_data, msg_type)
-    only = kit_run(SimWorld(context), str(tmp_path / 'odom_only'), topics=['odom'])
+    worlds.append(SimWorld(context))
+    only = kit_run(worlds[-1], str(tmp_path / 'odom_only'), topics=['odom'])
     assert list(only) == ['/odom']
     with pytest.raises(bags.BagError, match='exists already'):
         worlds[0].record_bag(paths[0])
-    for world in worlds:
+    for world in worlds:  # all of them: a /simulator left on the graph misleads `record` next
         world.close()
 
 
@@ -138,7 +139,8 @@ def test_record_executable_records_the_simulator(tmp_path, probe, executor):
         def recording():
             return any(i.node_name == 'record' for i in probe.get_subscriptions_info_by_topic(
                 '/odom'))
-        assert spin_until(executor, recording, timeout=30.0)
+        if not spin_until(executor, recording, timeout=30.0):
+            raise AssertionError(f'record never subscribed to /odom: {stop(recorder)[1][-2000:]}')
         count = len(seen)
         assert spin_until(executor, lambda: len(seen) > count + 25, timeout=30.0)
         code, err = stop(recorder)
@@ -270,7 +272,8 @@ def test_record_takes_the_scans_of_a_world(tmp_path, probe, executor):
         def recording():
             return any(i.node_name == 'record' for i in probe.get_subscriptions_info_by_topic(
                 '/scan'))
-        assert spin_until(executor, recording, timeout=30.0)
+        if not spin_until(executor, recording, timeout=30.0):
+            raise AssertionError(f'record never subscribed to /odom: {stop(recorder)[1][-2000:]}')
         seen = []
         probe.create_subscription(LaserScan, '/scan', seen.append, qos_profile_sensor_data)
         assert spin_until(executor, lambda: len(seen) > 5, timeout=30.0)
