@@ -27,7 +27,6 @@ import time
 from common import ros_environment, table
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TICKS = 600  # 60 simulated seconds at dt 0.1
 USER_NODE = '''
 """A user's node as users write it: Odometry in, Twist out, its parameters read each time."""
 
@@ -240,47 +239,38 @@ def kit_rows(repeats=3):
     Each executor in ``repeats`` processes (``kit_pair``); the ratios are the medians of the
     processes' own ratios, the times the medians of their times.
     """
-    from baseline.previous import extract
     rows = []
+    for executor_name in ('single_threaded', 'events'):
+        runs = _pairs('kit_pair', executor_name, repeats)
+        now, old, floor = (statistics.median(run[key] for run in runs)
+                           for key in ('now', 'before', 'floor'))
+        ratio = {key: statistics.median(run[a] / run[b] for run in runs)
+                 for key, a, b in (('now/old', 'now', 'before'), ('now/floor', 'now', 'floor'),
+                                   ('old/floor', 'before', 'floor'))}
+        rows.append(['kit tick, a user node from outside the package (the three in one '
+                     f'process, alternated blocks; median of {repeats} processes)',
+                     executor_name, f'{1e3 * now:.3f}', f'{1e3 * old:.3f}',
+                     f'**{ratio["now/old"]:.2f}**', f'{1e3 * floor:.3f}',
+                     f'**{ratio["now/floor"]:.2f}**', f'{ratio["old/floor"]:.2f}'])
+    return table(['what', 'executor', 'per tick [ms]', 'before issue 27 [ms]', 'now / before',
+                  'floor [ms]', 'now / floor', 'before / floor'], rows)
+
+
+def _pairs(mode, executor_name, repeats):
+    """
+    Run MODE (both codes in one process) in ``repeats`` processes; return their results.
+
+    The code before is the renamed package of ``baseline.previous``, the user's node a module
+    in a folder outside the repository; both go on the processes' path.
+    """
+    from baseline.previous import extract
+    results = []
     with tempfile.TemporaryDirectory() as user, tempfile.TemporaryDirectory() as before:
         with open(os.path.join(user, 'follower.py'), 'w') as stream:
             stream.write(USER_NODE)
         extract(before, name='mrk_before')
         env = ros_environment()
         env['MRK_USER_PACKAGE'], env['MRK_BEFORE_NAME'] = user, 'mrk_before'
-        env['PYTHONPATH'] = before + os.pathsep + env.get('PYTHONPATH', '')
-        for executor_name in ('single_threaded', 'events'):
-            runs = []
-            for _ in range(repeats):
-                out = subprocess.run([sys.executable, os.path.abspath(__file__), 'measure',
-                                      'kit_pair', executor_name], env=env, capture_output=True,
-                                     text=True, timeout=600)
-                if out.returncode:
-                    raise RuntimeError(f'kit_pair {executor_name}: {out.stderr[-2000:]}')
-                runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
-                print(f'  kit pair {executor_name} {runs[-1]}', file=sys.stderr)
-            now, old, floor = (statistics.median(run[key] for run in runs)
-                               for key in ('now', 'before', 'floor'))
-            ratio = {key: statistics.median(run[a] / run[b] for run in runs)
-                     for key, a, b in (('now/old', 'now', 'before'), ('now/floor', 'now', 'floor'),
-                                       ('old/floor', 'before', 'floor'))}
-            rows.append(['kit tick, a user node from outside the package (the three in one '
-                         f'process, alternated blocks; median of {repeats} processes)',
-                         executor_name, f'{1e3 * now:.3f}', f'{1e3 * old:.3f}',
-                         f'**{ratio["now/old"]:.2f}**', f'{1e3 * floor:.3f}',
-                         f'**{ratio["now/floor"]:.2f}**', f'{ratio["old/floor"]:.2f}'])
-    return table(['what', 'executor', 'per tick [ms]', 'before issue 27 [ms]', 'now / before',
-                  'floor [ms]', 'now / floor', 'before / floor'], rows)
-
-
-def _pairs(mode, executor_name, repeats):
-    """Run MODE (a pair: both codes in one process) in ``repeats`` processes; their results."""
-    from baseline.previous import extract
-    results = []
-    with tempfile.TemporaryDirectory() as before:
-        extract(before, name='mrk_before')
-        env = ros_environment()
-        env['MRK_BEFORE_NAME'] = 'mrk_before'
         env['PYTHONPATH'] = before + os.pathsep + env.get('PYTHONPATH', '')
         for _ in range(repeats):
             out = subprocess.run([sys.executable, os.path.abspath(__file__), 'measure', mode,

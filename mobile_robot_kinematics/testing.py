@@ -348,15 +348,12 @@ class SimWorld:
         """
         self._settle()
         deadline = time.monotonic() + timeout
-        future = None
-        while future is None or not future.done():
-            if time.monotonic() > deadline:
-                state = 'did not answer' if future else 'is not offered in the domain'
-                raise AssertionError(f'the sim world: service {client.service_name} {state} '
-                                     f'after {timeout:g} s of wall time')
-            if future is None and client.service_is_ready():
-                future = client.call_async(request)
-            self._executor.spin_once(timeout_sec=0.01)
+        name = client.service_name
+        self._spin_until(client.service_is_ready, deadline, lambda: f'service {name} is not '
+                         f'offered in the domain after {timeout:g} s of wall time')
+        future = client.call_async(request)
+        self._spin_until(future.done, deadline, lambda: f'service {name} did not answer '
+                         f'after {timeout:g} s of wall time')
         self._deliver()
         return future.result()
 
@@ -482,38 +479,38 @@ class SimWorld:
             return callback(*args)
         return counted
 
+    def _spin_until(self, done, deadline, failure):
+        """Spin until ``done()``; past ``deadline`` (monotonic s) raise what ``failure()`` says."""
+        while not done():
+            if time.monotonic() > deadline:
+                raise AssertionError(f'the sim world: {failure()}')
+            self._executor.spin_once(timeout_sec=0.01)
+
     def _deliver(self, timeout=2.0):
         """Spin until every counted message is received and no timer is due."""
         self._instrument()
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            due = any(timer.is_ready() for timer in self._timers)
-            if self._pending <= 0 and not due:
-                self._pending = 0
-                return
-            self._executor.spin_once(timeout_sec=0.01)
-        self._pending = 0
-        raise AssertionError('the sim world: messages were still undelivered after '
-                             f'{timeout:g} s of wall time (a full queue? a node that blocks?)')
+        try:
+            self._spin_until(
+                lambda: self._pending <= 0 and not any(t.is_ready() for t in self._timers),
+                time.monotonic() + timeout, lambda: 'messages were still undelivered after '
+                f'{timeout:g} s of wall time (a full queue? a node that blocks?)')
+        finally:
+            self._pending = 0
 
     def _settle(self, timeout=5.0):
         """Before a tick: wait until publishers see the subscriptions of their topics."""
         if self._settled:
             return
         self._instrument()
-        deadline = time.monotonic() + timeout
-        while True:
-            unmatched = [publisher.topic_name for node in self._nodes
-                         for publisher in node.publishers if publisher.get_subscription_count()
-                         < self._receivers.get(publisher.topic_name, 0)]
-            if not unmatched:
-                break
-            if time.monotonic() > deadline:
-                raise AssertionError(
-                    f'the sim world: after {timeout:g} s of wall time the publishers of '
-                    f'{sorted(set(unmatched))} still do not see every subscription of the world '
-                    'on their topics (incompatible QoS? another message type?)')
-            self._executor.spin_once(timeout_sec=0.01)
+
+        def unmatched():
+            return [publisher.topic_name for node in self._nodes
+                    for publisher in node.publishers if publisher.get_subscription_count()
+                    < self._receivers.get(publisher.topic_name, 0)]
+        self._spin_until(lambda: not unmatched(), time.monotonic() + timeout, lambda: (
+            f'after {timeout:g} s of wall time the publishers of {sorted(set(unmatched()))} '
+            'still do not see every subscription of the world on their topics (incompatible '
+            'QoS? another message type?)'))
         self._settled = True
 
     def close(self):

@@ -94,14 +94,28 @@ def test_robots_stop_at_each_other():
     assert touched and {who for _, who in touched} <= {'robot_0', 'robot_1'}
 
 
+MEET = 0.5 - 0.2 / math.sqrt(2.0)  # s: when two 0.1 m discs 0.5 m from a crossing touch
+
+
+def long_steps(**values):
+    """Return a world of discs of 0.1 m stepping 1 s at a time, far from its one wall."""
+    return world_in(wall_grid(col=79), robot_radius=0.1, dt=1.0, cmd_timeout=0.0,
+                    max_catchup=3600.0, **values)
+
+
+def one_step(w, *commands):
+    """Tick at T0, give each (plant, row) its forward speed, tick 1 s later; its reports."""
+    w.tick(T0)
+    for plant, row, u in commands:
+        plant.command(row, (u, 0.0, 0.0), T0)
+    return w.tick(T0 + 10 ** 9)
+
+
 def test_a_fast_robot_never_passes_through_another_in_one_step():
     # at dt 1 s and 1 m/s the step (1 m) is longer than both discs (0.4 m): the end is clear
-    w = world_in(wall_grid(col=79), robot_radius=0.1, dt=1.0, cmd_timeout=0.0, robot_count=2,
-                 initial_poses=(0.5, 0.0, 0.0, 1.0, 0.0, 0.0), max_catchup=3600.0)
-    plant, t = w.base.plant, T0
-    w.tick(t)
-    plant.command(0, (1.0, 0.0, 0.0), t)
-    reports = w.tick(t + 10 ** 9)
+    w = long_steps(robot_count=2, initial_poses=(0.5, 0.0, 0.0, 1.0, 0.0, 0.0))
+    plant = w.base.plant
+    reports = one_step(w, (plant, 0, 1.0))
     x = plant.pose(0)[0]
     assert 0.8 - contacts.TOLERANCE - 1e-9 <= x <= 0.8  # touching robot_1's disc at x = 0.8
     assert plant.pose(1)[:2] == pytest.approx((1.0, 0.0), abs=1e-12)
@@ -111,15 +125,11 @@ def test_a_fast_robot_never_passes_through_another_in_one_step():
 def test_crossing_robots_touch_where_they_meet_though_both_ends_are_clear():
     # A up the line x = 1, B along y = 0, both at 1 m/s for 1 s: they meet when
     # sqrt(2) (0.5 - t) = 0.2, though where each ends is 0.71 m from the other
-    w = world_in(wall_grid(col=79), robot_radius=0.1, dt=1.0, cmd_timeout=0.0, robot_count=2,
-                 initial_poses=(1.0, -0.5, math.pi / 2, 0.5, 0.0, 0.0), max_catchup=3600.0,
-                 integration_method='exact')
-    plant, t = w.base.plant, T0
-    w.tick(t)
-    plant.command(0, (1.0, 0.0, 0.0), t)
-    plant.command(1, (1.0, 0.0, 0.0), t)
-    reports = w.tick(t + 10 ** 9)
-    meet = 0.5 - 0.2 / math.sqrt(2.0)
+    w = long_steps(robot_count=2, initial_poses=(1.0, -0.5, math.pi / 2, 0.5, 0.0, 0.0),
+                   integration_method='exact')
+    plant = w.base.plant
+    reports = one_step(w, (plant, 0, 1.0), (plant, 1, 1.0))
+    meet = MEET
     a, b = plant.pose(0), plant.pose(1)
     assert a[1] == pytest.approx(-0.5 + meet, abs=2 * contacts.TOLERANCE) and a[1] <= -0.5 + meet
     assert b[0] == pytest.approx(0.5 + meet, abs=2 * contacts.TOLERANCE) and b[0] <= 0.5 + meet
@@ -129,18 +139,13 @@ def test_crossing_robots_touch_where_they_meet_though_both_ends_are_clear():
 
 def test_robots_of_two_groups_touch_where_their_steps_meet():
     # as the crossing above, but the second robot is of another group (its own values)
-    w = world_in(wall_grid(col=79), robot_radius=0.1, dt=1.0, cmd_timeout=0.0,
-                 initial_pose=(1.0, -0.5, math.pi / 2), max_catchup=3600.0,
-                 integration_method='exact')
+    w = long_steps(initial_pose=(1.0, -0.5, math.pi / 2), integration_method='exact')
     reply = w.spawn('b', False, '', 'robot_radius: 0.1\nmax_linear_speed: 2.0', '',
                     (0.5, 0.0, 0.0), Q0, '', T0)
     assert reply.ok and len(w.groups) == 2
-    a_plant, b_plant, t = w.groups[0].plant, w.groups[1].plant, T0
-    w.tick(t)
-    a_plant.command(0, (1.0, 0.0, 0.0), t)
-    b_plant.command(0, (1.0, 0.0, 0.0), t)
-    reports = w.tick(t + 10 ** 9)
-    meet = 0.5 - 0.2 / math.sqrt(2.0)
+    a_plant, b_plant = w.groups[0].plant, w.groups[1].plant
+    reports = one_step(w, (a_plant, 0, 1.0), (b_plant, 0, 1.0))
+    meet = MEET
     a, b = a_plant.pose(0), b_plant.pose(0)
     assert math.hypot(a[0] - b[0], a[1] - b[1]) >= 0.2
     # neither went past where they meet (the later held by the earlier, standing there)
@@ -152,14 +157,10 @@ def test_robots_of_two_groups_touch_where_their_steps_meet():
 def test_a_robot_stopped_early_stands_in_the_way_of_the_others():
     # robot_0 runs up x = 1 into robot_2 (standing at y = 0.3) and stands at y = 0.1 from
     # t = 0.3 s; robot_1 dashes along y = 0.1 at 2 m/s and meets it standing: at x = 0.8
-    w = world_in(wall_grid(col=79), robot_radius=0.1, dt=1.0, cmd_timeout=0.0, robot_count=3,
-                 initial_poses=(1.0, -0.2, math.pi / 2, 0.0, 0.1, 0.0, 1.0, 0.3, 0.0),
-                 max_catchup=3600.0, max_linear_speed=3.0)
-    plant, t = w.base.plant, T0
-    w.tick(t)
-    plant.command(0, (1.0, 0.0, 0.0), t)
-    plant.command(1, (2.0, 0.0, 0.0), t)
-    reports = w.tick(t + 10 ** 9)
+    w = long_steps(robot_count=3, max_linear_speed=3.0,
+                   initial_poses=(1.0, -0.2, math.pi / 2, 0.0, 0.1, 0.0, 1.0, 0.3, 0.0))
+    plant = w.base.plant
+    reports = one_step(w, (plant, 0, 1.0), (plant, 1, 2.0))
     assert plant.pose(0)[1] == pytest.approx(0.1, abs=2 * contacts.TOLERANCE)
     assert plant.pose(1)[0] == pytest.approx(0.8, abs=2 * contacts.TOLERANCE)
     assert plant.pose(1)[0] <= 0.8

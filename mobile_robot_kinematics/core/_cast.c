@@ -134,6 +134,19 @@ static inline int beam_step(beam_t *b, const grid_t *g)
 
 #define LANES 8  /* beams traced side by side: their steps' latencies overlap */
 
+/* start the next beam that needs tracing in lane b (from *next on): 0 when none is left */
+static inline int beam_next(beam_t *b, int64_t *next, int64_t n, const double *ox,
+                            const double *oy, const double *dx, const double *dy,
+                            const grid_t *g)
+{
+    while (*next < n) {
+        int64_t i = (*next)++;
+        if (beam_start(b, i, ox[i], oy[i], dx[i], dy[i], g))
+            return 1;
+    }
+    return 0;
+}
+
 /*
  * hit[i]: the distance in cells from (ox, oy)[i] along (dx, dy)[i] to the first occupied cell
  * entered, inf when none by limit. clearance: the padded flat grid of scan._kernel_grid, each
@@ -150,22 +163,14 @@ void mrk_trace(int64_t n, const double *ox, const double *oy, const double *dx,
     int64_t next = 0;
     int running = 0;
     for (int l = 0; l < LANES; l++) {
-        busy[l] = 0;
-        while (next < n && !busy[l]) {
-            busy[l] = beam_start(&lane[l], next, ox[next], oy[next], dx[next], dy[next], &g);
-            next++;
-        }
+        busy[l] = beam_next(&lane[l], &next, n, ox, oy, dx, dy, &g);
         running += busy[l];
     }
     while (running) {
         for (int l = 0; l < LANES; l++) {
             if (!busy[l] || beam_step(&lane[l], &g))
                 continue;
-            busy[l] = 0;
-            while (next < n && !busy[l]) {
-                busy[l] = beam_start(&lane[l], next, ox[next], oy[next], dx[next], dy[next], &g);
-                next++;
-            }
+            busy[l] = beam_next(&lane[l], &next, n, ox, oy, dx, dy, &g);
             running -= !busy[l];
         }
     }
@@ -214,9 +219,10 @@ static double ray_polygon(double x, double y, double dx, double dy, const double
 /*
  * Lower ranges (r x count) to where each scan's beams first meet another body: scan.cast_bodies
  * for every pair at once. base: each scan's first beam angle in [0, 2 pi); reach: its longest
- * range; per_beam: 1 / the beams' spacing; error: what the bearing may be off by, added either side of a body's window; cos_h, sin_h (r) and cos_b,
- * sin_b (count): the headings' and the beams' sines, whose rotation is each beam's world
- * direction; polygons (c x e x 2, NaN rows for discs) or NULL.
+ * range; per_beam: 1 / the beams' spacing; error: what the bearing may be off by, added
+ * either side of a body's window; cos_h, sin_h (r) and cos_b, sin_b (count): the headings'
+ * and the beams' sines, whose rotation is each beam's world direction; polygons (c x e x 2,
+ * NaN rows for discs) or NULL.
  */
 void mrk_bodies(int64_t r, const double *x, const double *y, const double *base,
                 const double *reach, int64_t count, double per_beam, double error,

@@ -65,9 +65,10 @@ def _cells(grid, x, y):
 
 def cut(grid, before, after, radius, others=None):
     """
-    Return (poses, touched) after the steps before -> after ((N, 3) arrays) are cut at contact.
+    Return (poses, touched, stop) after the steps before -> after ((N, 3)) are cut at contact.
 
-    ``touched`` is a list of (row, what): 'map' or ('robot', index of the other disc in
+    ``stop``: the fraction of its step each robot ran (1: all of it). ``touched`` is a list of
+    (row, what): 'map' or ('robot', index of the other disc in
     ``others``), for every robot held short of its step. ``others`` = (x, y, radius) of the
     discs to keep clear of (standing where the tick leaves them), each robot's own disc
     excluded by index when ``others`` holds the same rows first; or (x, y, radius, x0, y0,
@@ -80,7 +81,7 @@ def cut(grid, before, after, radius, others=None):
     n = before.shape[0]
     stop = np.ones(n)  # the fraction of its step each robot runs before it stands
     if n == 0:
-        return poses, touched
+        return poses, touched, stop
     step = np.hypot(*(after[:, :2] - before[:, :2]).T)
     # far from every wall: the whole step stays in the free square around its start cell
     clear = _cells(grid, before[:, 0], before[:, 1])[5]
@@ -113,7 +114,7 @@ def cut(grid, before, after, radius, others=None):
     if others is not None and len(others[0]) > 1:
         stop = _cut_at_robots(before, after, stop, radius, others, touched)
         poses[:, :2] = before[:, :2] + stop[:, None] * (after[:, :2] - before[:, :2])
-    return poses, touched
+    return poses, touched, stop
 
 
 def _cut_at_robots(before, after, stop, radius, others, touched):
@@ -146,7 +147,7 @@ def _cut_at_robots(before, after, stop, radius, others, touched):
         rows = np.nonzero((stops[:n] > 0.0) & (length[:n] > 0.0))[0]
         if rows.size == 0:
             break
-        t, who = _first_touch(rows, x0, y0, ex, ey, stops, radii)
+        t, who = _first_touch(rows, x0, y0, ex, ey, length, stops, radii)
         hit = t < stops[rows]
         if not hit.any():
             break
@@ -157,16 +158,15 @@ def _cut_at_robots(before, after, stop, radius, others, touched):
     return stops[:n]
 
 
-def _first_touch(rows, x0, y0, ex, ey, stops, radii):
+def _first_touch(rows, x0, y0, ex, ey, length, stops, radii):
     """
     Return (t, who): when (0..1 of the tick) each disc of ``rows`` first touches another.
 
     who: the other disc (t = inf, who = -1: none). Disc k runs from (x0, y0)[k] by
-    (ex, ey)[k] a tick and stands from stops[k] on. A disc that starts touching another and
-    nears it: t = 0.
+    (ex, ey)[k] (``length`` long) a tick and stands from stops[k] on. A disc that starts
+    touching another and nears it: t = 0.
     """
     wx, wy = x0[rows, None] - x0[None, :], y0[rows, None] - y0[None, :]   # (M, K) at the start
-    length = np.hypot(ex, ey)
     span = length[rows] + radii[rows] + length.max() + radii.max()  # (M,): beyond, none meet
     m, k = np.nonzero(wx * wx + wy * wy < (span * span)[:, None])
     keep = k != rows[m]
@@ -260,18 +260,14 @@ def settle(grid, groups, colliding, before):
         # this group's discs first, then everybody else's
         pick = np.r_[first:first + n, 0:first, first + n:len(robots)].astype(np.int64)
         mine = slice(first, first + n)
-        after = group.plant.eta.copy()
-        poses, touched = cut(grid, eta0, after, radius[mine],
-                             (x[pick], y[pick], radius[pick], x0[pick], y0[pick], stop[pick]))
+        poses, touched, stop[mine] = cut(grid, eta0, group.plant.eta, radius[mine],
+                                         (x[pick], y[pick], radius[pick], x0[pick], y0[pick],
+                                          stop[pick]))
         now = {row: what if what == 'map' else robots[pick[what[1]]].name
                for row, what in touched}
         if now:
             rows = list(now)
             group.plant.hold(rows, poses[rows])
-            full = np.hypot(*(after[rows, :2] - eta0[rows, :2]).T)
-            ran = np.hypot(*(poses[rows, :2] - eta0[rows, :2]).T)
-            stop[first + np.array(rows)] = np.where(full > 0.0, ran / np.where(full > 0.0, full,
-                                                                               1.0), 0.0)
         moved = np.any(group.plant.eta[:, :2] != eta0[:, :2], axis=1).tolist()
         events = []
         for row, robot in enumerate(group.entities):

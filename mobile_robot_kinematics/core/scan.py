@@ -237,9 +237,9 @@ def cast_bodies(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, po
 
 def _bodies_numpy(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, polygons):
     """``cast_bodies`` in numpy: every pair near enough at once, the nearest bodies first."""
-    reach, base, per_beam = _windows(heading, beams, ranges, range_max)
+    reach, base, per_beam, (cos_h, sin_h, cos_b, sin_b) = _windows(heading, beams, ranges,
+                                                                   range_max)
     count = beams.size
-    cos_h, sin_h, cos_b, sin_b = np.cos(heading), np.sin(heading), np.cos(beams), np.sin(beams)
     rx, ry = cx[None, :] - x[:, None], cy[None, :] - y[:, None]         # (R, C)
     d2 = rx * rx + ry * ry
     near = (d2 < (reach[:, None] + radius[None, :]) ** 2) & (d2 > (radius * radius)[None, :])
@@ -328,10 +328,9 @@ def _bearing(y, x, base):
 
 def _bodies_c(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, polygons):
     """``cast_bodies`` by the C kernel, every pair in one call (``ranges`` lowered in place)."""
-    reach, base, per_beam = _windows(heading, beams, ranges, range_max)
-    cos_h, sin_h, cos_b, sin_b = np.cos(heading), np.sin(heading), np.cos(beams), np.sin(beams)
-    x, y, base, reach, cx, cy, radius = (np.ascontiguousarray(v, float) for v in (
-        x, y, base, reach, cx, cy, radius))
+    reach, base, per_beam, sines = _windows(heading, beams, ranges, range_max)
+    x, y, base, reach, cx, cy, radius, cos_h, sin_h, cos_b, sin_b = (
+        np.ascontiguousarray(v, float) for v in (x, y, base, reach, cx, cy, radius, *sines))
     own = np.ascontiguousarray(own, np.int64)
     shapes = None if polygons is None else np.ascontiguousarray(polygons, float)
     _LIBRARY.mrk_bodies(x.size, _address(x), _address(y), _address(base), _address(reach),
@@ -343,11 +342,17 @@ def _bodies_c(x, y, heading, beams, ranges, range_max, cx, cy, radius, own, poly
 
 
 def _windows(heading, beams, ranges, range_max):
-    """Return each scan's longest range and first beam in [0, 2 pi), and 1 / beam spacing."""
+    """
+    Return what both paths find the bodies' beams by.
+
+    Each scan's longest range and first beam in [0, 2 pi), 1 / beam spacing, and the sines
+    (cos, sin of the headings, cos, sin of the beams) whose rotation is each beam's direction.
+    """
     reach = np.where(np.isfinite(ranges), ranges, range_max).max(axis=1)   # (R,)
     base = np.mod(heading + beams[0], 2.0 * np.pi)
     per_beam = 1.0 / (beams[1] - beams[0]) if beams.size > 1 else 1.0 / (2.0 * np.pi)
-    return reach, base, per_beam
+    sines = (np.cos(heading), np.sin(heading), np.cos(beams), np.sin(beams))
+    return reach, base, per_beam, sines
 
 
 def _ray_polygon(x, y, dx, dy, vertices):
