@@ -167,6 +167,60 @@ def test_record_executable_records_the_simulator(tmp_path, probe, executor):
     assert receive == sorted(receive)
 
 
+def streamed(path):
+    """
+    Return [(topic, log time ns)] of every message an MCAP file holds, read record by record.
+
+    The MCAP project's own StreamReader, as ``mcap recover`` reads a file whose writer died: it stops at the
+    first record cut short.
+    """
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+    topics, found = {}, []
+    with open(path, 'rb') as stream:
+        try:
+            for record in StreamReader(stream).records:
+                if isinstance(record, Channel):
+                    topics[record.id] = record.topic
+                elif isinstance(record, Message):
+                    found.append((topics[record.channel_id], record.log_time))
+        except Exception:  # noqa: B902 - a record cut short by the kill ends the file
+            pass
+    return found
+
+
+def test_a_recording_killed_outright_keeps_all_but_its_last_second(tmp_path, probe, executor):
+    """A record killed by SIGKILL: its .mcap reads by records up to within a second of the kill."""
+    import time
+    simulator = start('simulator', '--ros-args', '-p', 'dt:=0.02')
+    path = tmp_path / 'killed'
+    recorder = start('record', '--ros-args', '-p', f'output:={path}')
+    seen = []
+    probe.create_subscription(Odometry, '/odom', lambda m: seen.append(time.time_ns()), 1000)
+    try:
+        def recording():
+            return any(i.node_name == 'record' for i in probe.get_subscriptions_info_by_topic(
+                '/odom'))
+        if not spin_until(executor, recording, timeout=30.0):
+            raise AssertionError(f'record never subscribed to /odom: {stop(recorder)[1][-2000:]}')
+        count = len(seen)
+        assert spin_until(executor, lambda: len(seen) > count + 150, timeout=30.0)
+        killed_ns = time.time_ns()
+        recorder.kill()
+        recorder.communicate(timeout=20.0)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+        stop(simulator)
+    assert not (path / 'metadata.yaml').exists()  # it had no time to finish: only the .mcap
+    odom = [stamp for topic, stamp in streamed(path / 'killed.mcap') if topic == '/odom']
+    assert odom, 'nothing of /odom could be read'
+    assert odom[-1] >= killed_ns - 1.0e9, (killed_ns - odom[-1]) * 1e-9
+    # nothing missing before: every message the probe had by then is there (50 Hz, both heard)
+    span = [t for t in seen if odom[0] <= t <= odom[-1]]
+    assert len(odom) >= len(span) - 5 and len(span) > 50, (len(odom), len(span))
+
+
 def test_record_refuses_bad_output_and_types(tmp_path):
     """An existing or unwritable output, an unknown type: one line, exit 2."""
     from helpers import run_installed

@@ -30,7 +30,7 @@ def write(folder, pixels=None, name='m', **fields):
 
 
 def load(path):
-    return maps.load_map(path, '', map_files.read_yaml, map_files.read_image)
+    return maps.load_map(path, '', map_files.read_text, map_files.read_yaml, map_files.read_image)
 
 
 def map_server_cell(gray, mode, negate, occupied, free, alpha=255):
@@ -149,7 +149,8 @@ def test_files_that_are_not_maps(tmp_path):
     cases.append(('', 'just a string', 'UNSUPPORTED_FORMAT'))
     for path, text, code in cases:
         with pytest.raises(maps.MapError) as refused:
-            maps.load_map(path, text, map_files.read_yaml, map_files.read_image)
+            maps.load_map(path, text, map_files.read_text, map_files.read_yaml,
+                          map_files.read_image)
         assert refused.value.code == code, (path, text, str(refused.value))
         assert str(refused.value).count('\n') == 0
 
@@ -158,7 +159,7 @@ def test_a_resource_string_with_an_absolute_image(tmp_path):
     write(tmp_path, [[0, 254]])
     text = (f'image: {tmp_path / "m.png"}\nresolution: 0.5\norigin: [0, 0, 0]\nnegate: 0\n'
             'occupied_thresh: 0.65\nfree_thresh: 0.196\n')
-    grid = maps.load_map('', text, map_files.read_yaml, map_files.read_image)
+    grid = maps.load_map('', text, map_files.read_text, map_files.read_yaml, map_files.read_image)
     assert grid.data.tolist() == [[100, 0]] and grid.resource_string == text and not grid.uri
 
 

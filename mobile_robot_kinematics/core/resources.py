@@ -14,6 +14,7 @@ import re
 
 from mobile_robot_kinematics.core.parameters import ENTITY_NAME, SIMULATOR_SPECS
 from mobile_robot_kinematics.core.robot_description import read_geometry
+from mobile_robot_kinematics.core.specs import shown
 
 URI_PREFIX = 'model://mobile_robot_kinematics/'
 SPAWN_FORMATS = ('yaml', 'urdf')
@@ -96,7 +97,7 @@ def parse_resource(uri, resource_string, read_yaml=None):
                          f'robot_description (got {type(values).__name__})')
     name = values.pop('name', '')
     if not isinstance(name, str):
-        raise SpawnError('RESOURCE_PARSE_ERROR', f"'name' must be a string (got {name!r})")
+        raise SpawnError('RESOURCE_PARSE_ERROR', f"'name' must be a string (got {shown(name)})")
     return name, _checked(values, 'YAML')
 
 
@@ -106,7 +107,7 @@ def _checked(values, where):
     for key, value in values.items():
         spec = SPECS.get(key)
         if spec is None:
-            raise SpawnError('RESOURCE_PARSE_ERROR', f'{where}: {key!r} is not a per-robot '
+            raise SpawnError('RESOURCE_PARSE_ERROR', f'{where}: {shown(key)} is not a per-robot '
                              f"parameter (one of {', '.join(PER_ROBOT)})")
         value = _typed(spec, value)
         reason = 'has the wrong type' if value is None else spec.reason(value)

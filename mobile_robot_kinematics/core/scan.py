@@ -89,6 +89,14 @@ def cast_grid(grid, x, y, angles, range_max, kernel=None):
     return ranges.reshape(shape)
 
 
+def prepare(grid, kernel=None):
+    """Make once what casting on ``grid`` needs (seconds for a large map): before a first scan."""
+    if (kernel or KERNEL) == 'numpy':
+        grid.cached('padded', lambda: _padded(grid.occupied, grid.clearance()))
+    else:
+        grid.cached('kernel grid', lambda: _kernel_grid(grid.clearance()))
+
+
 def _directions(heading, beams):
     """Return (dx, dy) (R, B) of the angles heading[:, None] + beams[None, :], by rotation."""
     ch, sh = np.cos(heading)[:, None], np.sin(heading)[:, None]

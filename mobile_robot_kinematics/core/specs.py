@@ -16,6 +16,24 @@ from mobile_robot_kinematics.core.wheels import DRIVE_NAMES, make_drive, omni
 import numpy as np
 
 
+SHOWN = 60  # characters of a value a message quotes
+
+
+def shown(value):
+    """Return a value for a message, never long: a short one as repr() gives it, else cut."""
+    sequence = not isinstance(value, (str, bytes, dict, set, frozenset)) and hasattr(
+        value, '__len__')
+    if sequence and len(value) <= 8 and all(isinstance(v, (int, float)) for v in value):
+        text = repr([v.item() if hasattr(v, 'item') else v for v in value])
+    elif sequence or isinstance(value, (dict, set, frozenset)):
+        return f'a {type(value).__name__} of {len(value)} items'
+    elif isinstance(value, (str, bytes, int, float, bool, type(None))):
+        text = repr(value[:SHOWN + 1] if isinstance(value, (str, bytes)) else value)
+    else:
+        return f'a {type(value).__name__}'
+    return text if len(text) <= SHOWN else text[:SHOWN] + '...'
+
+
 @dataclass(frozen=True)
 class Spec:
     """One parameter: default, description with its unit, range or values, read-only."""
@@ -67,11 +85,11 @@ class Spec:
             if self.min_length is not None and len(value) < self.min_length:
                 return f'must have at least {self.min_length} values (got {len(value)})'
             if not all(math.isfinite(v) for v in value):
-                return f'must be finite numbers (got {list(value)})'
+                return f'must be finite numbers (got {shown(value)})'
             if self.non_negative and any(v < 0.0 for v in value):
-                return f'must be >= 0 (got {list(value)})'
+                return f'must be >= 0 (got {shown(value)})'
         if self.choices and value not in self.choices:
-            return f"must be one of {', '.join(self.choices)} (got {value!r})"
+            return f"must be one of {', '.join(self.choices)} (got {shown(value)})"
         return self.check(value) if self.check is not None else None
 
 
@@ -86,16 +104,16 @@ def _list_reason(value):
         return None
     if isinstance(value, (str, bytes, bool)) or not hasattr(value, '__len__') or not all(
             isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-        return f'must be a list of numbers (got {value!r})'
+        return f'must be a list of numbers (got {shown(value)})'
     if not all(math.isfinite(v) for v in value):
-        return f'must be finite numbers (got {list(value)})'
+        return f'must be finite numbers (got {shown(value)})'
     return None
 
 
 def frame_id(value):
     """Check a TF frame id: not empty, no leading slash or space (tf2 refuses those)."""
     if not value or value.startswith('/') or ' ' in value:
-        return f'must be a frame name without spaces or a leading slash (got {value!r})'
+        return f'must be a frame name without spaces or a leading slash (got {shown(value)})'
     return None
 
 
@@ -170,7 +188,7 @@ def drive_specs(what):
 def _name_prefix(value):
     if not re.fullmatch(r'[A-Za-z][A-Za-z0-9_]*', value):
         return ('must start with a letter and hold only letters, digits and underscores '
-                f'(a topic name token; got {value!r})')
+                f'(a topic name token; got {shown(value)})')
     return None
 
 
@@ -247,7 +265,7 @@ def _omni_rank(value):
     try:
         omni(1.0, 1.0, value)
     except ValueError as error:
-        return f'{error} (got {list(value)})'
+        return f'{error} (got {shown(value)})'
     return None
 
 

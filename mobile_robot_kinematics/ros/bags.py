@@ -66,6 +66,7 @@ class Bag:
         self._store = typestore()
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
+        self._writer.storage.bio.flush()  # the MCAP header on disk before the first message
         self._connections = {}
         self.counts = {}
 
@@ -94,6 +95,21 @@ class Bag:
         """Write a rosbags message object (see ``typestore``) on topic at stamp_ns."""
         msgtype = message.__msgtype__
         self.write(topic, msgtype, stamp_ns, self._store.serialize_cdr(message, msgtype))
+
+    def flush(self):
+        """
+        Write the messages written since the last flush as one MCAP chunk, onto the file now.
+
+        A recorder that is killed then loses only what came after: the file reads as records
+        up to there (mcap's StreamReader, ``mcap recover``), as rosbag2's unchunked MCAP does.
+        Returns whether there was anything to write.
+        """
+        storage = self._writer.storage if self._writer is not None else None
+        if storage is None or not storage.chunk.msgs:
+            return False
+        storage.close_chunk()
+        storage.bio.flush()
+        return True
 
     def close(self):
         """Finish the bag: the storage closed, metadata.yaml written."""

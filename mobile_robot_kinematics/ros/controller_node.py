@@ -18,6 +18,7 @@ from mobile_robot_kinematics.core.parameters import (
     CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
 from mobile_robot_kinematics.core.tracker import State, Tracker
 from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros.callbacks import guarded
 from mobile_robot_kinematics.ros.controller_io import (
     Commands, Feedback, MESSAGES, PATH_SAMPLES, SUMMARIES, summary_line)
 from mobile_robot_kinematics.ros.node_common import (
@@ -58,8 +59,9 @@ class ControllerNode(Node):
         self.commands = Commands(self, names, cfg, self.drive)
         self._feedback = Feedback(self, names) if not cfg.fleet or cfg.fleet_feedback else None
         for i, name in enumerate(names):
-            self.create_subscription(Odometry, scoped(name, 'odom'),  # raw: conversions' CDR
-                                     lambda data, i=i: self._on_odom(data, i), QOS, raw=True)
+            self.create_subscription(Odometry, scoped(name, 'odom'), guarded(  # raw: the CDR
+                self, lambda data, i=i: self._on_odom(data, i), scoped(name, 'odom')), QOS,
+                raw=True)
         # Answering odometry, its stamp is the time: with sim time the clock follows the stamps
         # (set on each odometry) rather than waking for /clock as well each tick.
         self._clock_from_odometry = cfg.trigger == 'odometry' and drop_clock_subscription(self)

@@ -16,9 +16,10 @@ import zlib
 from mobile_robot_kinematics.core import maps, scan as scans
 from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros.callbacks import guarded
 from mobile_robot_kinematics.ros.node_common import publisher, scoped
 from mobile_robot_kinematics.ros.parameters import ParameterError
-from mobile_robot_kinematics.tools.map_files import load
+from mobile_robot_kinematics.ros.world_loading import load_prepared
 from nav_msgs.msg import OccupancyGrid
 import numpy as np
 from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,
@@ -47,8 +48,18 @@ def grid_message(grid, stamp, frame_id):
 
 
 def grid_from_message(msg):
-    """Return the GridMap of an OccupancyGrid (cells of 65 or more stop beams and robots)."""
+    """
+    Return the GridMap of an OccupancyGrid (cells of 65 or more stop beams and robots).
+
+    MapError when width x height is not the number of cells sent, or is over the cell limit,
+    or the resolution or origin is not a finite number (positive, for the resolution).
+    """
     info, q = msg.info, msg.info.origin.orientation
+    cells = info.width * info.height
+    if cells != len(msg.data):
+        raise maps.MapError('RESOURCE_PARSE_ERROR', f'width x height is {info.width} x '
+                            f'{info.height} = {cells} cells, but {len(msg.data)} were sent')
+    maps.check_extent(info.width, info.height, 0.0, (0.0, 0.0), 'the grid')
     yaw = 2.0 * math.atan2(q.z, q.w)
     data = np.frombuffer(bytes(array('b', msg.data)), dtype=np.int8)
     return maps.grid_from_cells(data.reshape(info.height, info.width), info.resolution,
@@ -125,7 +136,7 @@ class MapIO:
         self.last_scans = {}  # entity name: (stamp ns, float32 ranges) of its latest scan
         if cfg.world:
             try:
-                world.grid = load(cfg.world)
+                world.grid = load_prepared(cfg.world, '')
             except maps.MapError as error:
                 raise ParameterError(f"parameter 'world': {error}") from None
             why = world.check_launched()
@@ -134,8 +145,8 @@ class MapIO:
                 raise ParameterError(f"parameter 'world': {why}")
             self.publish_map()
         elif cfg.map_topic:
-            self._sub = node.create_subscription(OccupancyGrid, cfg.map_topic, self._on_map,
-                                                 MAP_QOS)
+            self._sub = node.create_subscription(OccupancyGrid, cfg.map_topic, guarded(
+                node, self._on_map, cfg.map_topic), MAP_QOS)
 
     def _on_map(self, msg):
         try:

@@ -6,7 +6,9 @@ as received) with its receive time on the node clock. ``topics`` names the topic
 simulator's topics (what it publishes and takes), found on the graph and followed as they
 appear (a spawned robot's too). SIGINT or SIGTERM finishes the bag (metadata.yaml written) and
 exits 0; an existing or unwritable ``output`` and a named topic of a type that cannot be
-recorded get one line and exit 2.
+recorded get one line and exit 2. What arrived is on disk within ``FLUSH_PERIOD`` of wall time
+(one MCAP chunk each time), so a recorder killed outright (SIGKILL, the OOM killer) leaves a
+file that reads up to then.
 """
 
 import importlib
@@ -16,11 +18,13 @@ from mobile_robot_kinematics.core.specs import make_config, Spec
 from mobile_robot_kinematics.ros import bags
 from mobile_robot_kinematics.ros.node_main import run
 from mobile_robot_kinematics.ros.parameters import ParameterError, ParameterTable
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 SKIPPED = ('/rosout', '/parameter_events')
 DISCOVERY_PERIOD = 0.2  # s of wall time between looks at the graph
+FLUSH_PERIOD = 0.5  # s of wall time between chunks written to disk (at most this much is lost)
 
 
 def _output(value):
@@ -71,6 +75,8 @@ class RecorderNode(Node):
         self.bag = bags.Bag(cfg.output)
         self._recorded, self._skipped = {}, set()
         self._timer = self.create_timer(DISCOVERY_PERIOD, self._on_discovery_timer)
+        self._flush_timer = self.create_timer(FLUSH_PERIOD, self.bag.flush,
+                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         what = ', '.join(self._wanted) or f'the topics of {cfg.simulator}'
         self.get_logger().info(f'recording {what} into {self.bag.path}')
         self._on_discovery_timer()

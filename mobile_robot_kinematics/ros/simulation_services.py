@@ -6,15 +6,18 @@ Under the node, as Gazebo's are under its own: ``/simulator/spawn_entity``, ...,
 ``World`` (through ``SimulatorNode.request``, which adds the ROS I/O and the time) and its
 ``Reply`` into the standard's ``Result``, and does nothing else. ``step_simulation`` answers
 when its ticks are done without blocking the node: its response is sent later (``Later``), as
-rclcpp's deferred service responses are.
+rclcpp's deferred service responses are; so does ``load_world``, whose map is read in a thread
+(``world_loading``). No exception escapes a callback (``callbacks.guarded_service``).
 """
 
-import glob
 import os
 import re
 
 from mobile_robot_kinematics.core import maps, resources
+from mobile_robot_kinematics.ros.callbacks import describe, guarded_service, Later
 from mobile_robot_kinematics.ros.conversions import ns_to_stamp, yaw_to_quaternion
+from mobile_robot_kinematics.ros.world_loading import (BackgroundLoad, load_prepared,
+                                                       MAX_SOURCES, world_files)
 from mobile_robot_kinematics.tools import map_files
 
 try:
@@ -44,57 +47,6 @@ def package_worlds():
         return os.path.join(get_package_share_directory(PACKAGE), 'worlds')
     except PackageNotFoundError:
         return None
-
-
-def world_files(folder):
-    """Return [(name, path)] of the map YAMLs in ``folder`` (sorted by name)."""
-    found = []
-    for path in sorted(glob.glob(os.path.join(folder, '*.yaml'))):
-        try:
-            with open(path, encoding='utf-8') as stream:
-                doc = map_files.read_yaml(stream.read())
-        except (OSError, ValueError, UnicodeDecodeError):
-            continue
-        except Exception:  # noqa: B902 - a YAML error of another file: not a world
-            continue
-        if isinstance(doc, dict) and 'image' in doc and 'resolution' in doc:
-            found.append((os.path.splitext(os.path.basename(path))[0], path))
-    return found
-
-
-class Later:
-    """A response sent after the callback returned: ``send(response)`` when it is ready."""
-
-    def __init__(self):
-        """Nothing to send yet, nowhere to send it yet."""
-        self._send = self._response = None
-
-    def bind(self, send):
-        """Take the function that sends the response (with the request's header)."""
-        self._send = send
-        if self._response is not None:
-            send(self._response)
-
-    def send(self, response):
-        """Send the response now, or as soon as the executor bound it."""
-        if self._send is None:
-            self._response = response
-        else:
-            self._send(response)
-
-
-def deferred_service(node, srv_type, name, callback):
-    """Create a service whose callback returns the response or a ``Later``."""
-    service = node.create_service(srv_type, name, callback)
-    send = service.send_response
-
-    def send_response(response, header):
-        if isinstance(response, Later):
-            response.bind(lambda ready: send(ready, header))
-        else:
-            send(response, header)
-    service.send_response = send_response  # both executors call it through the attribute
-    return service
 
 
 def _result(result, code, message='', holder=None):
@@ -132,9 +84,10 @@ class SimulationServices:
     def __init__(self, node):
         """Create every service and the action under the node (~/)."""
         self._node, self._world = node, node.world
+        self._loads = BackgroundLoad(node)
         for name in SERVICES:
             srv_type = getattr(sim_srv, ''.join(p.title() for p in name.split('_')))
-            deferred_service(node, srv_type, '~/' + name, getattr(self, '_on_' + name))
+            guarded_service(node, srv_type, '~/' + name, getattr(self, '_on_' + name))
         from rclpy.action import ActionServer, CancelResponse
         self._cancel = CancelResponse.ACCEPT
         self._action = ActionServer(node, sim_action.SimulateSteps, '~/simulate_steps',
@@ -179,24 +132,34 @@ class SimulationServices:
             _result(response.result, 'FEATURE_UNSUPPORTED', 'worlds have no tags (WORLD_TAGS '
                     'is not a feature of this simulator)')
             return response
-        folders, failed = [], []
+        sources = list(request.additional_sources)
+        if len(sources) > MAX_SOURCES:
+            _result(response.result, 'OPERATION_FAILED', f'{len(sources)} additional_sources: '
+                    f'at most {MAX_SOURCES} are searched in one request')
+            return response
+        folders, failed, cut = [], [], []
         default = package_worlds()
         if default is not None:
             folders.append(default)
-        for source in request.additional_sources:
-            folder = map_files.resolve(source) if source.startswith(('file://', 'package://')) \
-                else os.path.expanduser(source)
-            (folders if os.path.isdir(folder) else failed).append(folder)
+        for source in sources:
+            try:
+                folder = map_files.resolve(source) if source.startswith(
+                    ('file://', 'package://')) else os.path.expanduser(source)
+            except maps.MapError:
+                folder = source
+            (folders if os.path.isdir(folder) else failed).append(maps.shown_path(folder))
         if failed and not request.continue_on_error:
             _result(response.result, 'NOT_FOUND', 'not a folder: ' + ', '.join(failed))
             return response
         for folder in folders:
-            for name, path in world_files(folder):
+            found, skipped = world_files(folder)
+            cut += skipped
+            for name, path in found:
                 world = sim_msg.WorldResource(name=name, description=f'map {path}')
                 world.world_resource.uri = path
                 response.worlds.append(world)
-        _result(response.result, 'OK', ('skipped (not folders): ' + ', '.join(failed))
-                if failed else '')
+        notes = (['skipped (not folders): ' + ', '.join(failed)] if failed else []) + cut
+        _result(response.result, 'OK', '; '.join(notes))
         return response
 
     def _on_get_current_world(self, request, response):
@@ -210,15 +173,32 @@ class SimulationServices:
         return response
 
     def _on_load_world(self, request, response):
-        try:
-            grid = map_files.load(request.uri, request.resource_string)
-        except maps.MapError as error:
-            _result(response.result, error.code, str(error), sim_srv.LoadWorld)
+        if self._loads.busy:
+            _result(response.result, 'OPERATION_FAILED', f'a world is loading '
+                    f'({self._loads.what}): load_world takes one at a time; call again when '
+                    'it has answered', sim_srv.LoadWorld)
             return response
-        reply = self._node.request('load_world', grid)
-        _result(response.result, reply.code, reply.message, sim_srv.LoadWorld)
-        self._world_resource(grid, response.world)
-        return response
+        later = Later()
+
+        def done(grid, error):
+            if error is None:
+                try:
+                    reply = self._node.request('load_world', grid)
+                    _result(response.result, reply.code, reply.message, sim_srv.LoadWorld)
+                    self._world_resource(grid, response.world)
+                except Exception as late:  # noqa: B902 - on a timer: answered, never raised
+                    error = late
+            if isinstance(error, maps.MapError):
+                _result(response.result, error.code, str(error), sim_srv.LoadWorld)
+            elif error is not None:
+                message = f'load_world: unexpected {describe(error)}'
+                self._node.get_logger().error(message)
+                _result(response.result, 'OPERATION_FAILED', message, sim_srv.LoadWorld)
+            later.send(response)
+        uri, text = request.uri, request.resource_string
+        self._loads.start(maps.shown_path(uri) if uri else 'resource_string',
+                          lambda: load_prepared(uri, text), done)
+        return later
 
     def _on_unload_world(self, request, response):
         reply = self._node.request('unload_world')
@@ -272,8 +252,9 @@ class SimulationServices:
             return None
         try:
             pattern = re.compile(filters.filter)
-        except re.error as error:
-            _result(result, 'OPERATION_FAILED', f'filter {filters.filter[:100]!r}: {error}')
+        except (re.error, RecursionError, OverflowError) as error:
+            _result(result, 'OPERATION_FAILED', f'filter {filters.filter[:100]!r}: '
+                    f'{str(error) or type(error).__name__}')
             return None
         robots = list(self._world.entities.values())
         categories = [c.category for c in filters.categories]
@@ -378,8 +359,15 @@ class SimulationServices:
         def progress(completed, remaining):
             goal_handle.publish_feedback(action.Feedback(completed_steps=completed,
                                                          remaining_steps=remaining))
-        reply = self._node.request('step', goal_handle.request.steps, progress,
-                                   lambda canceled: finished.set_result(canceled))
+        try:
+            reply = self._node.request('step', goal_handle.request.steps, progress,
+                                       lambda canceled: finished.set_result(canceled))
+        except Exception as error:  # noqa: B902 - any goal may be hostile: abort it, go on
+            message = f'simulate_steps: unexpected {describe(error)}'
+            self._node.get_logger().error(message, throttle_duration_sec=1.0)
+            _result(result.result, 'OPERATION_FAILED', message)
+            goal_handle.abort()
+            return result
         if not reply.ok:
             _result(result.result, reply.code, reply.message)
             goal_handle.abort()

@@ -7,6 +7,7 @@ the plant owns the time rules, the world the entities and the simulation state) 
 (``simulator_io``); the time comes from one ``time_bases.TimeBase`` (``simulator_ticks``).
 """
 
+import struct
 import sys
 
 from mobile_robot_kinematics.core import plant
@@ -14,6 +15,7 @@ from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
 from mobile_robot_kinematics.core.world import ALL, World
 from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros.callbacks import guarded, guarded_service
 from mobile_robot_kinematics.ros.map_io import MapIO
 from mobile_robot_kinematics.ros.node_common import publisher
 from mobile_robot_kinematics.ros.node_main import run
@@ -22,11 +24,11 @@ from mobile_robot_kinematics.ros.simulation_services import SimulationServices
 from mobile_robot_kinematics.ros.simulator_io import GroupIO, start_line, who
 from mobile_robot_kinematics.ros.simulator_ticks import Ticks
 from mobile_robot_kinematics.ros.time_bases import make_time_base, ns
+from mobile_robot_kinematics.tools.map_files import read_yaml
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock as ClockMessage
 from std_srvs.srv import Trigger
-import yaml
 
 REFUSED = (PlantEvent.REFUSED_COMMAND, PlantEvent.REFUSED_OVERFLOW, PlantEvent.REFUSED_WHEELS)
 TIMED = {'spawn', 'set_entity_state', 'set_state', 'reset', 'reset_state'}  # take the time
@@ -48,14 +50,16 @@ class SimulatorNode(Node):
         clock_pub = publisher(self, ClockMessage, '/clock', QoSProfile(depth=10)) \
             if cfg.publish_clock else None
         time_base = make_time_base(cfg, self.get_clock(), clock_pub)
-        self.world = World(cfg, yaml.safe_load, ns(cfg.clock_start) if time_base.resettable
+        self.world = World(cfg, read_yaml, ns(cfg.clock_start) if time_base.resettable
                            else None)
         self.terrain = MapIO(self, self.world)  # ParameterError on a bad world
         self._tap = None
-        self._handlers = (self._on_cmd_vel, self._on_wheel_cmd, self._on_initial_pose)
+        self._handlers = (guarded(self, self._on_cmd_vel, 'cmd_vel'),
+                          guarded(self, self._on_wheel_cmd, 'wheel_cmd'),
+                          guarded(self, self._on_initial_pose, 'initialpose'))
         for group in self.world.groups:
             group.io = GroupIO(self, group, self._handlers)
-        self.create_service(Trigger, '~/reset', self._on_reset)
+        guarded_service(self, Trigger, '~/reset', self._on_reset)
         self.get_logger().info(start_line(cfg, self.names, self.world.grid))
         self.world_services = cfg.simulation_services and SimulationServices.create(self)
         self.clockwork = Ticks(self, self.world, time_base, self._publish, self._report)
@@ -186,7 +190,13 @@ class SimulatorNode(Node):
     def _on_cmd_vel(self, data, robot=None):
         """Take a robot's serialized Twist (or TwistStamped); the first robot's by default."""
         robot = self._taken(robot)
-        zeta, stamp = conversions.twist_from_cdr(data, self._stamped)
+        try:
+            zeta, stamp = conversions.twist_from_cdr(data, self._stamped)
+        except (IndexError, struct.error, TypeError, ValueError, RuntimeError):
+            self.refused_commands += 1
+            self.get_logger().warning(f'{who(robot)}refused cmd_vel: {len(data)} bytes that are '
+                                      'not a serialized Twist', throttle_duration_sec=1.0)
+            return
         group = robot.group
         if self._stamped and stamp is None:
             self.refused_commands += 1
