@@ -46,6 +46,8 @@
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-websockets</test_depend>
+  <!-- a killed recording is read back with mcap (the MCAP project's stream reader), which has
+       no rosdep key: pip install mcap (requirements.txt) -->
   <!-- the documentation site (doc/, built by a test; rosdoc2 builds it the same way) -->
   <test_depend>python3-sphinx</test_depend>
   <test_depend>python3-myst-parser</test_depend>

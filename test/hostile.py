@@ -34,8 +34,8 @@ def png(width, height, data=b''):
 
 def laughs(levels=30):
     """Return YAML whose aliases expand to 2^levels values (a 'billion laughs')."""
-    lines = ['a0: &a0 [x, x]'] + [f'a{k}: &a{k} [*a{k - 1}, *a{k - 1}]'
-                                   for k in range(1, levels)]
+    lines = ['a0: &a0 [x, x]']
+    lines += [f'a{k}: &a{k} [*a{k - 1}, *a{k - 1}]' for k in range(1, levels)]
     return map_yaml('m.png', extra='\n'.join(lines) + f'\norigin2: *a{levels - 1}\n')
 
 

@@ -171,8 +171,8 @@ def streamed(path):
     """
     Return [(topic, log time ns)] of every message an MCAP file holds, read record by record.
 
-    The MCAP project's own StreamReader, as ``mcap recover`` reads a file whose writer died: it stops at the
-    first record cut short.
+    The MCAP project's own StreamReader, as ``mcap recover`` reads a file whose writer died: it
+    stops at the first record cut short.
     """
     from mcap.records import Channel, Message
     from mcap.stream_reader import StreamReader
@@ -190,7 +190,7 @@ def streamed(path):
 
 
 def test_a_recording_killed_outright_keeps_all_but_its_last_second(tmp_path, probe, executor):
-    """A record killed by SIGKILL: its .mcap reads by records up to within a second of the kill."""
+    """A record killed by SIGKILL: its .mcap reads by records to within a second of the kill."""
     import time
     simulator = start('simulator', '--ros-args', '-p', 'dt:=0.02')
     path = tmp_path / 'killed'

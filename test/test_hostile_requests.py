@@ -1,4 +1,4 @@
-"""Hostile requests and messages to a running simulator: each refused, the node ticking, unchanged."""
+"""Hostile requests and messages to a running simulator: refused, the node ticking, unchanged."""
 
 from array import array
 import os
@@ -82,8 +82,8 @@ def test_every_hostile_world_is_refused_and_the_node_goes_on(make_node, probe, e
     alive.check(before, 'a 2 MiB resource_string')
 
 
-def test_the_world_list_reads_a_hostile_folder_within_bounds(make_node, probe, executor, cases,
-                                                            tmp_path):
+def test_the_world_list_reads_a_hostile_folder_within_bounds(make_node, probe, executor,
+                                                             cases, tmp_path):
     alive = Alive(make_node, probe, executor)
     folder = os.path.dirname(cases[0].uri)
     response = alive.client('get_available_worlds', sim_srv.GetAvailableWorlds,
@@ -207,3 +207,35 @@ def test_no_exception_escapes_a_guarded_service(probe, executor, context):
         assert response.result.result == R.RESULT_OPERATION_FAILED
         assert 'unexpected ZeroDivisionError: division by zero' in response.result.error_message
     assert len(calls) == 4
+
+
+def test_the_kits_load_world_refuses_every_hostile_world(ros_context, cases):
+    from mobile_robot_kinematics.testing import SimWorld
+    world = SimWorld(ros_context)
+    try:
+        for case in cases:
+            with pytest.raises(ValueError) as refused:
+                world.load_world(case.uri)
+            message = str(refused.value)
+            assert message.startswith('load_world: ') and case.words in message, case.name
+            assert '\n' not in message
+        world.load_world('package://mobile_robot_kinematics/worlds/room.yaml')
+    finally:
+        world.close()
+
+
+def test_hostile_spawn_resources_are_refused_in_a_short_line(make_node, probe, executor):
+    alive = Alive(make_node, probe, executor)
+    before = alive.snapshot()
+    spawn = sim_srv.SpawnEntity.Response
+    for resource, code, words in (
+            (hostile.laughs(), spawn.RESOURCE_PARSE_ERROR, 'aliases'),
+            ('name: [' + '1, ' * 200 + '1]\n', spawn.RESOURCE_PARSE_ERROR, 'a list of 201'),
+            ('drive: ' + 'x' * 100000 + '\n', spawn.RESOURCE_PARSE_ERROR, 'must be one of'),
+            ('omni_angles: [' + '.nan, ' * 100 + '1]\n', spawn.RESOURCE_PARSE_ERROR,
+             'a list of 101')):
+        response = alive.client.spawn('hostile', uri='', resource=resource)
+        message = response.result.error_message
+        assert response.result.result == code and words in message, message[:300]
+        assert len(message) < 600 and '\n' not in message
+        alive.check(before, words)

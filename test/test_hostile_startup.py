@@ -1,7 +1,7 @@
 """The installed simulator started on a hostile world: one line and exit 2, never a traceback."""
 
-import hostile
 from helpers import run_installed
+import hostile
 import pytest
 
 pytestmark = pytest.mark.process  # installed executables in processes of their own

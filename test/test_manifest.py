@@ -18,7 +18,7 @@ ROSDEP = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib', 'PIL': '
           'sphinx': 'python3-sphinx', 'myst_parser': 'python3-myst-parser',
           'docutils': 'python3-docutils'}
 # Imported, but with no rosdep key known: from pip on both routes (requirements.txt, README).
-PIP_ONLY = {'foxglove'}
+PIP_ONLY = {'foxglove', 'mcap'}
 SHIPPED = ['mobile_robot_kinematics/*.py', 'mobile_robot_kinematics/*/*.py', 'launch/*.py']
 CHECKED = ['test/*.py', 'test/robustness/*.py', 'bench/*.py', 'bench/baseline/*.py',
            'examples/*.py', 'doc/*.py', 'doc/_ext/*.py']

@@ -20,6 +20,7 @@ import time
 from closed_form import constant_twist_pose
 from geometry_msgs.msg import Twist, Vector3
 from helpers import installed, overrides, REPO, spin_for, spin_until
+import hostile
 from mobile_robot_kinematics.core.plant import Plant, PlantConfig
 from mobile_robot_kinematics.ros import controller_node, simulator_node
 from mobile_robot_kinematics.ros.controller_node import ControllerNode
@@ -31,6 +32,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
+from simulation_interfaces import srv as sim_srv
 from std_srvs.srv import Trigger
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -451,3 +453,94 @@ def test_two_suites_at_once():
     RESULTS['two test runs at once'] = ('2 concurrent runs of test_simulator_node.py',
                                         f'exit codes {codes} (each in a domain of its own)')
     assert codes == [0, 0], outputs
+
+
+def _start_simulator(*params):
+    """Start the installed simulator (exec'd by bash, so its pid is the simulator's)."""
+    args = ' '.join(f'-p {p}' for p in params)
+    return subprocess.Popen(['bash', '-c', f'source install/setup.bash && exec '
+                             f'{installed("simulator")} --ros-args {args}'], cwd=REPO,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def _start_up(world):
+    """Return (exit code, stderr, wall s, peak RSS MB) of a simulator start on ``world``."""
+    began = time.monotonic()
+    process = _start_simulator(f'world:={world}')
+    err = process.stderr.read()
+    _, status, usage = os.wait4(process.pid, 0)
+    process.returncode = os.waitstatus_to_exitcode(status)
+    return process.returncode, err, time.monotonic() - began, usage.ru_maxrss / 1024
+
+
+def test_hostile_worlds_at_start_up(tmp_path):
+    """Every hostile world as world:=, alternated with a start on a missing file."""
+    cases = hostile.files(str(tmp_path))
+    plain, worst_time, worst_rss = [], (0.0, ''), (0.0, '')
+    for case in cases:
+        code, err, took, rss = _start_up(str(tmp_path / 'missing.yaml'))
+        assert code == 2 and 'cannot be read' in err, err
+        plain.append((took, rss))
+        code, err, took, rss = _start_up(case.uri)
+        assert code == 2 and err.count('\n') == 1 and case.words in err, (case.name, err)
+        worst_time = max(worst_time, (took - plain[-1][0], case.name))
+        worst_rss = max(worst_rss, (rss - plain[-1][1], case.name))
+    plain_time = sorted(t for t, _ in plain)[len(plain) // 2]
+    plain_rss = sorted(r for _, r in plain)[len(plain) // 2]
+    RESULTS['hostile worlds at start-up (world:=)'] = (
+        f'{len(cases)} cases ({", ".join(c.name for c in cases)}), each after a start on a '
+        'missing file',
+        f'each one line and exit 2; a missing file: {plain_time:.2f} s, peak RSS '
+        f'{plain_rss:.0f} MB (medians); the slowest case {worst_time[0]:+.2f} s '
+        f'({worst_time[1]}), the most memory {worst_rss[0]:+.1f} MB ({worst_rss[1]})')
+    assert worst_time[0] < 1.0 and worst_rss[0] < 50.0
+
+
+def _peak_rss_mb(pid):
+    with open(f'/proc/{pid}/status') as stream:
+        return next(int(line.split()[1]) for line in stream if line.startswith('VmHWM')) / 1024
+
+
+def test_hostile_requests_back_to_back(tmp_path, probe, executor):
+    """20 hostile load_world requests sent at once to a 10 Hz simulator: no tick missed."""
+    cases = hostile.files(str(tmp_path))[:20]
+    process = _start_simulator('dt:=0.1')
+    stamps = []
+    probe.create_subscription(
+        Odometry, 'odom', lambda m: stamps.append(Time.from_msg(m.header.stamp).nanoseconds), 100)
+    client = probe.create_client(sim_srv.LoadWorld, '/simulator/load_world')
+    try:
+        assert client.wait_for_service(timeout_sec=20.0)
+        assert spin_until(executor, lambda: len(stamps) > 10, timeout=20.0)
+        base_rss = _peak_rss_mb(process.pid)
+        replies = []
+        for uri in [str(tmp_path / 'missing.yaml')] * 5:  # a plain refused request
+            began = time.monotonic()
+            future = client.call_async(sim_srv.LoadWorld.Request(uri=uri))
+            assert spin_until(executor, future.done, timeout=20.0)
+            replies.append(time.monotonic() - began)
+        plain = sorted(replies)[2]
+        first = len(stamps)
+        began = time.monotonic()
+        futures = [client.call_async(sim_srv.LoadWorld.Request(uri=c.uri)) for c in cases]
+        assert spin_until(executor, lambda: all(f.done() for f in futures), timeout=60.0)
+        took = time.monotonic() - began
+        spin_for(executor, 1.0)
+        window = stamps[first:]
+        results = [f.result().result for f in futures]
+        peak_rss = _peak_rss_mb(process.pid)
+    finally:
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=20)
+    gaps = [(b - a) / 1e8 for a, b in zip(window, window[1:])]
+    missed = sum(round(g) - 1 for g in gaps if round(g) > 1)
+    refused = sum(1 for result, case in zip(results, cases)
+                  if result.result == getattr(sim_srv.LoadWorld.Response, case.code))
+    RESULTS['hostile load_world requests back to back (a 10 Hz simulator)'] = (
+        f"{len(cases)} requests sent at once; the simulator's odometry heard throughout",
+        f'{refused} refused with their codes; all answered in {took:.2f} s '
+        f'({took / len(cases):.3f} s a request; a plain refused request {plain:.3f} s); '
+        f'{missed} ticks missed of '
+        f'{len(window) + missed}; peak RSS {base_rss:.0f} -> {peak_rss:.0f} MB')
+    assert refused == len(cases) and missed == 0 and 'Traceback' not in err
+    assert took / len(cases) < plain + 1.0 and peak_rss - base_rss < 50.0
