@@ -62,9 +62,10 @@ build: install/.built
 test: build
 	$(INSTALLED) $(BIN)pytest test examples -p no:cacheprovider $(TEST_ARGS)
 
-# The quick loop: the modules that declare pytestmark core (no rclpy is loaded; checked).
+# The quick loop: the folders whose tests load no rclpy (checked): the core, resources, lint.
 test-core: build
-	$(INSTALLED) $(BIN)pytest test -m core -p no:cacheprovider $(TEST_ARGS)
+	$(INSTALLED) $(BIN)pytest test/core test/resources test/lint -m core -p no:cacheprovider \
+	  $(TEST_ARGS)
 
 demo: build
 	$(INSTALLED) ROS_DOMAIN_ID=$(RUN_DOMAIN) \

@@ -25,7 +25,7 @@ WORLDS = os.path.join(REPO, 'worlds')
 
 
 def _grid(name):
-    from mobile_robot_kinematics.tools.map_files import load
+    from mobile_robot_kinematics.resources import load
     return load(os.path.join(WORLDS, name + '.yaml'))
 
 

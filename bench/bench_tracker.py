@@ -1,16 +1,19 @@
 """
 Benchmark 2c: one tick of the tracker, one robot and a fleet of 1000, beside the code before.
 
-The baseline is the code before the one-tracker rework, kept in ``baseline/`` as it was (the
-single-robot Tracker and the FleetTracker). Each tick gives every robot one odometry sample and
-asks for the commands, in the tracking state, alternately with the baseline over rounds.
+The baseline is the code before the one-tracker rework (the single-robot Tracker and the
+FleetTracker), taken from git (``baseline.previous``, TRACKER_COMMIT) under another package name
+and loaded in this process. Each tick gives every robot one odometry sample and asks for the
+commands, in the tracking state, alternately with the baseline over rounds.
 """
 
+import importlib
 import statistics
+import sys
+import tempfile
 import time
 
-from baseline.fleet_tracker import FleetTracker as BaselineFleet
-from baseline.tracker import Tracker as BaselineTracker, TrackerConfig as BaselineConfig
+from baseline.previous import extract, TRACKER_COMMIT
 from common import table
 from mobile_robot_kinematics.core.tracker import Tracker, TrackerConfig
 from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
@@ -45,17 +48,31 @@ def _started(make, fleet, count):
     return tracker
 
 
+def _before():
+    """Return (Tracker, TrackerConfig, FleetTracker, the figure 8) of the code before."""
+    name = 'mrk_before_tracker'
+    if name not in sys.modules:
+        sys.path.insert(0, extract(tempfile.mkdtemp(prefix='mrk-bench-'), name, TRACKER_COMMIT))
+    tracker = importlib.import_module(f'{name}.core.tracker')
+    fleet = importlib.import_module(f'{name}.core.fleet_tracker')
+    trajectories = importlib.import_module(f'{name}.core.trajectories')
+    return (tracker.Tracker, tracker.TrackerConfig, fleet.FleetTracker,
+            trajectories.AnalyticTrajectory('figure8', 1.0, 20.0))
+
+
 def tracker_rows(rounds=7, ticks=400):
     """Return the table: per-tick cost now beside the baseline, one robot and 1000."""
+    BaselineTracker, BaselineConfig, BaselineFleet, before_fig8 = _before()
     rows = []
     cases = [
         ('one robot', 1, lambda: Tracker(TrackerConfig(dt=0.02, start_delay=0.0, loop=True),
                                          FIG8), 'one',
-         lambda: BaselineTracker(BaselineConfig(dt=0.02, start_delay=0.0, loop=True), FIG8),
+         lambda: BaselineTracker(BaselineConfig(dt=0.02, start_delay=0.0, loop=True),
+                                 before_fig8),
          'single'),
         ('1000 robots', 1000, lambda: Tracker(TrackerConfig(dt=0.02, start_delay=0.0, loop=True),
                                               FIG8, np.zeros((1000, 3))), 'new',
-         lambda: BaselineFleet(BaselineConfig(dt=0.02, start_delay=0.0, loop=True), FIG8,
+         lambda: BaselineFleet(BaselineConfig(dt=0.02, start_delay=0.0, loop=True), before_fig8,
                                np.zeros((1000, 3))), 'baseline'),
     ]
     for what, count, make, kind, make_base, base_kind in cases:

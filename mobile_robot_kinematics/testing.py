@@ -262,7 +262,7 @@ class SimWorld:
         and touch each other belong to one simulator (``add_robot(robot_count=N)``).
         """
         from mobile_robot_kinematics.core.maps import MapError
-        from mobile_robot_kinematics.tools.map_files import load
+        from mobile_robot_kinematics.resources import load
         if self._simulators:
             raise ValueError('load_world: call it before add_robot (a loaded world starts '
                              'empty; its robots are added into it)')

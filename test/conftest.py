@@ -1,5 +1,6 @@
 """Our suite uses the kit it ships (isolation, private contexts, ``sim``) plus a few fixtures."""
 
+import os
 import random
 
 from helpers import overrides
@@ -48,22 +49,18 @@ def probe(context, executor):
     return node
 
 
-KINDS = ('core', 'node', 'process')  # each test module declares one: pytestmark
+KINDS = ('core', 'node', 'process')
+# A test's kind is its folder's: core (no rclpy: the core, resources, the tools' logic, the
+# linters), node (rclpy nodes in the test's process) or process (the installed executables).
+FOLDERS = {'core': 'core', 'resources': 'core', 'lint': 'core', 'ros': 'node',
+           'process': 'process', 'robustness': 'process'}
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def _declared(path):
-    """Return the marker names a test module's ``pytestmark`` declares, read from its syntax."""
-    import ast
-    try:
-        tree = ast.parse(path.read_text())
-    except (OSError, SyntaxError):
-        return set()
-    names = set()
-    for node in tree.body:
-        if isinstance(node, ast.Assign) and any(getattr(t, 'id', '') == 'pytestmark'
-                                                for t in node.targets):
-            names |= {n.attr for n in ast.walk(node.value) if isinstance(n, ast.Attribute)}
-    return names
+def kind_of(path):
+    """Return the kind of a test file by its folder under test/, or None outside them."""
+    relative = os.path.relpath(os.path.abspath(str(path)), HERE).split(os.sep)
+    return FOLDERS.get(relative[0]) if len(relative) > 1 else None
 
 
 def _core_only(config):
@@ -71,19 +68,23 @@ def _core_only(config):
 
 
 def pytest_ignore_collect(collection_path, config):
-    """With -m core, do not even import a module of another kind (it may load rclpy)."""
+    """With -m core, do not even import a module of another folder (it may load rclpy)."""
     if _core_only(config) and collection_path.suffix == '.py' and \
             collection_path.name.startswith('test_'):
-        return 'core' not in _declared(collection_path)
+        return kind_of(collection_path) != 'core'
     return None
 
 
 def pytest_collection_modifyitems(items):
-    """Refuse a test whose module declares no kind, or more than one."""
+    """Mark each test by its folder; refuse one outside them that declares no kind, or two."""
     for item in items:
+        kind = kind_of(item.path)
+        if kind is not None:
+            item.add_marker(kind)
         kinds = {mark.name for mark in item.iter_markers()} & set(KINDS)
         if len(kinds) != 1:
-            raise pytest.UsageError(f'{item.nodeid}: its module must declare one of '
+            raise pytest.UsageError(f'{item.nodeid}: a test lives in a folder of test/ '
+                                    f"({', '.join(FOLDERS)}) or its module declares one of "
                                     f"{', '.join(KINDS)} (pytestmark = pytest.mark.<kind>)")
 
 
@@ -91,5 +92,5 @@ def pytest_sessionfinish(session, exitstatus):
     """Fail a -m core session that loaded rclpy (so it made no node and no DDS participant)."""
     import sys
     if _core_only(session.config) and 'rclpy' in sys.modules:
-        sys.stderr.write('pytest -m core loaded rclpy: a module declared core imports ROS\n')
+        sys.stderr.write('pytest -m core loaded rclpy: a test of a core folder imports ROS\n')
         session.exitstatus = pytest.ExitCode.TESTS_FAILED

@@ -1,27 +1,29 @@
 """
-The package as it was before the world became a core object (issue 27), to time beside today's.
+The package as it was at an earlier commit, to time beside today's: never a copy in the tree.
 
-Not a copy in the tree: ``extract(folder)`` writes the package of commit ``COMMIT`` from the
-repository's own history (``git archive``) into ``folder``; a benchmark process that puts the
-folder first on PYTHONPATH runs that code (the message packages and simulation_interfaces still
-come from the sourced install, which both versions share).
+``extract(folder)`` writes the package of a commit from the repository's own history (``git
+archive``) into ``folder``; a benchmark process that puts the folder first on PYTHONPATH runs
+that code (the message packages and simulation_interfaces still come from the sourced install,
+which both versions share). ``COMMIT``: main before the world became a core object (issue 27);
+``TRACKER_COMMIT``: main before the one-tracker rework (the Tracker and the FleetTracker).
 """
 
 import os
 import subprocess
 
 COMMIT = '994aae873ad6f26e4319faf2a9890cc2a26cc44a'  # main before issue 27
+TRACKER_COMMIT = '65a59d90b173488d5aa44eca6b3e1b34761e3931'  # before the one-tracker rework
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def extract(folder, name=None):
+def extract(folder, name=None, commit=COMMIT):
     """
-    Write mobile_robot_kinematics/ of COMMIT into ``folder``; return the folder.
+    Write mobile_robot_kinematics/ of ``commit`` into ``folder``; return the folder.
 
     With ``name`` the package is renamed (its folder and every import of it), so that it loads
     beside today's in one process: both then run on the same interpreter, heap and CPU.
     """
-    archive = subprocess.run(['git', '-C', REPO, 'archive', COMMIT, 'mobile_robot_kinematics'],
+    archive = subprocess.run(['git', '-C', REPO, 'archive', commit, 'mobile_robot_kinematics'],
                              check=True, capture_output=True).stdout
     subprocess.run(['tar', '-x', '-C', folder], input=archive, check=True)
     if name:

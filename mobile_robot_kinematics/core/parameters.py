@@ -14,11 +14,11 @@ import re
 from mobile_robot_kinematics.core.integrators import METHODS
 from mobile_robot_kinematics.core.plant import PlantConfig
 from mobile_robot_kinematics.core.specs import (
-    core_config, core_defaults, drive_specs, DriveConfig, fleet_specs, FleetConfig, frame_specs,
-    make_config, Spec, speed_limit_specs)
+    core_config, core_defaults, drive_specs, DriveConfig, fleet_specs, FleetConfig, frame_id,
+    frame_specs, make_config, Spec, speed_limit_specs)
 from mobile_robot_kinematics.core.tracker import TrackerConfig
 from mobile_robot_kinematics.core.trajectories import (
-    AnalyticTrajectory, HEADINGS, load_trajectory_csv, SHAPES)
+    AnalyticTrajectory, HEADINGS, SHAPES)
 
 ENTITY_NAME = re.compile(r'[A-Za-z][A-Za-z0-9_]*\Z')  # a name token: also a namespace
 
@@ -110,14 +110,14 @@ SIMULATOR_SPECS = (
     Spec('map_topic', '', 'Without world: take the map from this OccupancyGrid topic (e.g. a '
          "running map server's /map); '' = none.", read_only=True),
     Spec('map_frame_id', 'map', 'Frame of the map (header.frame_id of /map, the parent of '
-         'map -> odom); initialpose may be given in it too.', read_only=True),
+         'map -> odom); initialpose may be given in it too.', read_only=True, check=frame_id),
     Spec('publish_map_odom_tf', True, 'With a map: broadcast map -> odom on /tf, so that map '
          '-> odom -> base is the true pose (a perfect localizer; tf2_ros needed).',
          read_only=True),
     Spec('scan', True, 'Publish a LaserScan on scan for every robot while a map is loaded.',
          read_only=True),
     Spec('scan_frame_id', 'base_scan', 'Frame of the scans (a fixed joint at the base origin '
-         'in the robot description).', read_only=True),
+         'in the robot description).', read_only=True, check=frame_id),
     Spec('scan_range_min', 0.05, 'range_min of the scans, in metres (m).', 0.0, 1e3),
     Spec('scan_range_max', 30.0, 'range_max of the scans, in metres (m).', 1e-3, 1e4),
     Spec('scan_angle_min', -math.pi, 'First beam angle, in radians (rad) from the robot x axis.',
@@ -201,16 +201,6 @@ class _SimulatorMethods(DriveConfig, FleetConfig):
 SimulatorConfig = make_config('SimulatorConfig', SIMULATOR_SPECS, _SimulatorMethods)
 
 
-def _trajectory_file(value):
-    if not value:
-        return None
-    try:
-        load_trajectory_csv(value)
-    except ValueError as error:
-        return str(error)
-    return None
-
-
 CONTROLLER_SPECS = (
     Spec('dt', TRACKER['dt'],
          'Control period, in seconds (s): one cmd_vel per dt on the node clock.',
@@ -218,7 +208,7 @@ CONTROLLER_SPECS = (
     Spec('trajectory', 'figure8', 'Built-in trajectory: ' + ', '.join(SHAPES) + '.',
          choices=SHAPES),
     Spec('trajectory_file', '', 'CSV file with header t,x,y,psi (t in s, strictly increasing); '
-         "'' = the built-in one.", check=_trajectory_file),
+         "'' = the built-in one."),  # the file is checked where files are read: ros/
     Spec('size', 1.0, 'Size of the built-in trajectory in metres (m): line length, circle '
          'radius, figure8 half-width, square side.', 1e-6, 1e4),
     Spec('period', 20.0, 'Duration of one lap of the built-in trajectory, in seconds (s).',
@@ -293,10 +283,10 @@ class _ControllerMethods(DriveConfig, FleetConfig):
         """Return why these values cannot go together, or None."""
         return self.fleet_check()
 
-    def make_trajectory(self):
-        """Return the trajectory these parameters describe."""
+    def make_trajectory(self, read_trajectory):
+        """Return the trajectory these parameters describe (``read_trajectory(path)``: a file)."""
         if self.trajectory_file:
-            return load_trajectory_csv(self.trajectory_file)
+            return read_trajectory(self.trajectory_file)
         return AnalyticTrajectory(self.trajectory, self.size, self.period, self.center,
                                   self.heading, self.heading_angle, self.spin_rate)
 

@@ -19,8 +19,10 @@ holonomic robot can while moving sideways), ``spin`` (``heading_angle + spin_rat
 
 import bisect
 import csv
+import io
 import math
 
+from mobile_robot_kinematics.core.specs import shown
 import numpy as np
 
 SHAPES = ('line', 'circle', 'figure8', 'square')
@@ -254,18 +256,17 @@ def times_by_arc_length(eta, speed):
     return np.concatenate(([0.0], np.cumsum(step[step > 1e-9]))) / speed, eta
 
 
-def read_csv_columns(path, columns):
+def parse_csv_columns(text, columns, path):
     """
-    Read the named numeric columns of a CSV file with a header: (array (N, k), line numbers).
+    Parse the named numeric columns of CSV text with a header: (array (N, k), line numbers).
 
-    Raises ValueError with 'FILE:LINE: problem' for a missing column, a non-number or an empty
-    file, so a command-line tool or a node can show it in one line.
+    Raises ValueError with 'FILE:LINE: problem' (``path`` names the text) for a missing column,
+    a non-number or an empty file, so a command-line tool or a node can show it in one line.
     """
     try:
-        with open(path, newline='') as stream:
-            rows = list(csv.reader(stream))
-    except (OSError, UnicodeDecodeError) as error:
-        raise ValueError(f'{path}: cannot read: {getattr(error, "strerror", None) or error}')
+        rows = list(csv.reader(io.StringIO(text, newline='')))
+    except csv.Error as error:
+        raise ValueError(f'{path}: not CSV: {error}') from None
     if not rows:
         raise ValueError(f'{path}:1: empty file (expected a header {",".join(columns)})')
     header = [name.strip() for name in rows[0]]
@@ -285,18 +286,19 @@ def read_csv_columns(path, columns):
             try:
                 value = float(row[k])
             except ValueError:
-                raise ValueError(f'{path}:{number}: {name} is not a number: {row[k]!r}') from None
+                raise ValueError(f'{path}:{number}: {name} is not a number: '
+                                 f'{shown(row[k])}') from None
             if not math.isfinite(value):
-                raise ValueError(f'{path}:{number}: {name} is not finite: {row[k]!r}')
+                raise ValueError(f'{path}:{number}: {name} is not finite: {shown(row[k])}')
             values.append(value)
         data.append(values)
         lines.append(number)
     return np.array(data, dtype=float).reshape(-1, len(columns)), lines
 
 
-def read_time_series(path, columns, min_rows=1):
-    """Read a CSV whose first column is a strictly increasing t; ValueError names the line."""
-    data, lines = read_csv_columns(path, columns)
+def parse_time_series(text, columns, path, min_rows=1):
+    """Parse CSV text whose first column is a strictly increasing t; ValueError names the line."""
+    data, lines = parse_csv_columns(text, columns, path)
     if data.shape[0] < min_rows:
         raise ValueError(f'{path}: need at least {min_rows} row{"s" * (min_rows > 1)} of '
                          f'{",".join(columns)} (got {data.shape[0]})')
@@ -313,7 +315,7 @@ def zero_order_hold(data, t):
     return data[index, 1:]
 
 
-def load_trajectory_csv(path):
-    """Load a ``t,x,y,psi`` CSV into a SampledTrajectory; ValueError names the file and line."""
-    data = read_time_series(path, ('t', 'x', 'y', 'psi'), min_rows=2)
+def trajectory_from_csv(text, path):
+    """Return the SampledTrajectory of ``t,x,y,psi`` CSV text; ValueError names the line."""
+    data = parse_time_series(text, ('t', 'x', 'y', 'psi'), path, min_rows=2)
     return SampledTrajectory(data[:, 0], data[:, 1:])

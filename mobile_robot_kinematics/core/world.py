@@ -387,9 +387,14 @@ class World:
                                                           f'of {taken[0]!r}'))
         return name, scope
 
-    def spawn(self, name, allow_renaming, uri, resource_string, namespace, position,
-              orientation, frame, t_ns):
-        """Spawn a robot at time t_ns (None: no clock yet); Reply.entity is the new robot."""
+    def spawn(self, name, position, orientation, *, frame='', allow_renaming=False, uri='',
+              resource_string='', namespace='', t_ns=None):
+        """
+        Spawn a robot at ``position`` (x, y, z), ``orientation`` (x, y, z, w) in ``frame``.
+
+        Its resource: a built-in ``uri`` or a YAML / URDF ``resource_string``; at time t_ns
+        (None: no clock yet). Reply.entity is the new robot.
+        """
         try:
             resource_name, overrides = resources.parse_resource(uri, resource_string,
                                                                 self.read_yaml)
@@ -442,8 +447,9 @@ class World:
         twist = body_to_world_cs(math.cos(psi), math.sin(psi), *plant.twist(row))
         return Reply(Code.OK, entity=robot, state=(plant.time_ns or 0, (x, y, psi), twist))
 
-    def set_entity_state(self, name, position, orientation, frame, twist, t_ns):
-        """Teleport a robot and hold ``twist`` (world frame) as its command."""
+    def set_entity_state(self, name, position, orientation, *, frame='', twist=(0.0, 0.0, 0.0),
+                         t_ns=None):
+        """Teleport a robot and hold ``twist`` (vx, vy, r in the world frame) as its command."""
         robot = self.find(name)
         if robot is None:
             return Reply(Code.NOT_FOUND, f'no entity {name[:100]!r}')

@@ -17,6 +17,7 @@ from mobile_robot_kinematics.core.events import TrackerEvent
 from mobile_robot_kinematics.core.parameters import (
     CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
 from mobile_robot_kinematics.core.tracker import State, Tracker
+from mobile_robot_kinematics.resources import TrajectoryFiles
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.callbacks import guarded
 from mobile_robot_kinematics.ros.controller_io import (
@@ -39,7 +40,10 @@ class ControllerNode(Node):
     def __init__(self, **kwargs):
         """Declare parameters and create the interfaces; ParameterError on a bad parameter."""
         super().__init__('controller', **kwargs)
-        self._param_table = ParameterTable(self, SPECS, on_change=self._on_parameters_changed)
+        self._trajectory_files = TrajectoryFiles()
+        self._param_table = ParameterTable(self, SPECS, on_change=self._on_parameters_changed,
+                                           checks={'trajectory_file':
+                                                   self._trajectory_files.reason})
         cfg = self.config = ControllerConfig(**self._param_table.values())
         if cfg.check():
             raise ParameterError(cfg.check())
@@ -48,7 +52,8 @@ class ControllerNode(Node):
         self.executor_name = 'events'  # main()'s default: see the README's Performance
         names = self.names = cfg.robot_names()
         self._log = EventLog(self, MESSAGES, names)
-        self.tracker = Tracker(cfg.tracker_config(self.drive), cfg.make_trajectory(),
+        self.tracker = Tracker(cfg.tracker_config(self.drive),
+                               cfg.make_trajectory(self._trajectory_files.load),
                                cfg.start_poses() if cfg.fleet else None)
         self._warn_heading(None)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -101,7 +106,7 @@ class ControllerNode(Node):
         self.drive = cfg.make_drive()
         self.tracker.config = cfg.tracker_config(self.drive)
         if names & TRAJECTORY_PARAMETERS:
-            self._set_trajectory(cfg.make_trajectory())
+            self._set_trajectory(cfg.make_trajectory(self._trajectory_files.load))
         if cfg.dt != old.dt and self._timer is not None:
             self._timer = replace_timer(self, self._timer, cfg.dt, self._on_timer)
         self._warn_heading(old)

@@ -15,11 +15,11 @@ import zlib
 
 from mobile_robot_kinematics.core import maps, scan as scans
 from mobile_robot_kinematics.core.events import PlantEvent
+from mobile_robot_kinematics.resources import load_prepared
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.callbacks import guarded
 from mobile_robot_kinematics.ros.node_common import publisher, scoped
 from mobile_robot_kinematics.ros.parameters import ParameterError
-from mobile_robot_kinematics.ros.world_loading import load_prepared
 from nav_msgs.msg import OccupancyGrid
 import numpy as np
 from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,

@@ -38,10 +38,16 @@ def descriptor(spec, with_range=True):
 class ParameterTable:
     """The parameters of one node: declared, checked at start-up, guarded at run time."""
 
-    def __init__(self, node, specs, on_change=None):
-        """Declare ``specs`` on ``node``; raise ParameterError for a bad start-up value."""
+    def __init__(self, node, specs, on_change=None, checks=None):
+        """
+        Declare ``specs`` on ``node``; raise ParameterError for a bad start-up value.
+
+        ``checks``: {name: reason(value)} for what a Spec row cannot judge in the core (a file
+        a value names, read through ``resources``).
+        """
         self._node = node
         self._specs = {spec.name: spec for spec in specs}
+        self._checks = checks or {}
         self._refusal = None
         self._declared = False
         # Registered first, so that it also judges the start-up values while they are declared.
@@ -81,6 +87,8 @@ class ParameterTable:
             if spec is None:
                 continue
             reason = spec.reason(parameter.value)
+            if not reason and parameter.name in self._checks:
+                reason = self._checks[parameter.name](parameter.value)
             if reason:
                 self._refusal = reason
                 if self._declared:

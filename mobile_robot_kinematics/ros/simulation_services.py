@@ -3,22 +3,21 @@ The simulator's services and action of the ROS 2 simulation standard (simulation
 
 Under the node, as Gazebo's are under its own: ``/simulator/spawn_entity``, ...,
 ``/simulator/simulate_steps``. Each callback turns the request into a call of the core
-``World`` (through ``SimulatorNode.request``, which adds the ROS I/O and the time) and its
-``Reply`` into the standard's ``Result``, and does nothing else. ``step_simulation`` answers
-when its ticks are done without blocking the node: its response is sent later (``Later``), as
-rclcpp's deferred service responses are; so does ``load_world``, whose map is read in a thread
-(``world_loading``). No exception escapes a callback (``callbacks.guarded_service``).
+``World`` (through the SimulatorNode's method of that request, which adds the ROS I/O and the
+time) and its ``Reply`` into the standard's ``Result``, and does nothing else.
+``step_simulation`` answers when its ticks are done without blocking the node: its response is
+sent later (``Later``), as rclcpp's deferred service responses are; so does ``load_world``,
+whose map is read in a thread (``world_loading``). No exception escapes a callback (``callbacks.guarded_service``).
 """
 
 import os
 import re
 
 from mobile_robot_kinematics.core import maps, resources
+from mobile_robot_kinematics.resources import load_prepared, package_worlds, resolve, world_files
 from mobile_robot_kinematics.ros.callbacks import describe, guarded_service, Later
 from mobile_robot_kinematics.ros.conversions import ns_to_stamp, yaw_to_quaternion
-from mobile_robot_kinematics.ros.world_loading import (BackgroundLoad, load_prepared,
-                                                       MAX_SOURCES, world_files)
-from mobile_robot_kinematics.tools import map_files
+from mobile_robot_kinematics.ros.world_loading import BackgroundLoad
 
 try:
     from simulation_interfaces import action as sim_action, msg as sim_msg, srv as sim_srv
@@ -37,16 +36,7 @@ FEATURES = ('SPAWNING', 'DELETING', 'ENTITY_CATEGORIES', 'SPAWNING_RESOURCE_STRI
             'SIMULATION_STATE_PAUSE', 'STEP_SIMULATION_SINGLE', 'STEP_SIMULATION_MULTIPLE',
             'STEP_SIMULATION_ACTION', 'SPAWNING_ENTITIES', 'WORLD_LOADING',
             'WORLD_RESOURCE_STRING', 'WORLD_UNLOADING', 'WORLD_INFO_GETTING', 'AVAILABLE_WORLDS')
-PACKAGE = 'mobile_robot_kinematics'
-
-
-def package_worlds():
-    """Return the folder of the worlds this package ships, or None when it is not installed."""
-    from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
-    try:
-        return os.path.join(get_package_share_directory(PACKAGE), 'worlds')
-    except PackageNotFoundError:
-        return None
+MAX_SOURCES = 16  # additional_sources searched by one request
 
 
 def _result(result, code, message='', holder=None):
@@ -143,7 +133,7 @@ class SimulationServices:
             folders.append(default)
         for source in sources:
             try:
-                folder = map_files.resolve(source) if source.startswith(
+                folder = resolve(source) if source.startswith(
                     ('file://', 'package://')) else os.path.expanduser(source)
             except maps.MapError:
                 folder = source
@@ -183,7 +173,7 @@ class SimulationServices:
         def done(grid, error):
             if error is None:
                 try:
-                    reply = self._node.request('load_world', grid)
+                    reply = self._node.load_world(grid)
                     _result(response.result, reply.code, reply.message, sim_srv.LoadWorld)
                     self._world_resource(grid, response.world)
                 except Exception as late:  # noqa: B902 - on a timer: answered, never raised
@@ -201,7 +191,7 @@ class SimulationServices:
         return later
 
     def _on_unload_world(self, request, response):
-        reply = self._node.request('unload_world')
+        reply = self._node.unload_world()
         _result(response.result, reply.code, reply.message, sim_srv.UnloadWorld)
         return response
 
@@ -209,10 +199,10 @@ class SimulationServices:
 
     def _spawn(self, request, resource):
         pose = request.initial_pose
-        reply = self._node.request(
-            'spawn', request.name, request.allow_renaming, resource.uri,
-            resource.resource_string, request.entity_namespace, _position(pose.pose),
-            _orientation(pose.pose), pose.header.frame_id)
+        reply = self._node.spawn_entity(
+            request.name, _position(pose.pose), _orientation(pose.pose),
+            frame=pose.header.frame_id, allow_renaming=request.allow_renaming, uri=resource.uri,
+            resource_string=resource.resource_string, namespace=request.entity_namespace)
         return reply.code, reply.message, reply.entity.name if reply.ok else ''
 
     def _on_spawn_entity(self, request, response):
@@ -236,7 +226,7 @@ class SimulationServices:
         return response
 
     def _on_delete_entity(self, request, response):
-        reply = self._node.request('delete', request.entity)
+        reply = self._node.delete_entity(request.entity)
         _result(response.result, reply.code, reply.message)
         return response
 
@@ -298,9 +288,9 @@ class SimulationServices:
     def _on_set_entity_state(self, request, response):
         state = request.state
         twist = (state.twist.linear.x, state.twist.linear.y, state.twist.angular.z)
-        reply = self._node.request(
-            'set_entity_state', request.entity, _position(state.pose), _orientation(state.pose),
-            state.header.frame_id, twist)
+        reply = self._node.set_entity_state(request.entity, _position(state.pose),
+                                            _orientation(state.pose),
+                                            frame=state.header.frame_id, twist=twist)
         _result(response.result, reply.code, reply.message, sim_srv.SetEntityState)
         return response
 
@@ -325,7 +315,7 @@ class SimulationServices:
         return response
 
     def _on_set_simulation_state(self, request, response):
-        reply = self._node.request('set_state', request.state.state)
+        reply = self._node.set_simulation_state(request.state.state)
         _result(response.result, reply.code, reply.message, sim_srv.SetSimulationState)
         return response
 
@@ -336,19 +326,19 @@ class SimulationServices:
             _result(response.result, 'OPERATION_FAILED' if canceled else 'OK',
                     'stepping ended early: the simulation state changed' if canceled else '')
             later.send(response)
-        reply = self._node.request('step', request.steps, None, done)
+        reply = self._node.step_simulation(request.steps, None, done)
         if not reply.ok:
             _result(response.result, reply.code, reply.message)
             return response
         return later
 
     def _on_reset_simulation(self, request, response):
-        reply = self._node.request('reset', request.scope)
+        reply = self._node.reset_simulation(request.scope)
         _result(response.result, reply.code, reply.message)
         return response
 
     def _on_cancel(self, goal_handle):
-        self._node.request('cancel_steps')
+        self._node.cancel_steps()
         return self._cancel
 
     async def _on_simulate_steps(self, goal_handle):
@@ -360,8 +350,8 @@ class SimulationServices:
             goal_handle.publish_feedback(action.Feedback(completed_steps=completed,
                                                          remaining_steps=remaining))
         try:
-            reply = self._node.request('step', goal_handle.request.steps, progress,
-                                       lambda canceled: finished.set_result(canceled))
+            reply = self._node.step_simulation(goal_handle.request.steps, progress,
+                                               lambda canceled: finished.set_result(canceled))
         except Exception as error:  # noqa: B902 - any goal may be hostile: abort it, go on
             message = f'simulate_steps: unexpected {describe(error)}'
             self._node.get_logger().error(message, throttle_duration_sec=1.0)

@@ -14,6 +14,7 @@ from mobile_robot_kinematics.core import plant
 from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
 from mobile_robot_kinematics.core.world import ALL, World
+from mobile_robot_kinematics.resources import read_yaml
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.callbacks import guarded, guarded_service
 from mobile_robot_kinematics.ros.map_io import MapIO
@@ -24,14 +25,12 @@ from mobile_robot_kinematics.ros.simulation_services import SimulationServices
 from mobile_robot_kinematics.ros.simulator_io import GroupIO, start_line, who
 from mobile_robot_kinematics.ros.simulator_ticks import Ticks
 from mobile_robot_kinematics.ros.time_bases import make_time_base, ns
-from mobile_robot_kinematics.tools.map_files import read_yaml
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock as ClockMessage
 from std_srvs.srv import Trigger
 
 REFUSED = (PlantEvent.REFUSED_COMMAND, PlantEvent.REFUSED_OVERFLOW, PlantEvent.REFUSED_WHEELS)
-TIMED = {'spawn', 'set_entity_state', 'set_state', 'reset', 'reset_state'}  # take the time
 
 
 class SimulatorNode(Node):
@@ -107,18 +106,61 @@ class SimulatorNode(Node):
         for group in self.world.groups:
             group.io.tap = tap
 
-    def request(self, name, *args):
-        """
-        Carry out the World request ``name`` with its I/O, time and publishing; its Reply.
+    # Requests: the World's, carried out with their I/O, time and publishing (see core.world) --
 
-        spawn, delete, set_entity_state, set_state, step, cancel_steps, reset, reset_state,
-        load_world or unload_world, with the World method's arguments (the time is added
-        here): see ``core.world``.
-        """
-        if name in TIMED:
-            args += (self.now(),)
-        world, stepping = self.world, self.world.stepping
-        reply = getattr(world, name)(*args)
+    def spawn_entity(self, name, position, orientation, **options):
+        """Spawn a robot (``World.spawn``'s keyword options) now; its Reply."""
+        return self._call(self.world.spawn, name, position, orientation, t_ns=self.now(),
+                          **options)
+
+    def delete_entity(self, name):
+        """Delete a robot; its Reply."""
+        return self._call(self.world.delete, name)
+
+    def set_entity_state(self, name, position, orientation, **options):
+        """Teleport a robot (``World.set_entity_state``'s keyword options) now; its Reply."""
+        return self._call(self.world.set_entity_state, name, position, orientation,
+                          t_ns=self.now(), **options)
+
+    def set_simulation_state(self, state):
+        """Go to the standard's simulation ``state`` now; its Reply."""
+        return self._call(self.world.set_state, state, self.now())
+
+    def step_simulation(self, steps, on_progress=None, on_done=None):
+        """Run ``steps`` ticks while paused, telling the callbacks; its Reply."""
+        return self._call(self.world.step, steps, on_progress, on_done)
+
+    def cancel_steps(self):
+        """Stop stepping after the tick in progress; its Reply."""
+        return self._call(self.world.cancel_steps)
+
+    def reset_simulation(self, scope):
+        """Reset the standard's ``scope`` bits (0: all) now; its Reply."""
+        return self._call(self.world.reset, scope, self.now())
+
+    def reset_state(self):
+        """Every robot to its start pose now, stopped; its Reply."""
+        return self._call(self.world.reset_state, self.now())
+
+    def load_world(self, grid):
+        """Clear the scene and load ``grid`` (a core.maps.GridMap); its Reply."""
+        reply = self._call(self.world.load_world, grid)
+        if reply.ok:
+            self.terrain.publish_map()
+        return reply
+
+    def unload_world(self):
+        """Back to the endless plane; its Reply."""
+        return self._call(self.world.unload_world)
+
+    def _call(self, request, *args, **kwargs):
+        """Carry out one World request (its time, if any, already read); its Reply."""
+        stepping = self.world.stepping
+        return self._carry_out(request(*args, **kwargs), stepping)
+
+    def _carry_out(self, reply, stepping):
+        """Make and drop the I/O a World reply asks for, run its time actions, publish."""
+        world = self.world
         for entity in reply.removed:
             entity.io.destroy(self)
             entity.io = None
@@ -142,8 +184,6 @@ class SimulatorNode(Node):
             self.clockwork.stepping_ended()
         if reply.publish is not None:
             self._publish(None if reply.publish is ALL else reply.publish)
-        if name == 'load_world' and reply.ok:
-            self.terrain.publish_map()
         return reply
 
     # Outputs ----------------------------------------------------------------------------------
@@ -243,7 +283,7 @@ class SimulatorNode(Node):
             self._publish([robot])
 
     def _on_reset(self, request, response):
-        self.request('reset_state')
+        self.reset_state()
         response.success = True
         response.message = (f'{len(self.entities)} robots reset to their initial poses, '
                             'commands cleared' if len(self.entities) > 1 else

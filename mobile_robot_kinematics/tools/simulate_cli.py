@@ -13,8 +13,9 @@ import sys
 
 from mobile_robot_kinematics.core.integrators import METHODS
 from mobile_robot_kinematics.core.simulation import simulate, time_grid
-from mobile_robot_kinematics.core.trajectories import read_time_series, zero_order_hold
+from mobile_robot_kinematics.core.trajectories import zero_order_hold
 from mobile_robot_kinematics.core.wheels import DRIVES, make_drive
+from mobile_robot_kinematics.resources import read_time_series
 import numpy as np
 
 
@@ -164,7 +165,7 @@ def run(argv=None):
         if not args.bag:
             raise UsageError('argument --world: needs --bag (the scans go into the bag)')
         from mobile_robot_kinematics.core.maps import MapError
-        from mobile_robot_kinematics.tools.map_files import load
+        from mobile_robot_kinematics.resources import load
         try:
             grid = load(args.world)
         except MapError as error:

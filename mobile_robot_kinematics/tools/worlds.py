@@ -11,7 +11,7 @@ import argparse
 import os
 import sys
 
-from mobile_robot_kinematics.tools.map_files import write_map
+from mobile_robot_kinematics.resources import write_map
 import numpy as np
 
 RESOLUTION = 0.05

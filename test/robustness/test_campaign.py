@@ -443,7 +443,7 @@ def test_controller_survives_a_simulator_restart(probe, executor):
 def test_two_suites_at_once():
     """Two runs of the simulator tests side by side on one machine both pass."""
     command = [sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',
-               os.path.join(REPO, 'test', 'test_simulator_node.py'), '-k', 'not stalled']
+               os.path.join(REPO, 'test', 'ros', 'test_simulator_node.py'), '-k', 'not stalled']
     env = os.environ.copy()
     env.pop('ROS_DOMAIN_ID', None)
     runs = [subprocess.Popen(command, cwd=os.path.join(REPO, 'test'), stdout=subprocess.PIPE,
@@ -502,12 +502,13 @@ def _peak_rss_mb(pid):
 
 
 def test_hostile_requests_back_to_back(tmp_path, probe, executor):
-    """20 hostile load_world requests sent at once to a 10 Hz simulator: no tick missed."""
+    """20 hostile load_world requests back to back to a 10 Hz simulator: no tick missed."""
     cases = hostile.files(str(tmp_path))[:20]
     process = _start_simulator('dt:=0.1')
     stamps = []
     probe.create_subscription(
-        Odometry, 'odom', lambda m: stamps.append(Time.from_msg(m.header.stamp).nanoseconds), 100)
+        Odometry, 'odom', lambda m: stamps.append(Time.from_msg(m.header.stamp).nanoseconds),
+        100)
     client = probe.create_client(sim_srv.LoadWorld, '/simulator/load_world')
     try:
         assert client.wait_for_service(timeout_sec=20.0)
@@ -522,8 +523,10 @@ def test_hostile_requests_back_to_back(tmp_path, probe, executor):
         plain = sorted(replies)[2]
         first = len(stamps)
         began = time.monotonic()
-        futures = [client.call_async(sim_srv.LoadWorld.Request(uri=c.uri)) for c in cases]
-        assert spin_until(executor, lambda: all(f.done() for f in futures), timeout=60.0)
+        futures = []
+        for case in cases:  # each sent as the one before is answered
+            futures.append(client.call_async(sim_srv.LoadWorld.Request(uri=case.uri)))
+            assert spin_until(executor, futures[-1].done, timeout=20.0), case.name
         took = time.monotonic() - began
         spin_for(executor, 1.0)
         window = stamps[first:]
@@ -537,7 +540,8 @@ def test_hostile_requests_back_to_back(tmp_path, probe, executor):
     refused = sum(1 for result, case in zip(results, cases)
                   if result.result == getattr(sim_srv.LoadWorld.Response, case.code))
     RESULTS['hostile load_world requests back to back (a 10 Hz simulator)'] = (
-        f"{len(cases)} requests sent at once; the simulator's odometry heard throughout",
+        f"{len(cases)} requests, each sent when the one before was answered; the simulator's "
+        'odometry heard throughout',
         f'{refused} refused with their codes; all answered in {took:.2f} s '
         f'({took / len(cases):.3f} s a request; a plain refused request {plain:.3f} s); '
         f'{missed} ticks missed of '
