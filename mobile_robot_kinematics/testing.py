@@ -135,13 +135,13 @@ class Robot:
     @property
     def scan(self):
         """Return the ranges (float32 array, m) of its latest scan, or None before one."""
-        latest = self.node.terrain.last_scans.get(self._entity.name)
+        latest = self.node.map_io.last_scans.get(self._entity.name)
         return None if latest is None else latest[1]
 
     @property
     def scan_time(self):
         """Return the simulated time (s) its latest scan was cast at, or None."""
-        latest = self.node.terrain.last_scans.get(self._entity.name)
+        latest = self.node.map_io.last_scans.get(self._entity.name)
         return None if latest is None else latest[0] * 1e-9
 
     @property

@@ -78,9 +78,6 @@ class Time(enum.Enum):
     RESTART = 'restart'  # back to the world's start time; its start tick is run
 
 
-ALL = 'all'  # Reply.publish: every robot's tick
-
-
 @dataclass
 class Reply:
     """The answer to a request: its code and message, and what changed."""
@@ -94,7 +91,8 @@ class Reply:
     removed: list = field(default_factory=list)  # entities whose I/O goes
     dropped: list = field(default_factory=list)  # groups emptied and gone
     time: tuple = ()                              # Time actions, in order
-    publish: object = None                        # None, ALL, or a list of entities
+    publish: list = field(default_factory=list)  # entities whose state to publish now
+    publish_all: bool = False                     # every robot's tick to publish now
 
     @property
     def ok(self):
@@ -498,7 +496,7 @@ class World:
         if state == SimState.STOPPED:
             reset = self.reset(Scope.ALL, self.time_ns)
             reply.added, reply.removed, reply.dropped = reset.added, reset.removed, reset.dropped
-            reply.publish = reset.publish
+            reply.publish, reply.publish_all = reset.publish, reset.publish_all
             reply.time += reset.time
         if state == SimState.QUITTING:
             self.quit_requested = True
@@ -589,7 +587,7 @@ class World:
         """Every robot to its start pose at t_ns, stopped, drift and covariance cleared."""
         for group in self.groups:
             group.plant.reset(t_ns)
-        return Reply(Code.OK, publish=ALL)
+        return Reply(Code.OK, publish_all=True)
 
     def reset(self, scope, t_ns):
         """Reset the scopes of the bit field ``scope`` (0 = all) at time t_ns."""
@@ -622,7 +620,7 @@ class World:
             self.time_ns = at
             reply.time = (Time.RESTART,)  # the time base runs (and publishes) the start tick
         else:
-            reply.publish = ALL
+            reply.publish_all = True
         if not time_too and scope & Scope.TIME:
             reply.message = 'time not reset: the node clock'
         return reply

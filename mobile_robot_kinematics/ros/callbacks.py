@@ -4,7 +4,7 @@ Callbacks that never take the node down, and service answers sent later.
 Any node on the graph may call the simulator's services and publish on its topics. A callback
 wrapped here turns an exception it did not expect into one log line (throttled) and, for a
 service, the standard's error result; the executor keeps spinning. A service callback may
-return a ``Later`` and answer when its work is done (rclcpp's deferred responses).
+return a ``DeferredResponse`` and answer when its work is done (rclcpp's deferred responses).
 """
 
 import traceback
@@ -35,7 +35,7 @@ def failed(response, message):
     return response
 
 
-class Later:
+class DeferredResponse:
     """A response sent after the callback returned: ``send(response)`` when it is ready."""
 
     def __init__(self):
@@ -58,7 +58,7 @@ class Later:
 
 def guarded_service(node, srv_type, name, callback):
     """
-    Create a service whose callback returns the response or a ``Later``, and never raises.
+    Create a service whose callback returns the response or a DeferredResponse; never raises.
 
     An exception becomes OPERATION_FAILED with its type and message, and one error line.
     """
@@ -73,7 +73,7 @@ def guarded_service(node, srv_type, name, callback):
     send = service.send_response
 
     def send_response(response, header):
-        if isinstance(response, Later):
+        if isinstance(response, DeferredResponse):
             response.bind(lambda ready: send(ready, header))
         else:
             send(response, header)

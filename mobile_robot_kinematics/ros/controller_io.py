@@ -50,14 +50,14 @@ def summary_line(what, s, names):
                 f'{1e3 * s["rms"]:.3f} mm, max {1e3 * s["max"]:.3f} mm, final '
                 f'{1e3 * s["final"]:.3f} mm ({s["samples"]} odometry samples){goal}')
     lost = [names[i] for i in s['lost']]
-    lost = f'; no odometry from {_few(lost)}' if lost else ''
+    lost = f'; no odometry from {_first_names(lost)}' if lost else ''
     return (f'{what}: {s["robots"]} robots, {s["duration"]:.2f} s tracked, position error RMS '
             f'{1e3 * s["rms"]:.3f} mm over the fleet, max {1e3 * s["max"]:.3f} mm, worst '
             f'{names[s["worst_robot"]]} (RMS {1e3 * s["worst_rms"]:.3f} mm); {s["reached"]} of '
             f'{s["robots"]} within goal_tolerance{lost}')
 
 
-def _few(names):
+def _first_names(names):
     return ', '.join(names[:5]) + (f' and {len(names) - 5} more' if names[5:] else '')
 
 

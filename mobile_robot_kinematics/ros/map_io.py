@@ -127,7 +127,7 @@ class Scanner:
 
 
 class MapIO:
-    """The map, scans and contacts of a SimulatorNode (``node.terrain``)."""
+    """The map, scans and contacts of a SimulatorNode (``node.map_io``)."""
 
     def __init__(self, node, world):
         """Load the ``world`` parameter (MapError: the node cannot start), or follow map_topic."""

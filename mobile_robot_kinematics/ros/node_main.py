@@ -122,7 +122,7 @@ def run(node_class, executable, args=None):
             raise ParameterError(f'--executor {executor_name}: this node runs on '
                                  + ' or '.join(allowed))
         node = node_class()
-        # Each node names its default executor (measured: see the README's Performance).
+        # Each node names its default executor (measured: bench/RESULTS.md, sections 3, 7).
         executor = make_executor(executor_name or getattr(node, 'executor_name',
                                                           'single_threaded'))
         executor.add_node(node)

@@ -6,8 +6,9 @@ Under the node, as Gazebo's are under its own: ``/simulator/spawn_entity``, ...,
 ``World`` (through the SimulatorNode's method of that request, which adds the ROS I/O and the
 time) and its ``Reply`` into the standard's ``Result``, and does nothing else.
 ``step_simulation`` answers when its ticks are done without blocking the node: its response is
-sent later (``Later``), as rclcpp's deferred service responses are; so does ``load_world``,
-whose map is read in a thread (``world_loading``). No exception escapes a callback (``callbacks.guarded_service``).
+sent later (``DeferredResponse``), as rclcpp's deferred service responses are; so does
+``load_world``, whose map is read in a thread (``world_loading``). No exception escapes a callback
+(``callbacks.guarded_service``).
 """
 
 import os
@@ -15,7 +16,7 @@ import re
 
 from mobile_robot_kinematics.core import maps, resources
 from mobile_robot_kinematics.resources import load_prepared, package_worlds, resolve, world_files
-from mobile_robot_kinematics.ros.callbacks import describe, guarded_service, Later
+from mobile_robot_kinematics.ros.callbacks import DeferredResponse, describe, guarded_service
 from mobile_robot_kinematics.ros.conversions import ns_to_stamp, yaw_to_quaternion
 from mobile_robot_kinematics.ros.world_loading import BackgroundLoad
 
@@ -168,7 +169,7 @@ class SimulationServices:
                     f'({self._loads.what}): load_world takes one at a time; call again when '
                     'it has answered', sim_srv.LoadWorld)
             return response
-        later = Later()
+        deferred = DeferredResponse()
 
         def done(grid, error):
             if error is None:
@@ -184,11 +185,11 @@ class SimulationServices:
                 message = f'load_world: unexpected {describe(error)}'
                 self._node.get_logger().error(message)
                 _result(response.result, 'OPERATION_FAILED', message, sim_srv.LoadWorld)
-            later.send(response)
+            deferred.send(response)
         uri, text = request.uri, request.resource_string
         self._loads.start(maps.shown_path(uri) if uri else 'resource_string',
                           lambda: load_prepared(uri, text), done)
-        return later
+        return deferred
 
     def _on_unload_world(self, request, response):
         reply = self._node.unload_world()
@@ -320,17 +321,17 @@ class SimulationServices:
         return response
 
     def _on_step_simulation(self, request, response):
-        later = Later()
+        deferred = DeferredResponse()
 
         def done(canceled):
             _result(response.result, 'OPERATION_FAILED' if canceled else 'OK',
                     'stepping ended early: the simulation state changed' if canceled else '')
-            later.send(response)
+            deferred.send(response)
         reply = self._node.step_simulation(request.steps, None, done)
         if not reply.ok:
             _result(response.result, reply.code, reply.message)
             return response
-        return later
+        return deferred
 
     def _on_reset_simulation(self, request, response):
         reply = self._node.reset_simulation(request.scope)

@@ -59,7 +59,7 @@ def start_line(cfg, names, grid):
                f'{grid.resolution:g} m)' if grid is not None else ''))
 
 
-def who(robot):
+def log_prefix(robot):
     """Return 'name: ' of a fleet's or a spawned robot, '' for the single robot (logs)."""
     return f'{robot.name}: ' if robot.scope else ''
 
@@ -67,7 +67,7 @@ def who(robot):
 BATCH = 8  # robots in a group from which its tick's odometry is written in one numpy fill
 
 
-class Labels:
+class RowNames:
     """Row i's log name, read from the group as it is now (rows move when a robot goes)."""
 
     def __init__(self, group):
@@ -125,7 +125,7 @@ class GroupIO:
         """Make the I/O of every robot of ``group``."""
         self._node, self._group, self._handlers, self.tap = node, group, handlers, tap
         self.joint_names = group.joint_names
-        self.log = EventLog(node, MESSAGES, Labels(group))
+        self.log = EventLog(node, MESSAGES, RowNames(group))
         self._truth = self._tf = self._tf_on = self._pose_cov = None
         self._senders, self._version = None, None  # (publishes, batch) by row, while unchanged
         self.scanner = None  # the map I/O's scans of this group
@@ -138,7 +138,7 @@ class GroupIO:
         node = self._node
         io = entity.io = RobotIO(node, entity, self, self._handlers)
         if node.world.grid is not None or node.config.map_topic:
-            node.terrain.attach(entity)
+            node.map_io.attach(entity)
         self._version = None
         if self._truth:
             io.add_truth(self._node)

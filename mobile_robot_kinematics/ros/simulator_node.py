@@ -13,7 +13,7 @@ import sys
 from mobile_robot_kinematics.core import plant
 from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
-from mobile_robot_kinematics.core.world import ALL, World
+from mobile_robot_kinematics.core.world import World
 from mobile_robot_kinematics.resources import read_yaml
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.callbacks import guarded, guarded_service
@@ -22,8 +22,8 @@ from mobile_robot_kinematics.ros.node_common import publisher
 from mobile_robot_kinematics.ros.node_main import run
 from mobile_robot_kinematics.ros.parameters import ParameterError, ParameterTable
 from mobile_robot_kinematics.ros.simulation_services import SimulationServices
-from mobile_robot_kinematics.ros.simulator_io import GroupIO, start_line, who
-from mobile_robot_kinematics.ros.simulator_ticks import Ticks
+from mobile_robot_kinematics.ros.simulator_io import GroupIO, log_prefix, start_line
+from mobile_robot_kinematics.ros.simulator_ticks import TickRunner
 from mobile_robot_kinematics.ros.time_bases import make_time_base, ns
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -44,14 +44,14 @@ class SimulatorNode(Node):
         if cfg.check():
             raise ParameterError(cfg.check())
         self.refused_commands = self.refused_poses = self.timeouts = 0
-        self.executor_name = 'events'  # main()'s default: see the README's Performance
+        self.executor_name = 'events'  # main()'s default: bench/RESULTS.md, sections 3 and 7
         self.names, self._stamped = cfg.robot_names(), cfg.cmd_vel_stamped
         clock_pub = publisher(self, ClockMessage, '/clock', QoSProfile(depth=10)) \
             if cfg.publish_clock else None
         time_base = make_time_base(cfg, self.get_clock(), clock_pub)
         self.world = World(cfg, read_yaml, ns(cfg.clock_start) if time_base.resettable
                            else None)
-        self.terrain = MapIO(self, self.world)  # ParameterError on a bad world
+        self.map_io = MapIO(self, self.world)  # ParameterError on a bad world
         self._tap = None
         self._handlers = (guarded(self, self._on_cmd_vel, 'cmd_vel'),
                           guarded(self, self._on_wheel_cmd, 'wheel_cmd'),
@@ -61,7 +61,7 @@ class SimulatorNode(Node):
         guarded_service(self, Trigger, '~/reset', self._on_reset)
         self.get_logger().info(start_line(cfg, self.names, self.world.grid))
         self.world_services = cfg.simulation_services and SimulationServices.create(self)
-        self.clockwork = Ticks(self, self.world, time_base, self._publish, self._report)
+        self.tick_runner = TickRunner(self, self.world, time_base, self._publish, self._report)
 
     # State ------------------------------------------------------------------------------------
 
@@ -76,23 +76,24 @@ class SimulatorNode(Node):
                      doc="The wheel speeds (rad/s) applied; empty for drive 'body'.")
     wheel_angles = property(lambda self: tuple(self.plant.wheel_angles[0].tolist()),
                             doc="The integrated wheel angles (rad); empty for drive 'body'.")
-    time = property(lambda self: self.clockwork.time, doc='The TimeBase the ticks come from.')
-    ticks = property(lambda self: self.clockwork.count, doc='Ticks that stepped time.')
+    time_base = property(lambda self: self.tick_runner.time_base,
+                         doc='The TimeBase the ticks come from.')
+    ticks = property(lambda self: self.tick_runner.count, doc='Ticks that stepped time.')
 
     def now(self):
         """Return the time in ns (or None before a clock), after running every tick due."""
-        return self.clockwork.now()
+        return self.tick_runner.now()
 
     # For callers that drive the simulator (the pytest kit) ------------------------------------
 
     def set_clock(self, t_ns):
         """Take the time from the caller from now on (the kit): its timers go, commands at t_ns."""
-        self.clockwork.give_time(t_ns)
+        self.tick_runner.give_time(t_ns)
 
     def tick(self, t_ns):
         """Advance to t_ns and publish the tick's odometry: the timer's work, done by a caller."""
         self.set_clock(t_ns)
-        self.clockwork.run([(t_ns, True)])
+        self.tick_runner.run([(t_ns, True)])
 
     def set_tap(self, tap):
         """
@@ -146,7 +147,7 @@ class SimulatorNode(Node):
         """Clear the scene and load ``grid`` (a core.maps.GridMap); its Reply."""
         reply = self._call(self.world.load_world, grid)
         if reply.ok:
-            self.terrain.publish_map()
+            self.map_io.publish_map()
         return reply
 
     def unload_world(self):
@@ -164,7 +165,7 @@ class SimulatorNode(Node):
         for entity in reply.removed:
             entity.io.destroy(self)
             entity.io = None
-            self.terrain.forget(entity)
+            self.map_io.forget(entity)
         for group in reply.dropped:
             group.io.destroy()
         for entity in reply.added:
@@ -173,17 +174,19 @@ class SimulatorNode(Node):
             elif entity.io is None:
                 entity.group.io.attach(entity)
         if reply.added or reply.removed:
-            self.clockwork.changed()
+            self.tick_runner.changed()
             if self._tap is not None:
                 self._tap.on_change()
         for group, events in reply.events:
             self._report(events, group)
         for action in reply.time:
-            self.clockwork.take(action)
+            self.tick_runner.apply_time_action(action)
         if stepping is not None and world.stepping is None:  # ended (or cancelled) by this
-            self.clockwork.stepping_ended()
-        if reply.publish is not None:
-            self._publish(None if reply.publish is ALL else reply.publish)
+            self.tick_runner.stepping_ended()
+        if reply.publish_all:
+            self._publish()
+        elif reply.publish:
+            self._publish(reply.publish)
         return reply
 
     # Outputs ----------------------------------------------------------------------------------
@@ -199,7 +202,7 @@ class SimulatorNode(Node):
                 self.timeouts += 1
         group = group or self.world.base
         group.io.log.log(events)
-        self.terrain.on_events(group, events)
+        self.map_io.on_events(group, events)
 
     def _publish(self, entities=None):
         """Publish every robot's tick, or only ``entities``'."""
@@ -207,7 +210,7 @@ class SimulatorNode(Node):
             for group in self.world.groups:
                 group.io.publish()
             if self.world.time_ns is not None:
-                self.terrain.on_tick(self.world.time_ns)
+                self.map_io.on_tick(self.world.time_ns)
         else:
             for entity in entities:
                 entity.group.io.publish([entity])
@@ -219,7 +222,7 @@ class SimulatorNode(Node):
         self.world.configure(cfg)
         for group in self.world.groups:
             group.io.configure(group.config)
-        self.clockwork.configure(cfg)
+        self.tick_runner.configure(cfg)
 
     def _taken(self, robot):
         """Tell the tap of a message taken; return its robot (the first robot by default)."""
@@ -234,21 +237,22 @@ class SimulatorNode(Node):
             zeta, stamp = conversions.twist_from_cdr(data, self._stamped)
         except (IndexError, struct.error, TypeError, ValueError, RuntimeError):
             self.refused_commands += 1
-            self.get_logger().warning(f'{who(robot)}refused cmd_vel: {len(data)} bytes that are '
-                                      'not a serialized Twist', throttle_duration_sec=1.0)
+            self.get_logger().warning(f'{log_prefix(robot)}refused cmd_vel: {len(data)} bytes '
+                                      'that are not a serialized Twist',
+                                      throttle_duration_sec=1.0)
             return
         group = robot.group
         if self._stamped and stamp is None:
             self.refused_commands += 1
             self.get_logger().warning(
-                f'{who(robot)}refused cmd_vel with a negative stamp: stopping',
+                f'{log_prefix(robot)}refused cmd_vel with a negative stamp: stopping',
                 throttle_duration_sec=1.0)
             self._report(group.plant.command(robot.row, plant.ZETA_ZERO, self.now()), group)
             return
         events = group.plant.command(robot.row, zeta, self.now(), stamp or None)
         if events:
             self._report(events, group)
-        self.clockwork.answered(stamp or None)
+        self.tick_runner.answered(stamp or None)
 
     def _on_wheel_cmd(self, msg, robot=None):
         robot = self._taken(robot)
@@ -257,11 +261,11 @@ class SimulatorNode(Node):
         if events and events[-1].kind == PlantEvent.REFUSED_WHEELS:
             names = group.io.joint_names
             self.get_logger().warning(
-                f'{who(robot)}refused wheel_cmd {list(msg.data)[:8]}: need '
+                f'{log_prefix(robot)}refused wheel_cmd {list(msg.data)[:8]}: need '
                 f'{len(names)} finite wheel speeds ({", ".join(names)}): stopping',
                 throttle_duration_sec=1.0)
         self._report(events, group)
-        self.clockwork.answered(None)
+        self.tick_runner.answered(None)
 
     def _on_initial_pose(self, msg, robot=None):
         robot = self._taken(robot)
@@ -269,8 +273,8 @@ class SimulatorNode(Node):
         frame, odom = msg.header.frame_id, robot.frames[0]
         if frame != odom and (frame != self.config.map_frame_id or self.world.grid is None):
             self.refused_poses += 1
-            self.get_logger().warning(f"{who(robot)}refused initialpose in frame '{frame}': "
-                                      f"poses must be in '{odom}' (or the map's)",
+            self.get_logger().warning(f'{log_prefix(robot)}refused initialpose in frame '
+                                      f"'{frame}': poses must be in '{odom}' (or the map's)",
                                       throttle_duration_sec=1.0)
             return
         events = group.plant.set_pose(robot.row, conversions.pose_to_eta(msg.pose.pose),
@@ -278,7 +282,7 @@ class SimulatorNode(Node):
         self._report(events, group)
         if not events or events[-1].kind != PlantEvent.REFUSED_POSE:
             x, y, psi = group.plant.pose(robot.row)
-            self.get_logger().info(f'{who(robot)}pose set to x={x:.3g} y={y:.3g} '
+            self.get_logger().info(f'{log_prefix(robot)}pose set to x={x:.3g} y={y:.3g} '
                                    f'psi={psi:.3f}', throttle_duration_sec=1.0)
             self._publish([robot])
 

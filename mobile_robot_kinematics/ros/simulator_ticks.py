@@ -1,7 +1,7 @@
 """
 The simulator's clockwork: runs the world's ticks as its time base gives them.
 
-``Ticks`` owns the node's timers (the time base's period, and a step timer while stepping with
+``TickRunner`` owns the node's timers (the time base's period, and a step timer while stepping with
 nobody to answer), asks the time base which ticks are due, runs each in the core ``World`` and
 has the node publish it; in lock-step it counts the commands as answers. The time base never
 calls back: every tick passes through ``run``, in order.
@@ -12,12 +12,12 @@ from mobile_robot_kinematics.ros.node_common import on_clock_jump_back
 from mobile_robot_kinematics.ros.time_bases import ExternalTime, ns
 
 
-class Ticks:
+class TickRunner:
     """The ticks of ``world`` from ``time`` (a TimeBase), published by ``publish()``."""
 
-    def __init__(self, node, world, time, publish, report):
+    def __init__(self, node, world, time_base, publish, report):
         """Make the timer; ``report(events, group=None)`` logs what the world returns."""
-        self._node, self._world, self.time = node, world, time
+        self._node, self._world, self.time_base = node, world, time_base
         self._publish, self._report = publish, report
         self._timer = self._step_timer = self._expected = None
         self.count = 0  # ticks that stepped time
@@ -27,25 +27,25 @@ class Ticks:
 
     def now(self):
         """Return the time in ns (or None before a clock), after running every tick due."""
-        now = self.time.now()
-        self.run(self.time.due(now))
+        now = self.time_base.now()
+        self.run(self.time_base.due(now))
         return now
 
     def configure(self, config):
         """Take a new dt or speed_factor (a new timer when the period changed)."""
-        if not self.time.external:
-            self.time.configure(config)
+        if not self.time_base.external:
+            self.time_base.configure(config)
             self._replace_timer()
 
     def give_time(self, t_ns):
         """Take the time from the caller from now on: our timers go."""
-        if not self.time.external:
+        if not self.time_base.external:
             for timer in (self._timer, self._step_timer):
                 if timer is not None:
                     self._node.destroy_timer(timer)
             self._timer = self._step_timer = None
-            self.time, self._world.external_time = ExternalTime(t_ns), True
-        self.time.t_ns = t_ns
+            self.time_base, self._world.external_time = ExternalTime(t_ns), True
+        self.time_base.t_ns = t_ns
 
     def changed(self):
         """Robots came or went: count the answers of the next tick again."""
@@ -70,27 +70,27 @@ class Ticks:
         """End the stepping (done or cancelled): unless playing, the time stands again."""
         self._drop_step_timer()
         if self._world.state != SimState.PLAYING:
-            self.time.pause(self._world.time_ns)
+            self.time_base.pause(self._world.time_ns)
 
-    def take(self, action):
+    def apply_time_action(self, action):
         """Do what a World reply asks of the time base."""
         if action is Time.PAUSE:
-            self.time.pause(self._world.time_ns)
+            self.time_base.pause(self._world.time_ns)
         elif action is Time.RESUME:
-            self.run(self.time.resume())
+            self.run(self.time_base.resume())
         elif action is Time.RESTART:
-            self.run(self.time.restart())
-        elif self.time.answers_step(self._command_publishers()):  # STEP: answers step it
-            self.run(self.time.resume())
+            self.run(self.time_base.restart())
+        elif self.time_base.answers_step(self._command_publishers()):  # STEP: answers step it
+            self.run(self.time_base.resume())
         else:  # STEP with nobody to answer: one tick per executor wake
             self._step_timer = self._node.create_timer(0.0, self._on_step_timer)
 
     def answered(self, stamp_ns):
         """In lock-step, count a command as an answer of the tick (see sim_clock)."""
-        if self._node.config.lockstep and not self.time.external:
+        if self._node.config.lockstep and not self.time_base.external:
             if self._expected is None:  # counted once a tick: a fleet has many subscriptions
                 self._expected = self._command_publishers()
-            ticks, events = self.time.answer(stamp_ns, self._expected)
+            ticks, events = self.time_base.answer(stamp_ns, self._expected)
             if events:
                 self._report(events)
             self.run(ticks)
@@ -100,12 +100,13 @@ class Ticks:
                    for sub in entity.io.commands)
 
     def _replace_timer(self):
-        period = self.time.period
+        period = self.time_base.period
         if self._timer is not None and self._timer.timer_period_ns == ns(period):
             return
         if self._timer is not None:
             self._node.destroy_timer(self._timer)
-        self._timer = self._node.create_timer(period, self._on_timer, clock=self.time.timer_clock)
+        self._timer = self._node.create_timer(period, self._on_timer,
+                                              clock=self.time_base.timer_clock)
 
     def _drop_step_timer(self):
         if self._step_timer is not None:
@@ -113,20 +114,20 @@ class Ticks:
             self._step_timer = None
 
     def _on_timer(self):
-        ticks, events = self.time.on_timer(self._timer.time_until_next_call)
+        ticks, events = self.time_base.on_timer(self._timer.time_until_next_call)
         if events:
             self._report(events)
         self.run(ticks)
 
     def _on_step_timer(self):
         if self._world.stepping is not None:
-            self.run(self.time.step())
+            self.run(self.time_base.step())
 
     def _on_clock_jump(self, jump):
-        now = self.time.now()
+        now = self.time_base.now()
         if now is not None:
             for group, events in self._world.advance(now):
                 self._report(events, group)
-        self.time.on_clock_jump()
+        self.time_base.on_clock_jump()
         if self._timer is not None:
             self._timer.reset()

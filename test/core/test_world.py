@@ -205,7 +205,7 @@ def test_reset_scopes():
     assert reply.time == (Time.RESTART,) and w.time_ns == T0
     assert w.entities['robot'].pose == moved and w.base.plant.time_ns == T0
     reply = w.reset(Scope.STATE, T0)
-    assert reply.publish == 'all' and w.entities['robot'].pose == (0.5, 0.0, 0.0)
+    assert reply.publish_all and w.entities['robot'].pose == (0.5, 0.0, 0.0)
     assert w.entities['robot'].twist == (0.0, 0.0, 0.0) and 's' in w.entities
     reply = w.reset(Scope.SPAWNED, T0)
     assert [e.name for e in reply.removed] == ['s'] and len(reply.dropped) == 1

@@ -93,7 +93,7 @@ def test_speed_factor_sets_the_wall_period_and_changes_live(make_node, probe, ex
     for factor in (20.0, 5.0):
         sim.set_parameters([Parameter('speed_factor', value=factor)])
         period_ns = round(0.1 / factor * 1e9)
-        assert sim.time.period == pytest.approx(0.1 / factor)
+        assert sim.time_base.period == pytest.approx(0.1 / factor)
         assert [t.timer_period_ns for t in sim.timers] == [period_ns], factor
         before = sim.ticks
         assert spin_until(executor, lambda: sim.ticks >= before + 10), factor  # still ticking

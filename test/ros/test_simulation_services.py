@@ -349,14 +349,14 @@ def test_pause_and_step_on_the_simulated_clock(make_node, probe, executor, clien
     assert client.set_state(STATE.STATE_PAUSED).result == R.RESULT_OK
     assert client.set_state(STATE.STATE_PAUSED).result == \
         sim_srv.SetSimulationState.Response.ALREADY_IN_TARGET_STATE
-    stood = node.time.now()
-    spin_until(executor, lambda: node.time.now() != stood, timeout=0.5)  # a silence
-    assert node.time.now() == stood
+    stood = node.time_base.now()
+    spin_until(executor, lambda: node.time_base.now() != stood, timeout=0.5)  # a silence
+    assert node.time_base.now() == stood
     count = len(messages)
     assert client.step(7).result == R.RESULT_OK
     assert spin_until(executor, lambda: len(messages) == count + 7)
     assert stamps(messages)[count:] == [stood + k * 50_000_000 for k in range(1, 8)]
-    assert node.time.now() == stood + 7 * 50_000_000 and client.state() == STATE.STATE_PAUSED
+    assert node.time_base.now() == stood + 7 * 50_000_000 and client.state() == STATE.STATE_PAUSED
     assert client.set_state(STATE.STATE_PLAYING).result == R.RESULT_OK
     playing = client.step(1)
     assert playing.result == R.RESULT_OPERATION_FAILED and 'PLAYING' in playing.error_message
@@ -372,7 +372,7 @@ def test_pause_on_the_node_clock_stops_the_time_base(make_node, probe, executor,
     node.plant.command(0, (1.0, 0.0, 0.0), node.now())  # held for cmd_timeout (0.5 s)
     client.set_state(STATE.STATE_PAUSED)
     x = node.plant.pose(0)[0]
-    frozen = node.time.now()
+    frozen = node.time_base.now()
     count = len(messages)
     spin_until(executor, lambda: len(messages) > count, timeout=0.3)  # a silence
     assert len(messages) == count and node.plant.pose(0)[0] == x
@@ -391,7 +391,7 @@ def test_simulation_states_and_their_codes(make_node, client):
     """STOPPED resets everything and stays paused; unknown states get a code; QUITTING exits."""
     node = make_node(SimulatorNode, publish_clock=True, initial_pose=[1.0, 0.0, 0.0])
     assert client.spawn('extra').result.result == R.RESULT_OK
-    node.plant.command(0, (0.3, 0.0, 0.0), node.time.now())
+    node.plant.command(0, (0.3, 0.0, 0.0), node.time_base.now())
     response = client.set_state(9)
     assert response.result == R.RESULT_OPERATION_FAILED and 'unknown state 9' in \
         response.error_message
@@ -399,7 +399,7 @@ def test_simulation_states_and_their_codes(make_node, client):
     assert client.set_state(STATE.STATE_STOPPED).result == R.RESULT_OK
     assert client.state() == STATE.STATE_STOPPED and client.entities() == ['robot']
     assert node.plant.pose(0) == (1.0, 0.0, 0.0) and node.zeta == (0.0, 0.0, 0.0)
-    assert node.time.now() == int(100.0 * 1e9)
+    assert node.time_base.now() == int(100.0 * 1e9)
     assert client.set_state(STATE.STATE_PAUSED).result == R.RESULT_OK
     assert client.set_state(STATE.STATE_QUITTING).result == R.RESULT_OK
     assert node.quit_requested and client.state() == STATE.STATE_QUITTING
@@ -421,12 +421,12 @@ def test_simulate_steps_action_feedback_and_cancel(make_node, probe, executor, c
     refused = client.wait(send(3, []).get_result_async())
     assert refused.result.result.result == R.RESULT_OPERATION_FAILED  # playing
     client.set_state(STATE.STATE_PAUSED)
-    start, feedback = node.time.now(), []
+    start, feedback = node.time_base.now(), []
     done = client.wait(send(5, feedback).get_result_async())
     assert done.result.result.result == R.RESULT_OK
     assert [(f.completed_steps, f.remaining_steps) for f in feedback] == [
         (1, 4), (2, 3), (3, 2), (4, 1), (5, 0)]
-    assert node.time.now() == start + 5 * 10_000_000
+    assert node.time_base.now() == start + 5 * 10_000_000
     # A long run is cancelled after some feedback: it stops after the tick in progress.
     feedback = []
     goal = send(1_000_000, feedback)
@@ -435,7 +435,7 @@ def test_simulate_steps_action_feedback_and_cancel(make_node, probe, executor, c
     result = client.wait(goal.get_result_async())
     from action_msgs.msg import GoalStatus
     assert result.status == GoalStatus.STATUS_CANCELED
-    ran = (node.time.now() - start) // 10_000_000 - 5
+    ran = (node.time_base.now() - start) // 10_000_000 - 5
     assert feedback[-1].completed_steps == ran and ran < 1_000_000
     assert node.world.stepping is None and client.state() == STATE.STATE_PAUSED
 
@@ -460,18 +460,18 @@ def test_reset_scopes(make_node, probe, executor, client):
     client.set_state(STATE.STATE_PAUSED)
     assert client.spawn('s', pose=(3.0, 0.0, 0.0)).result.result == R.RESULT_OK
     spawned = node.entities['s']
-    node.plant.command(0, (1.0, 0.0, 0.0), node.time.now())
-    spawned.group.plant.command(0, (0.0, 0.0, 1.0), node.time.now())
+    node.plant.command(0, (1.0, 0.0, 0.0), node.time_base.now())
+    spawned.group.plant.command(0, (0.0, 0.0, 1.0), node.time_base.now())
     client.step(4)
     start = int(100.0 * 1e9)
-    assert node.time.now() == start + 4 * 10 ** 8
+    assert node.time_base.now() == start + 4 * 10 ** 8
     moved = node.plant.pose(0)
 
     def reset(scope):
         return client('reset_simulation', sim_srv.ResetSimulation, scope=scope).result
     Reset = sim_srv.ResetSimulation.Request
     assert reset(Reset.SCOPE_TIME).result == R.RESULT_OK
-    assert node.time.now() == start and node.plant.pose(0) == moved
+    assert node.time_base.now() == start and node.plant.pose(0) == moved
     assert reset(Reset.SCOPE_STATE).result == R.RESULT_OK
     assert node.plant.pose(0) == (0.5, 0.0, 0.0) and spawned.group.plant.pose(0) == (3.0, 0, 0)
     assert node.zeta == (0.0, 0.0, 0.0) and 's' in node.entities
@@ -484,7 +484,7 @@ def test_reset_scopes(make_node, probe, executor, client):
     assert reset(Reset.SCOPE_SPAWNED).result == R.RESULT_OK and list(node.entities) == []
     client.spawn('t')
     assert reset(Reset.SCOPE_DEFAULT).result == R.RESULT_OK  # as if launched again
-    assert list(node.entities) == ['robot'] and node.time.now() == start
+    assert list(node.entities) == ['robot'] and node.time_base.now() == start
     assert node.plant.pose(0) == (0.5, 0.0, 0.0) and node.entities['robot'].row == 0
     wall = make_node(SimulatorNode, namespace='wall')
     wall_client = Client(probe, executor, '/wall/simulator/')

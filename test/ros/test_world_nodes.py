@@ -88,7 +88,7 @@ def test_scans_are_exact_and_stamped_with_their_tick(make_node, probe, executor,
         tx = (1.95 / c) if c > 0 else (-0.95 / c) if c < 0 else math.inf
         ty = (0.95 / s) if s > 0 else (-0.95 / s) if s < 0 else math.inf
         assert r == pytest.approx(min(tx, ty), abs=1e-5)  # float32 in the message
-    assert node.terrain.last_scans['robot'][0] == t - DT
+    assert node.map_io.last_scans['robot'][0] == t - DT
 
 
 def test_robots_see_each_other_and_scans_repeat_bit_for_bit(make_node, tmp_path):
@@ -102,8 +102,8 @@ def test_robots_see_each_other_and_scans_repeat_bit_for_bit(make_node, tmp_path)
             node.plant.command(row, (0.3, 0.0, 0.4 * row), None)
         ticks(node, 25)
         runs.append({name: ranges.tobytes() for name, (_, ranges) in
-                     node.terrain.last_scans.items()})
-        ranges = node.terrain.last_scans['robot_0'][1]
+                     node.map_io.last_scans.items()})
+        ranges = node.map_io.last_scans['robot_0'][1]
         node.destroy_node()
     assert runs[0] == runs[1] and len(runs[0]) == 3
     assert runs[0]['robot_0'] != runs[0]['robot_1']  # each robot its own noise and view
@@ -211,7 +211,7 @@ def test_map_topic_takes_a_served_map(make_node, probe, executor, tmp_path):
     publisher.publish(occupancy_grid(cells, 0.1, (-1.0, -0.5)))
     assert spin_until(executor, lambda: node.world.grid is not None, timeout=10.0)
     ticks(node, 1)
-    ranges = node.terrain.last_scans['robot'][1]
+    ranges = node.map_io.last_scans['robot'][1]
     assert ranges[2] == pytest.approx(0.5, abs=1e-6)  # beam 0 rad: the wall at x = 0.5
 
 
@@ -220,7 +220,7 @@ def test_scan_use_inf_false_reads_above_range_max(make_node, tmp_path):
     node = make_node(SimulatorNode, world=path, use_sim_time=True, scan_range_max=5.0,
                      scan_use_inf=False, scan_angle_increment=math.pi / 2)
     ticks(node, 1)
-    ranges = node.terrain.last_scans['robot'][1]  # beams -pi, -pi/2, 0, pi/2, pi
+    ranges = node.map_io.last_scans['robot'][1]  # beams -pi, -pi/2, 0, pi/2, pi
     assert ranges[2] == pytest.approx(6.0) and ranges[1] == pytest.approx(0.95)
     assert np.isfinite(ranges).all()
 
@@ -231,7 +231,7 @@ def test_a_spawned_robot_carries_its_own_scan(make_node, client, tmp_path):
                             'scan_range_max: 1.5\n', pose=(0.5, 0.0, 0.0))
     assert response.result.result == R.RESULT_OK, response.result.error_message
     ticks(node, 1)
-    mine, theirs = node.terrain.last_scans['fine'][1], node.terrain.last_scans['robot'][1]
+    mine, theirs = node.map_io.last_scans['fine'][1], node.map_io.last_scans['robot'][1]
     assert mine.size == 13 and theirs.size == 241
     assert np.isinf(mine).sum() > 0 and np.isfinite(theirs).all()  # 1.5 m does not reach
 
