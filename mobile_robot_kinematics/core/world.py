@@ -13,217 +13,18 @@ As the plant: times are integer nanoseconds given by the caller; nothing here re
 sleeps or logs. The simulator node adapts it to ROS (``ros.simulator_node``), and so can a test.
 """
 
-from dataclasses import dataclass, field, replace
-import enum
+from dataclasses import replace
 import math
 
 from mobile_robot_kinematics.core import contacts, resources
-from mobile_robot_kinematics.core.kinematics import body_to_world_cs, xyzw_yaw
-from mobile_robot_kinematics.core.plant import Plant
+from mobile_robot_kinematics.core.entities import (
+    claim_name, Entity, Group, pose_in_world, scoped, yaw_of)
+from mobile_robot_kinematics.core.kinematics import body_to_world_cs
 from mobile_robot_kinematics.core.resources import SpawnError
+from mobile_robot_kinematics.core.standard import Code, Reply, Scope, SimState, Stepping, Time
 
-WORLD_FRAMES = ('', 'world')
-QUATERNION_TOLERANCE = 1e-3  # |q| may differ from 1 by this much (hand-written quaternions)
-
-
-class SimState(enum.IntEnum):
-    """The standard's SimulationState values."""
-
-    STOPPED = 0
-    PLAYING = 1
-    PAUSED = 2
-    QUITTING = 3
-    NO_WORLD = 4
-    LOADING_WORLD = 5
-
-
-class Scope(enum.IntFlag):
-    """The standard's ResetSimulation scopes (DEFAULT, 0, means ALL)."""
-
-    DEFAULT = 0
-    TIME = 1
-    STATE = 2
-    SPAWNED = 4
-    ALL = 255
-
-
-class Code(enum.Enum):
-    """A result by the name the standard gives it; each service maps the name to its number."""
-
-    OK = 'OK'
-    NOT_FOUND = 'NOT_FOUND'
-    OPERATION_FAILED = 'OPERATION_FAILED'
-    FEATURE_UNSUPPORTED = 'FEATURE_UNSUPPORTED'
-    NAME_NOT_UNIQUE = 'NAME_NOT_UNIQUE'
-    NAME_INVALID = 'NAME_INVALID'
-    UNSUPPORTED_FORMAT = 'UNSUPPORTED_FORMAT'
-    MISSING_ASSETS = 'MISSING_ASSETS'
-    UNSUPPORTED_ASSETS = 'UNSUPPORTED_ASSETS'
-    UNSUPPORTED_ELEMENTS = 'UNSUPPORTED_ELEMENTS'
-    NO_WORLD_LOADED = 'NO_WORLD_LOADED'
-    NO_RESOURCE = 'NO_RESOURCE'
-    NAMESPACE_INVALID = 'NAMESPACE_INVALID'
-    RESOURCE_PARSE_ERROR = 'RESOURCE_PARSE_ERROR'
-    INVALID_POSE = 'INVALID_POSE'
-    ALREADY_IN_TARGET_STATE = 'ALREADY_IN_TARGET_STATE'
-    STATE_TRANSITION_ERROR = 'STATE_TRANSITION_ERROR'
-
-
-class Time(enum.Enum):
-    """What a reply asks of the time base, in order."""
-
-    PAUSE = 'pause'      # stand at World.time_ns
-    RESUME = 'resume'    # run again from where it stood
-    STEP = 'step'        # run the owed steps (World.stepping)
-    RESTART = 'restart'  # back to the world's start time; its start tick is run
-
-
-@dataclass
-class Reply:
-    """The answer to a request: its code and message, and what changed."""
-
-    code: Code
-    message: str = ''
-    entity: object = None                         # the entity spawned, found or changed
-    state: tuple = None                           # entity_state: (stamp ns, eta, world twist)
-    events: list = field(default_factory=list)   # [(group, plant events)]
-    added: list = field(default_factory=list)    # entities that need their I/O made
-    removed: list = field(default_factory=list)  # entities whose I/O goes
-    dropped: list = field(default_factory=list)  # groups emptied and gone
-    time: tuple = ()                              # Time actions, in order
-    publish: list = field(default_factory=list)  # entities whose state to publish now
-    publish_all: bool = False                     # every robot's tick to publish now
-
-    @property
-    def ok(self):
-        """Return True when the request was carried out."""
-        return self.code is Code.OK
-
-
-def scoped(name, item):
-    """Return a topic or frame of the robot called name ('' = the single robot: unchanged)."""
-    return f'{name}/{item}' if name else item
-
-
-class Entity:
-    """One robot: its name, topic scope, group and row, start pose; ``io`` is the adapter's."""
-
-    __slots__ = ('name', 'scope', 'group', 'row', 'start', 'spawned', 'io', 'touching')
-
-    def __init__(self, name, scope, start, spawned):
-        """Make robot ``name`` starting at ``start``; its topics and frames scoped by scope."""
-        self.name, self.scope, self.start, self.spawned = name, scope, list(start), spawned
-        self.group, self.row, self.io = None, None, None
-        self.touching = None  # what it stands in contact with: 'map', a robot's name, or None
-
-    @property
-    def label(self):
-        """Return the name its log lines carry: '' for the single robot of a launch."""
-        return self.name if self.spawned else self.scope
-
-    @property
-    def frames(self):
-        """Return (odom frame, base frame) of this robot."""
-        config = self.group.config
-        return scoped(self.scope, config.odom_frame_id), scoped(self.scope, config.base_frame_id)
-
-    @property
-    def pose(self):
-        """Return eta = (x, y, psi), the true pose now."""
-        return self.group.plant.pose(self.row)
-
-    @property
-    def twist(self):
-        """Return zeta = (u, v, r) being applied now."""
-        return self.group.plant.twist(self.row)
-
-
-class Group:
-    """Robots of one configuration: one plant of N rows, row i the entity entities[i]."""
-
-    def __init__(self, config, overrides, entities):
-        """Make the plant of ``entities`` (at their start poses) with ``config``."""
-        self.config, self.overrides, self.io = config, overrides, None
-        self.version = 0  # counts the changes of rows: what is derived from them can tell
-        self._settled = None  # (poses after the last tick's contacts, version)
-        self.plant = Plant(config.plant_config(), [e.start for e in entities])
-        self.entities = []
-        for entity in entities:
-            self._join(entity)
-
-    def _join(self, entity):
-        entity.group, entity.row = self, len(self.entities)
-        self.entities.append(entity)
-        self.version += 1
-
-    @property
-    def joint_names(self):
-        """Return the wheel joints' names (joint_states), [] for drive 'body'."""
-        drive = self.plant.drive
-        return ([self.config.wheel_joint_prefix + n for n in drive.wheel_names]
-                if drive is not None else [])
-
-    @property
-    def labels(self):
-        """Return each row's log name."""
-        return [entity.label for entity in self.entities]
-
-    def add(self, entity):
-        """Add ``entity`` as the last row, at its start pose."""
-        self.plant.add(entity.start)
-        self._join(entity)
-
-    def remove(self, entity):
-        """Remove ``entity``'s row: the rows after it move up."""
-        row = entity.row
-        self.plant.remove(row)
-        self.entities.pop(row)
-        for later in self.entities[row:]:
-            later.row -= 1
-        entity.group = entity.row = None
-        self.version += 1
-
-    def settled_poses(self):
-        """
-        Return where each robot stood after the last tick's contacts (the start of its step).
-
-        A robot moved by a command between ticks moved from there, so the contact check sweeps
-        that too; a robot placed since (spawned, teleported, reset) starts where it was placed.
-        """
-        plant = self.plant
-        if self._settled is None or self._settled[1] != self.version:
-            return plant.eta.copy()
-        poses = self._settled[0].copy()
-        poses[plant.placed] = plant.eta[plant.placed]
-        return poses
-
-    def settle(self):
-        """Keep the poses after this tick's contacts: the next step starts there."""
-        self._settled = (self.plant.eta.copy(), self.version)
-        self.plant.placed[:] = False
-
-    def configure(self, base):
-        """Take the world's new configuration, with this group's own values over it."""
-        self.config = replace(base, **self.overrides)
-        self.plant.configure(self.config.plant_config())
-        self.plant.set_initial_poses([entity.start for entity in self.entities])
-
-
-class Stepping:
-    """A request to run ``steps`` ticks while paused: progress and end told to its caller."""
-
-    def __init__(self, steps, on_progress, on_done):
-        """Run ``steps`` ticks; on_progress(completed, remaining) after each; on_done(canceled)."""
-        self.left, self.completed = steps, 0
-        self.on_progress, self.on_done = on_progress, on_done
-
-
-def yaw_of(q):
-    """Return the yaw of quaternion q (x, y, z, w), or None when q is not finite and unit."""
-    norm = math.sqrt(sum(c * c for c in q))
-    if not math.isfinite(norm) or abs(norm - 1.0) > QUATERNION_TOLERANCE:
-        return None
-    return xyzw_yaw(*q)
+__all__ = ['Code', 'Entity', 'Group', 'Reply', 'Scope', 'scoped', 'SimState', 'Stepping', 'Time',
+           'World', 'yaw_of']
 
 
 class World:
@@ -236,9 +37,9 @@ class World:
         ``read_yaml`` reads YAML spawn resources; ``start_ns`` is where a reset of TIME puts
         the time (None: the time is not the world's to reset, e.g. the node clock).
         """
-        self.config, self.read_yaml, self.start_ns = config, read_yaml, start_ns
+        self.config, self.read_yaml = config, read_yaml
         self.state = SimState.PLAYING  # so that ``ros2 run`` moves at once (the standard: STOPPED)
-        self.external_time = False     # the time is given from outside (the test kit)
+        self.time_source(start_ns)
         self.quit_requested = False
         self.stepping = None
         self.time_ns = None            # the time of the latest tick
@@ -249,6 +50,15 @@ class World:
         robots = [Entity(name, scope, pose, False) for name, scope, pose in self.launched]
         self.groups = [Group(config, {}, robots)]
         self.entities = {robot.name: robot for robot in robots}
+
+    def time_source(self, start_ns, pausable=True):
+        """
+        Take what the time source can do: reset to ``start_ns`` (None: it cannot), and pause.
+
+        A source that cannot pause (a caller that gives every tick's time, as the test kit
+        does) refuses pause, play and steps; it is told at construction and whenever it changes.
+        """
+        self.start_ns, self.pausable = start_ns, pausable
 
     base = property(lambda self: self.groups[0], doc="The launch's group (the simulator's own "
                     'values); it stays when emptied.')
@@ -335,23 +145,6 @@ class World:
         """Return the entity called name, or None."""
         return self.entities.get(name)
 
-    def _frame_ok(self, frame):
-        """Return True for a frame the world knows: '', 'world' or a robot's odom frame."""
-        return frame in WORLD_FRAMES or any(frame == robot.frames[0]
-                                            for robot in self.entities.values())
-
-    def _pose_of(self, position, orientation, frame):
-        """Return (eta, None) of a pose in the world, or (None, why it is refused)."""
-        if not self._frame_ok(frame):
-            return None, (f"unknown frame {frame[:100]!r}: poses are in 'world' (or ''), the "
-                          "common frame of every robot's odom")
-        psi = yaw_of(orientation)
-        if psi is None:
-            return None, f'orientation {list(orientation)} is not a unit quaternion'
-        if not all(math.isfinite(c) for c in position):
-            return None, f'position {list(position)} is not finite'
-        return (position[0], position[1], psi), None
-
     def _group_for(self, overrides):
         """Return (the group whose configuration these per-robot values give or None, config)."""
         config = replace(self.config, **overrides)
@@ -360,30 +153,6 @@ class World:
             if [getattr(group.config, name) for name in resources.PER_ROBOT] == key:
                 return group, config
         return None, config
-
-    def _unique_name(self, wanted):
-        base, k = wanted or 'robot', 0
-        while f'{base}_{k}' in self.entities:
-            k += 1
-        return f'{base}_{k}'
-
-    def _named(self, name, allow_renaming, namespace):
-        """Return (name, scope) for a spawn, or raise SpawnError with the standard's code."""
-        if not name and not allow_renaming:
-            raise SpawnError('NAME_INVALID', 'name is empty and allow_renaming is false')
-        if name and resources.check_name(name):
-            raise SpawnError('NAME_INVALID', resources.check_name(name))
-        if not name or name in self.entities:
-            if not allow_renaming:
-                raise SpawnError('NAME_NOT_UNIQUE', f'an entity is already called {name!r}')
-            name = self._unique_name(name)
-        scope = (namespace or name).strip('/')
-        why = resources.check_namespace(namespace) if namespace else None
-        taken = [robot.name for robot in self.entities.values() if robot.scope == scope]
-        if why or taken:
-            raise SpawnError('NAMESPACE_INVALID', why or (f'namespace {scope!r} is the namespace '
-                                                          f'of {taken[0]!r}'))
-        return name, scope
 
     def spawn(self, name, position, orientation, *, frame='', allow_renaming=False, uri='',
               resource_string='', namespace='', t_ns=None):
@@ -396,10 +165,11 @@ class World:
         try:
             resource_name, overrides = resources.parse_resource(uri, resource_string,
                                                                 self.read_yaml)
-            name, scope = self._named(name or resource_name, allow_renaming, namespace)
+            name, scope = claim_name(self.entities, name or resource_name, allow_renaming,
+                                     namespace)
         except SpawnError as error:
             return Reply(Code(error.code), str(error))
-        eta, why = self._pose_of(position, orientation, frame)
+        eta, why = pose_in_world(self.entities, position, orientation, frame)
         if why:
             return Reply(Code.INVALID_POSE, 'initial_pose: ' + why)
         group, config = self._group_for(overrides)
@@ -451,7 +221,7 @@ class World:
         robot = self.find(name)
         if robot is None:
             return Reply(Code.NOT_FOUND, f'no entity {name[:100]!r}')
-        eta, why = self._pose_of(position, orientation, frame)
+        eta, why = pose_in_world(self.entities, position, orientation, frame)
         why = why or self.clear_of_walls(robot.group.config, eta)
         if why:
             return Reply(Code.INVALID_POSE, why)
@@ -480,8 +250,9 @@ class World:
         state = SimState(state)
         if state == self.state:
             return Reply(Code.ALREADY_IN_TARGET_STATE, f'already {state.name}')
-        if self.external_time and state != SimState.QUITTING:
-            return Reply(Code.STATE_TRANSITION_ERROR, 'the test kit gives this simulator its time')
+        if not self.pausable and state != SimState.QUITTING:
+            return Reply(Code.STATE_TRANSITION_ERROR, 'the time is given tick by tick from '
+                         'outside (the test kit): it cannot be paused or played here')
         if state != SimState.PAUSED:
             self._end_stepping(canceled=True)
         if state == SimState.PLAYING:
@@ -511,8 +282,9 @@ class World:
             return Reply(Code.OPERATION_FAILED, f'steps must be at least 1 (got {steps})')
         if self.stepping is not None:
             return Reply(Code.OPERATION_FAILED, 'already stepping (one step request at a time)')
-        if self.external_time:
-            return Reply(Code.OPERATION_FAILED, 'the test kit gives this simulator its time')
+        if not self.pausable:
+            return Reply(Code.OPERATION_FAILED, 'the time is given tick by tick from outside '
+                         '(the test kit): steps are taken there')
         self.state = SimState.PAUSED
         self.stepping = Stepping(steps, on_progress or (lambda done, left: None),
                                  on_done or (lambda canceled: None))
@@ -596,10 +368,11 @@ class World:
         if scope != Scope.ALL and scope & ~known:
             return Reply(Code.FEATURE_UNSUPPORTED, f'unknown scope bits in {int(scope)}')
         time_too = bool(scope & Scope.TIME)
-        if time_too and (self.start_ns is None or self.external_time):
+        if time_too and self.start_ns is None:
             if scope == Scope.TIME:
-                return Reply(Code.FEATURE_UNSUPPORTED, 'SCOPE_TIME: the time is the node clock '
-                             '(publish_clock is false)')
+                return Reply(Code.FEATURE_UNSUPPORTED, 'SCOPE_TIME: the time is not the '
+                             "simulator's to reset (the node clock, publish_clock false; or a "
+                             'caller that gives each tick)')
             time_too = False
         self._end_stepping(canceled=True)
         reply = Reply(Code.OK)

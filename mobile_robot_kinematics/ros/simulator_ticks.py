@@ -44,7 +44,8 @@ class TickRunner:
                 if timer is not None:
                     self._node.destroy_timer(timer)
             self._timer = self._step_timer = None
-            self.time_base, self._world.external_time = ExternalTime(t_ns), True
+            self.time_base = ExternalTime(t_ns)
+            self._world.time_source(None, pausable=False)
         self.time_base.t_ns = t_ns
 
     def changed(self):

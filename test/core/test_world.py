@@ -154,8 +154,9 @@ def test_other_refused_requests_change_nothing():
     node_clock = World(config(), yaml.safe_load, None)
     only_time = node_clock.reset(Scope.TIME, T0)
     assert only_time.code is Code.FEATURE_UNSUPPORTED and 'publish_clock' in only_time.message
-    node_clock.external_time = True
+    node_clock.time_source(None, pausable=False)  # a caller gives each tick's time
     assert node_clock.set_state(SimState.PAUSED, T0).code is Code.STATE_TRANSITION_ERROR
+    assert node_clock.step(1).code is Code.OPERATION_FAILED
 
 
 def test_pause_and_step_counts():
