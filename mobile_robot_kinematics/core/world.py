@@ -21,6 +21,7 @@ from mobile_robot_kinematics.core.entities import (
     claim_name, Entity, Group, pose_in_world, scoped, yaw_of)
 from mobile_robot_kinematics.core.kinematics import body_to_world_cs
 from mobile_robot_kinematics.core.resources import SpawnError
+from mobile_robot_kinematics.core.specs import shown
 from mobile_robot_kinematics.core.standard import Code, Reply, Scope, SimState, Stepping, Time
 
 __all__ = ['Code', 'Entity', 'Group', 'Reply', 'Scope', 'scoped', 'SimState', 'Stepping', 'Time',
@@ -120,12 +121,13 @@ class World:
         """Hold every robot of ``colliding`` groups at its first contact of this tick."""
         return contacts.settle(self.grid, self.groups, colliding, before)
 
-    def clear_of_walls(self, config, eta):
-        """Return why a robot of ``config`` cannot stand at eta in the map, or None."""
-        if self.grid is None or not config.collisions:
+    def clear_of_walls(self, config, eta, grid=None):
+        """Return why a robot of ``config`` cannot stand at eta in the map (or grid), or None."""
+        grid = grid or self.grid
+        if grid is None or not config.collisions:
             return None
-        if contacts.grid_overlaps(self.grid, [eta[0]], [eta[1]], config.footprint_radius())[0]:
-            return (f'x={eta[0]:.3f} y={eta[1]:.3f} is in a wall of {self.grid.name!r} (a '
+        if contacts.grid_overlaps(grid, [eta[0]], [eta[1]], config.footprint_radius())[0]:
+            return (f'x={eta[0]:.3f} y={eta[1]:.3f} is in a wall of {shown(grid.name)} (a '
                     f'footprint of radius {config.footprint_radius():.3f} m)')
         return None
 
@@ -312,8 +314,22 @@ class World:
         self.launched = []
         return reply
 
-    def load_world(self, grid):
-        """Clear the scene and load ``grid``: the simulation is left STOPPED (the standard)."""
+    def load_world(self, grid, clear=True):
+        """
+        Load ``grid``; every route a map takes (a request, the launch's world, a map topic).
+
+        ``clear`` (the standard's load_world): the scene is cleared and the simulation left
+        STOPPED. Else the robots stay where they are, and the state as it is: refused with
+        INVALID_POSE, nothing changed, when one of them would stand in a wall of ``grid``.
+        """
+        summary = f'{grid.name}: {grid.width} x {grid.height} cells of {grid.resolution:g} m'
+        if not clear:
+            for robot in self.entities.values():
+                why = self.clear_of_walls(robot.group.config, robot.pose, grid)
+                if why:
+                    return Reply(Code.INVALID_POSE, f'robot {shown(robot.name)}: {why}')
+            self.grid = grid
+            return Reply(Code.OK, summary)
         self._end_stepping(canceled=True)
         reply = self.clear()
         self.grid = grid
@@ -322,7 +338,7 @@ class World:
             self.time_ns = latest if latest is not None else self.time_ns
             reply.time = (Time.PAUSE,)
         self.state = SimState.STOPPED
-        reply.message = f'{grid.name}: {grid.width} x {grid.height} cells of {grid.resolution:g} m'
+        reply.message = summary
         return reply
 
     def unload_world(self):
@@ -333,14 +349,6 @@ class World:
         reply = self.clear()
         self.grid = None
         return reply
-
-    def check_launched(self):
-        """Return why a launched robot cannot stand where it starts in the map, or None."""
-        for robot in self.entities.values():
-            why = self.clear_of_walls(robot.group.config, robot.start)
-            if why:
-                return f'robot {robot.name!r}: {why}'
-        return None
 
     # Reset ------------------------------------------------------------------------------------
 

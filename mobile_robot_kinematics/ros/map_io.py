@@ -136,13 +136,12 @@ class MapIO:
         self.last_scans = {}  # entity name: (stamp ns, float32 ranges) of its latest scan
         if cfg.world:
             try:
-                world.grid = load_prepared(cfg.world, '')
+                grid = load_prepared(cfg.world, '')
             except maps.MapError as error:
                 raise ParameterError(f"parameter 'world': {error}") from None
-            why = world.check_launched()
-            if why:
-                world.grid = None
-                raise ParameterError(f"parameter 'world': {why}")
+            reply = world.load_world(grid, clear=False)  # the launched robots stay
+            if not reply.ok:
+                raise ParameterError(f"parameter 'world': {reply.message}")
             self.publish_map()
         elif cfg.map_topic:
             self._sub = node.create_subscription(OccupancyGrid, cfg.map_topic, guarded(
@@ -150,10 +149,13 @@ class MapIO:
 
     def _on_map(self, msg):
         try:
-            self._world.grid = grid_from_message(msg)
+            reply = self._world.load_world(grid_from_message(msg), clear=False)
+            why = None if reply.ok else reply.message
         except (maps.MapError, ValueError) as error:
+            why = str(error)
+        if why:
             self._node.get_logger().warning(f'refused the map on {self._node.config.map_topic}: '
-                                            f'{error}', throttle_duration_sec=5.0)
+                                            f'{why}', throttle_duration_sec=5.0)
 
     def publish_map(self):
         """Publish the world's map on /map (latched), stamped with the simulation's time."""

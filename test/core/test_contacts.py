@@ -33,7 +33,8 @@ def wall_grid(col=40, rows=40, cols=80):
 
 def world_in(grid, **values):
     w = World(config(**values), yaml.safe_load, T0)
-    w.grid = grid
+    reply = w.load_world(grid, clear=False)
+    assert reply.ok, reply.message
     return w
 
 
@@ -211,10 +212,14 @@ def test_load_and_unload_world_clear_the_scene():
     assert w.unload_world().code is Code.NO_WORLD_LOADED
 
 
-def test_launched_robots_in_walls_are_named():
-    w = world_in(wall_grid(), robot_count=3, formation_spacing=1.0, formation_columns=3,
-                 robot_radius=0.1)
-    assert "robot 'robot_2'" in w.check_launched()
+def test_a_map_under_robots_in_its_walls_is_refused_by_name():
+    w = World(config(robot_count=3, formation_spacing=1.0, formation_columns=3,
+                     robot_radius=0.1), yaml.safe_load, T0)
+    reply = w.load_world(wall_grid(), clear=False)
+    assert reply.code is Code.INVALID_POSE and "robot 'robot_2'" in reply.message
+    assert w.grid is None and len(w.entities) == 3 and w.state is SimState.PLAYING
+    w.delete('robot_2')
+    assert w.load_world(wall_grid(), clear=False).ok and len(w.entities) == 2
 
 
 def test_footprints_follow_their_robots_and_discs_hold_them():

@@ -152,6 +152,8 @@ def test_map_topic_grids_that_do_not_add_up_are_refused(make_node, probe, execut
     for resolution in (float('nan'), -0.1, 0.0, float('inf')):
         bad.append(occupancy_grid(cells, resolution, (0.0, 0.0)))
     bad.append(occupancy_grid(cells, 0.1, (float('nan'), 0.0)))
+    bad.append(occupancy_grid(np.full((10, 20), 100, np.int8), 0.1, (-1.0, -0.5)))  # walls under
+    # the robots: refused as every route to a map refuses it (World.load_world)
     for msg in bad:
         publisher.publish(msg)
         alive.check(before, f'a grid {msg.info.width} x {msg.info.height} of '
