@@ -64,6 +64,7 @@ class Group:
     def __init__(self, config, overrides, entities):
         """Make the plant of ``entities`` (at their start poses) with ``config``."""
         self.config, self.overrides, self.io = config, overrides, None
+        self.scanner = None  # the group's sensors.Scanner, made at its first scan
         self.version = 0  # counts the changes of rows: what is derived from them can tell
         self._settled = None  # (poses after the last tick's contacts, version)
         self.plant = Plant(config.plant_config(), [e.start for e in entities])

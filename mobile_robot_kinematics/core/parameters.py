@@ -201,6 +201,13 @@ class _SimulatorMethods(DriveConfig, FleetConfig):
 SimulatorConfig = make_config('SimulatorConfig', SIMULATOR_SPECS, _SimulatorMethods)
 
 
+def simulator_defaults(**values):
+    """Return the SimulatorConfig of every row's default, but for ``values``."""
+    defaults = {spec.name: tuple(spec.default) if isinstance(spec.default, list) else
+                spec.default for spec in SIMULATOR_SPECS}
+    return SimulatorConfig(**{**defaults, **values})
+
+
 CONTROLLER_SPECS = (
     Spec('dt', TRACKER['dt'],
          'Control period, in seconds (s): one cmd_vel per dt on the node clock.',

@@ -21,8 +21,10 @@ from mobile_robot_kinematics.core.entities import (
     claim_name, Entity, Group, pose_in_world, scoped, yaw_of)
 from mobile_robot_kinematics.core.kinematics import body_to_world_cs
 from mobile_robot_kinematics.core.resources import SpawnError
+from mobile_robot_kinematics.core.sensors import Scanner
 from mobile_robot_kinematics.core.specs import shown
 from mobile_robot_kinematics.core.standard import Code, Reply, Scope, SimState, Stepping, Time
+import numpy as np
 
 __all__ = ['Code', 'Entity', 'Group', 'Reply', 'Scope', 'scoped', 'SimState', 'Stepping', 'Time',
            'World', 'yaw_of']
@@ -108,6 +110,33 @@ class World:
             reports += self._contacts(colliding, before)
         self.time_ns = t_ns
         return reports
+
+    def scans(self, t_ns):
+        """
+        Return [(group, (R, B) float32 ranges)] of the groups whose robots scan at t_ns.
+
+        Each group's ``Scanner`` (core.sensors) says when; every robot's beams see the walls and
+        the other robots' bodies. Nothing while no map is loaded.
+        """
+        if self.grid is None:
+            return []
+        found, bodies, first = [], None, 0
+        for group in self.groups:
+            rows, first = slice(first, first + len(group.entities)), first + len(group.entities)
+            cfg = group.config
+            if not cfg.scan or not group.entities:
+                continue
+            if group.scanner is None or group.scanner.config is not cfg:
+                group.scanner = Scanner(cfg)
+            if not group.scanner.due(t_ns):
+                continue
+            if bodies is None:
+                _, x, y, radius = self.discs()
+                bodies = (x, y, radius, self.footprints())
+            own = np.arange(rows.start, rows.stop)
+            found.append((group, group.scanner.ranges(
+                self.grid, group.plant.eta, [e.name for e in group.entities], bodies, own)))
+        return found
 
     def discs(self):
         """Return (entities, x, y, radius) of every robot as it stands (its footprint's disc)."""

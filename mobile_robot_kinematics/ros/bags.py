@@ -9,7 +9,6 @@ serializes them (padding zero), so the same messages give the same bag byte for 
 serializer leaves padding bytes uninitialised).
 """
 
-import math
 import os
 
 QOS_DEFAULT = 'reliable'
@@ -134,17 +133,14 @@ def read(path):
                 for c, stamp, data in reader.messages()]
 
 
-SCAN = {'angle_min': -math.pi, 'angle_max': math.pi, 'angle_increment': 0.0261,
-        'range_min': 0.05, 'range_max': 30.0, 'period_ns': 100_000_000}  # the defaults
-
-
 def write_run(path, t, eta, zeta, odom_frame_id='odom', base_frame_id='base_link', grid=None):
     """
     Write an offline run as a bag: /odom, /tf, /cmd_vel and /clock at each time of t (s).
 
     Odometry and Twist are the bytes the simulator publishes (``conversions.CdrWriter``). With
-    ``grid`` (a core.maps.GridMap) also /map once and /scan every 0.1 s, cast at once for
-    every scan of the run as the simulator casts them (the simulator's default scan).
+    ``grid`` (a core.maps.GridMap) also /map once and /scan every scan_publish_dur, cast at
+    once for every scan of the run by the simulator's own model (``core.sensors``, the
+    parameter rows' defaults).
     """
     from mobile_robot_kinematics.ros.conversions import CdrWriter
     store = typestore()
@@ -153,6 +149,7 @@ def write_run(path, t, eta, zeta, odom_frame_id='odom', base_frame_id='base_link
     odometry = CdrWriter('odometry', odom_frame_id, base_frame_id)
     twist = CdrWriter('twist')
     scans = _scans(grid, t, eta) if grid is not None else {}
+    scan_frame = _defaults().scan_frame_id
     with Bag(path) as bag:
         if grid is not None:
             bag.write_message('/map', _grid_message(grid, odom_frame_id), 0)
@@ -168,35 +165,47 @@ def write_run(path, t, eta, zeta, odom_frame_id='odom', base_frame_id='base_link
             bag.write('/cmd_vel', 'geometry_msgs/msg/Twist', stamp_ns, twist.message(z))
             bag.write_message('/clock', types['rosgraph_msgs/msg/Clock'](clock=stamp), stamp_ns)
             if k in scans:
-                bag.write_message('/scan', _scan_message(stamp, scans[k], 'base_scan'),
+                bag.write_message('/scan', _scan_message(stamp, scans[k], scan_frame),
                                   stamp_ns)
         return dict(bag.counts)
 
 
+def _defaults():
+    """Return the simulator's configuration of every parameter row's default."""
+    from mobile_robot_kinematics.core.parameters import simulator_defaults
+    return simulator_defaults()
+
+
+def _scan_model():
+    """Return the simulator's default scan (core.sensors, from the parameter rows)."""
+    from mobile_robot_kinematics.core.sensors import ScanModel
+    return ScanModel.from_config(_defaults())
+
+
 def _scans(grid, t, eta):
-    """Return {sample index: float32 ranges} of a scan every SCAN['period_ns'] along a run."""
+    """Return {sample index: float32 ranges} of a scan every period along a run."""
     import numpy as np
-    from mobile_robot_kinematics.core.scan import beam_angles, cast_grid
+    from mobile_robot_kinematics.core.scan import cast_grid
+    model = _scan_model()
     stamps = np.round(np.asarray(t) * 1e9).astype(np.int64)
-    due = np.nonzero(stamps % SCAN['period_ns'] == 0)[0]
-    beams = beam_angles(SCAN['angle_min'], SCAN['angle_max'], SCAN['angle_increment'])
+    due = np.nonzero(stamps % model.period_ns == 0)[0]
     poses = np.asarray(eta)[due]
-    ranges = cast_grid(grid, poses[:, 0], poses[:, 1], (poses[:, 2], beams),
-                       SCAN['range_max']).astype(np.float32)
-    return dict(zip(due.tolist(), ranges))
+    ranges = cast_grid(grid, poses[:, 0], poses[:, 1], (poses[:, 2], model.beams),
+                       model.range_max)
+    return dict(zip(due.tolist(), model.finish(ranges)))
 
 
 def _scan_message(stamp, ranges, frame_id):
     """Return a rosbags sensor_msgs/LaserScan of one scan (the simulator's fields)."""
     import numpy as np
-    types = typestore().types
+    model, types = _scan_model(), typestore().types
     header = types['std_msgs/msg/Header'](stamp=stamp, frame_id=frame_id)
-    last = SCAN['angle_min'] + SCAN['angle_increment'] * (len(ranges) - 1)
+    beams = model.beams
     return types['sensor_msgs/msg/LaserScan'](
-        header=header, angle_min=SCAN['angle_min'], angle_max=last,
-        angle_increment=SCAN['angle_increment'], time_increment=0.0,
-        scan_time=SCAN['period_ns'] * 1e-9, range_min=SCAN['range_min'],
-        range_max=SCAN['range_max'], ranges=np.asarray(ranges, np.float32),
+        header=header, angle_min=float(beams[0]), angle_max=float(beams[-1]),
+        angle_increment=model.angle_increment, time_increment=0.0,
+        scan_time=_defaults().scan_publish_dur, range_min=model.range_min,
+        range_max=model.range_max, ranges=np.asarray(ranges, np.float32),
         intensities=np.zeros(0, np.float32))
 
 

@@ -2,18 +2,18 @@
 The simulator's map I/O: the world loaded from a map, /map, every robot's scan and contacts.
 
 ``MapIO`` loads the ``world`` parameter (or follows ``map_topic``), publishes /map as
-nav2_map_server does (reliable, transient local), and after each tick casts the scans of every
-robot due one (``scan_publish_dur`` of simulated time) in one pass per group
-(``core.scan``), stamped with the tick's time. Contacts (``core.contacts``, applied by the World)
-go out per robot on ``contact`` as std_msgs/String: what the robot touched ('map' or a robot's
-name) when the contact starts, '' when a command leads it away.
+nav2_map_server does (reliable, transient local), and after each tick publishes the scans of
+every robot due one (``scan_publish_dur`` of simulated time), cast in one pass per group by
+``World.scans`` (the model: ``core.sensors``) and stamped with the tick's time. Contacts
+(``core.contacts``, applied by the World) go out per robot on ``contact`` as std_msgs/String:
+what the robot touched ('map' or a robot's name) when the contact starts, '' when a command
+leads it away.
 """
 
 from array import array
 import math
-import zlib
 
-from mobile_robot_kinematics.core import maps, scan as scans
+from mobile_robot_kinematics.core import maps
 from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.resources import load_prepared
 from mobile_robot_kinematics.ros import conversions
@@ -67,63 +67,18 @@ def grid_from_message(msg):
                                 name=msg.header.frame_id or 'map')
 
 
-class Scanner:
-    """The scans of one group's robots: when they are due, their noise, their message."""
-
-    def __init__(self, config):
-        """Take the scan parameters of ``config`` (a group's SimulatorConfig)."""
-        self.config = config
-        self.beams = scans.beam_angles(config.scan_angle_min, config.scan_angle_max,
-                                       config.scan_angle_increment)
-        self.period_ns = int(round(config.scan_publish_dur * 1e9))
-        self.next_ns = None
-        self.noise = {}  # entity name: its generator
-
-    def due(self, t_ns):
-        """Return True when the group's robots scan at t_ns (then the next scan is set)."""
-        if self.next_ns is not None and t_ns < self.next_ns:
-            return False
-        self.next_ns = t_ns + self.period_ns
-        return True
-
-    def ranges(self, world, group):
-        """Return the (R, B) float32 ranges of the group's robots, now."""
-        cfg, plant = self.config, group.plant
-        eta = plant.eta
-        ranges = scans.cast_grid(world.grid, eta[:, 0], eta[:, 1], (eta[:, 2], self.beams),
-                                 cfg.scan_range_max)
-        robots, x, y, radius = world.discs()
-        first = sum(len(g.entities) for g in world.groups[:world.groups.index(group)])
-        own = np.arange(first, first + len(group.entities))
-        if len(robots) > 1:
-            scans.cast_bodies(eta[:, 0], eta[:, 1], eta[:, 2], self.beams, ranges,
-                              cfg.scan_range_max, x, y, radius, own, world.footprints())
-        ranges[ranges > cfg.scan_range_max] = np.inf
-        if cfg.scan_noise_std > 0.0:
-            for row, entity in enumerate(group.entities):
-                rng = self.noise.get(entity.name)
-                if rng is None:
-                    seed = [world.config.noise_seed, zlib.crc32(entity.name.encode())]
-                    rng = self.noise[entity.name] = np.random.default_rng(seed)
-                finite = np.isfinite(ranges[row])
-                ranges[row, finite] = np.maximum(
-                    ranges[row, finite] + rng.normal(0.0, cfg.scan_noise_std, finite.sum()), 0.0)
-        if not cfg.scan_use_inf:
-            ranges[~np.isfinite(ranges)] = cfg.scan_range_max + 1.0
-        return ranges.astype(np.float32)
-
-    def message(self, ranges, stamp, frame_id):
-        """Return the LaserScan of one robot's ranges."""
-        cfg = self.config
-        msg = LaserScan()
-        msg.header.stamp, msg.header.frame_id = stamp, frame_id
-        msg.angle_min = float(self.beams[0])
-        msg.angle_max = float(self.beams[-1])
-        msg.angle_increment = cfg.scan_angle_increment
-        msg.scan_time = cfg.scan_publish_dur
-        msg.range_min, msg.range_max = cfg.scan_range_min, cfg.scan_range_max
-        msg.ranges = array('f', ranges.tobytes())
-        return msg
+def scan_message(scanner, ranges, stamp, frame_id):
+    """Return the LaserScan of one robot's ranges (a core.sensors.Scanner's model)."""
+    model = scanner.model
+    msg = LaserScan()
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    msg.angle_min = float(scanner.beams[0])
+    msg.angle_max = float(scanner.beams[-1])
+    msg.angle_increment = model.angle_increment
+    msg.scan_time = scanner.config.scan_publish_dur
+    msg.range_min, msg.range_max = model.range_min, model.range_max
+    msg.ranges = array('f', ranges.tobytes())
+    return msg
 
 
 class MapIO:
@@ -179,28 +134,16 @@ class MapIO:
                                    CONTACT_QOS)
 
     def on_tick(self, t_ns):
-        """Cast and publish the scans due at t_ns (after the tick's odometry)."""
-        world = self._world
-        if world.grid is None:
-            return
+        """Publish the scans due at t_ns (after the tick's odometry): the World casts them."""
         stamp = None
-        for group in world.groups:
-            cfg = group.config
-            if not cfg.scan or not group.entities:
-                continue
-            scanner = group.io.scanner
-            if scanner is None or scanner.config is not cfg:
-                scanner = group.io.scanner = Scanner(cfg)
-            if not scanner.due(t_ns):
-                continue
+        for group, ranges in self._world.scans(t_ns):
             stamp = stamp or conversions.ns_to_stamp(t_ns)
-            ranges = scanner.ranges(world, group)
-            tap = group.io.tap
+            scanner, frame, tap = group.scanner, group.config.scan_frame_id, group.io.tap
             for row, entity in enumerate(group.entities):
                 io = entity.io
                 if io.scan is None:
                     self.attach(entity)
-                msg = scanner.message(ranges[row], stamp, scoped(entity.scope, cfg.scan_frame_id))
+                msg = scan_message(scanner, ranges[row], stamp, scoped(entity.scope, frame))
                 io.scan.publish(msg)
                 if tap is not None:
                     tap.on_publish(io.scan, msg)

@@ -128,7 +128,6 @@ class GroupIO:
         self.log = EventLog(node, MESSAGES, RowNames(group))
         self._truth = self._tf = self._tf_on = self._pose_cov = None
         self._senders, self._version = None, None  # (publishes, batch) by row, while unchanged
-        self.scanner = None  # the map I/O's scans of this group
         for entity in group.entities:
             self.attach(entity)
         self.configure(group.config)
