@@ -26,14 +26,14 @@ def scoped(name, item):
 
 
 class Entity:
-    """One robot: its name, topic scope, group and row, start pose; ``io`` is the adapter's."""
+    """One robot: its name, topic scope, group and row, start pose (no adapter state)."""
 
-    __slots__ = ('name', 'scope', 'group', 'row', 'start', 'spawned', 'io', 'touching')
+    __slots__ = ('name', 'scope', 'group', 'row', 'start', 'spawned', 'touching')
 
     def __init__(self, name, scope, start, spawned):
         """Make robot ``name`` starting at ``start``; its topics and frames scoped by scope."""
         self.name, self.scope, self.start, self.spawned = name, scope, list(start), spawned
-        self.group, self.row, self.io = None, None, None
+        self.group, self.row = None, None
         self.touching = None  # what it stands in contact with: 'map', a robot's name, or None
 
     @property
@@ -63,7 +63,7 @@ class Group:
 
     def __init__(self, config, overrides, entities):
         """Make the plant of ``entities`` (at their start poses) with ``config``."""
-        self.config, self.overrides, self.io = config, overrides, None
+        self.config, self.overrides = config, overrides
         self.scanner = None  # the group's sensors.Scanner, made at its first scan
         self.version = 0  # counts the changes of rows: what is derived from them can tell
         self._settled = None  # (poses after the last tick's contacts, version)

@@ -88,6 +88,8 @@ class MapIO:
         """Load the ``world`` parameter (MapError: the node cannot start), or follow map_topic."""
         self._node, self._world, cfg = node, world, node.config
         self._map_pub = None
+        self._scans, self._contacts = {}, {}  # entity: its scan, its contact publisher
+        self.tap = None  # told of every message published (the kit's; SimulatorNode.set_tap)
         self.last_scans = {}  # entity name: (stamp ns, float32 ranges) of its latest scan
         if cfg.world:
             try:
@@ -125,28 +127,28 @@ class MapIO:
 
     def attach(self, entity):
         """Make the scan and contact publishers of a robot (a map is, or will be, loaded)."""
-        io, cfg = entity.io, entity.group.config
-        if cfg.scan and io.scan is None:
-            io.scan = publisher(self._node, LaserScan, scoped(entity.scope, 'scan'),
-                                qos_profile_sensor_data)
-        if cfg.collisions and io.contact is None:
-            io.contact = publisher(self._node, String, scoped(entity.scope, 'contact'),
-                                   CONTACT_QOS)
+        cfg = entity.group.config
+        if cfg.scan and entity not in self._scans:
+            self._scans[entity] = publisher(self._node, LaserScan, scoped(entity.scope, 'scan'),
+                                            qos_profile_sensor_data)
+        if cfg.collisions and entity not in self._contacts:
+            self._contacts[entity] = publisher(self._node, String,
+                                               scoped(entity.scope, 'contact'), CONTACT_QOS)
 
     def on_tick(self, t_ns):
         """Publish the scans due at t_ns (after the tick's odometry): the World casts them."""
-        stamp = None
+        stamp, tap = None, self.tap
         for group, ranges in self._world.scans(t_ns):
             stamp = stamp or conversions.ns_to_stamp(t_ns)
-            scanner, frame, tap = group.scanner, group.config.scan_frame_id, group.io.tap
+            scanner, frame = group.scanner, group.config.scan_frame_id
             for row, entity in enumerate(group.entities):
-                io = entity.io
-                if io.scan is None:
+                if entity not in self._scans:
                     self.attach(entity)
+                pub = self._scans[entity]
                 msg = scan_message(scanner, ranges[row], stamp, scoped(entity.scope, frame))
-                io.scan.publish(msg)
+                pub.publish(msg)
                 if tap is not None:
-                    tap.on_publish(io.scan, msg)
+                    tap.on_publish(pub, msg)
                 self.last_scans[entity.name] = (t_ns, ranges[row])
 
     def on_events(self, group, events):
@@ -155,14 +157,18 @@ class MapIO:
             if event.kind not in (PlantEvent.CONTACT, PlantEvent.CONTACT_ENDED):
                 continue
             entity = group.entities[event.robot]
-            io = entity.io
-            if io.contact is None:
+            if entity not in self._contacts:
                 self.attach(entity)
+            pub = self._contacts[entity]
             msg = String(data=event.value if event.kind == PlantEvent.CONTACT else '')
-            io.contact.publish(msg)
-            if group.io.tap is not None:
-                group.io.tap.on_publish(io.contact, msg)
+            pub.publish(msg)
+            if self.tap is not None:
+                self.tap.on_publish(pub, msg)
 
     def forget(self, entity):
-        """Drop what is kept of a robot that left the world."""
+        """Drop what is kept of a robot that left the world, and its publishers."""
         self.last_scans.pop(entity.name, None)
+        for pubs in (self._scans, self._contacts):
+            pub = pubs.pop(entity, None)
+            if pub is not None:
+                self._node.destroy_publisher(pub)

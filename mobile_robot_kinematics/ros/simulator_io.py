@@ -1,11 +1,12 @@
 """
 The simulator's ROS I/O, made and dropped with its entity: what a robot takes and publishes.
 
-Each entity of the core world (``core.world.Entity``) gets one ``RobotIO`` record (``entity.io``):
-its cmd_vel, wheel_cmd and initialpose subscriptions and its odom, ground_truth and
-joint_states publishers, with the frames its messages carry. Each group gets a ``GroupIO``
-(``group.io``): the covariances, the TF broadcaster, the joint names and the event log of its
-robots, and the per-tick publishing in one pass over its rows.
+Each group of the core world (``core.entities.Group``) gets a ``GroupIO``: the covariances,
+the TF broadcaster, the joint names and the event log of its robots, the per-tick publishing in
+one pass over its rows, and for each of its entities one ``RobotIO`` record
+(``GroupIO.robots[entity]``): its cmd_vel, wheel_cmd and initialpose subscriptions and its odom,
+ground_truth and joint_states publishers, with the frames its messages carry. The core objects
+hold none of this: the node keeps its own map from each group to its GroupIO.
 
 Robot topics and frames are scoped by the robot's scope (``scoped``): '' for the single robot
 (the plain names), else ``<name>/odom`` and frames ``<name>/odom`` -> ``<name>/base_link``. The
@@ -102,7 +103,6 @@ class RobotIO:
         self.joints = (publisher(node, JointState, scoped(scope, 'joint_states'))
                        if group_io.joint_names else None)
         self.truth = self.truth_writer = None
-        self.scan = self.contact = None  # made by the map I/O: now with a map, else when needed
 
     def add_truth(self, node):
         """Publish ground_truth too."""
@@ -113,7 +113,7 @@ class RobotIO:
         """Destroy every endpoint of this robot."""
         for subscription in (*self.commands, self.pose):
             node.destroy_subscription(subscription)
-        for pub in (self.odom, self.joints, self.truth, self.scan, self.contact):
+        for pub in (self.odom, self.joints, self.truth):
             if pub is not None:
                 node.destroy_publisher(pub)
 
@@ -128,6 +128,7 @@ class GroupIO:
         self.log = EventLog(node, MESSAGES, RowNames(group))
         self._truth = self._tf = self._tf_on = self._pose_cov = None
         self._senders, self._version = None, None  # (publishes, batch) by row, while unchanged
+        self.robots = {}  # entity: its RobotIO
         for entity in group.entities:
             self.attach(entity)
         self.configure(group.config)
@@ -135,7 +136,7 @@ class GroupIO:
     def attach(self, entity):
         """Make the I/O of ``entity`` (a robot of this group)."""
         node = self._node
-        io = entity.io = RobotIO(node, entity, self, self._handlers)
+        io = self.robots[entity] = RobotIO(node, entity, self, self._handlers)
         if node.world.grid is not None or node.config.map_topic:
             node.map_io.attach(entity)
         self._version = None
@@ -145,12 +146,16 @@ class GroupIO:
             io.writer.covariances(self._pose_cov, self._twist_cov)
 
     def detach(self, entity):
-        """Destroy the I/O of ``entity``."""
-        entity.io.destroy(self._node)
-        entity.io = None
+        """Destroy the I/O of ``entity`` (a robot that left this group)."""
+        self.robots.pop(entity).destroy(self._node)
+        self._version = None
+
+    def command_subscriptions(self):
+        """Return the command subscriptions of every robot of the group."""
+        return [sub for io in self.robots.values() for sub in io.commands]
 
     def destroy(self):
-        """Destroy what the group itself holds (its robots' I/O goes with them): its TF."""
+        """Destroy what the group itself holds (its robots left before it): its TF."""
         if self._tf is not None:
             self._node.destroy_publisher(self._tf.pub_tf)  # tf2_ros's publisher
             self._tf = None
@@ -161,12 +166,12 @@ class GroupIO:
         self._twist_cov = conversions.diagonal_covariance(cfg.twist_covariance_diagonal)
         entities = self._group.entities
         for entity in entities:
-            entity.io.writer.covariances(self._pose_cov, self._twist_cov)
+            self.robots[entity].writer.covariances(self._pose_cov, self._twist_cov)
         self._version = None  # the batch takes the writers' bytes as they stand
         if not self._truth and (cfg.publish_ground_truth or self._group.plant.noisy):
             self._truth = True
             for entity in entities:
-                entity.io.add_truth(self._node)
+                self.robots[entity].add_truth(self._node)
         if cfg.publish_tf != self._tf_on:
             self._tf_on = cfg.publish_tf
             self._tf = tf_broadcaster(self._node, cfg.publish_tf)
@@ -179,12 +184,12 @@ class GroupIO:
             return
         stamp_ns = plant.time_ns or 0
         entities = rows if entities is None else entities
-        noisy, tap = plant.noisy, self.tap
+        noisy, tap, robots = plant.noisy, self.tap, self.robots
         each = entities
         if entities is rows and not noisy and tap is None and len(rows) >= BATCH:
             if self._version != group.version:
-                self._senders = ([e.io.odom.publish for e in rows],
-                                 conversions.OdometryBatch([e.io.writer for e in rows]))
+                self._senders = ([robots[e].odom.publish for e in rows],
+                                 conversions.OdometryBatch([robots[e].writer for e in rows]))
                 self._version = group.version
             sends, batch = self._senders
             for row, data in batch.messages(plant.odom_eta, plant.odom_zeta, stamp_ns):
@@ -193,7 +198,7 @@ class GroupIO:
         if each or self._tf is not None:
             eta, zeta = plant.odom_eta.tolist(), plant.odom_zeta.tolist()
         for entity in each:
-            io, i = entity.io, entity.row
+            io, i = robots[entity], entity.row
             if noisy:
                 pose_block, twist_block = plant.odom_covariance(i)
                 io.writer.covariances(
@@ -206,7 +211,7 @@ class GroupIO:
         if self._truth:
             truth_eta, truth_zeta = plant.eta.tolist(), plant.zeta.tolist()
             for entity in entities:
-                io, i = entity.io, entity.row
+                io, i = robots[entity], entity.row
                 data = io.truth_writer.message(truth_zeta[i], truth_eta[i], stamp_ns)
                 io.truth.publish(data)
                 if tap is not None:
@@ -215,13 +220,13 @@ class GroupIO:
             return
         stamp = conversions.ns_to_stamp(stamp_ns)
         if self._tf is not None:
-            transforms = [conversions.make_transform(eta[e.row], stamp, *e.io.frames)
+            transforms = [conversions.make_transform(eta[e.row], stamp, *robots[e].frames)
                           for e in entities]
             if self._node.world.grid is not None and group.config.publish_map_odom_tf:
                 rows = [e.row for e in entities]
                 offsets = map_to_odom(plant.eta[rows], plant.odom_eta[rows]).tolist()
                 transforms += [conversions.make_transform(
-                    offset, stamp, group.config.map_frame_id, e.io.frames[0])
+                    offset, stamp, group.config.map_frame_id, robots[e].frames[0])
                     for offset, e in zip(offsets, entities)]
             self._tf.sendTransform(transforms)
             if tap is not None:  # tf2_ros's publisher of TFMessage
@@ -232,6 +237,6 @@ class GroupIO:
             for entity in entities:
                 msg = conversions.make_joint_state(self.joint_names, angles[entity.row],
                                                    omega[entity.row], stamp)
-                entity.io.joints.publish(msg)
+                robots[entity].joints.publish(msg)
                 if tap is not None:
-                    tap.on_publish(entity.io.joints, msg)
+                    tap.on_publish(robots[entity].joints, msg)

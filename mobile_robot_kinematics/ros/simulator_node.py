@@ -56,12 +56,14 @@ class SimulatorNode(Node):
         self._handlers = (guarded(self, self._on_cmd_vel, 'cmd_vel'),
                           guarded(self, self._on_wheel_cmd, 'wheel_cmd'),
                           guarded(self, self._on_initial_pose, 'initialpose'))
+        self._group_io, self._placed = {}, {}  # group: its GroupIO; entity: its group's
         for group in self.world.groups:
-            group.io = GroupIO(self, group, self._handlers)
+            self._make_group_io(group)
         guarded_service(self, Trigger, '~/reset', self._on_reset)
         self.get_logger().info(start_line(cfg, self.names, self.world.grid))
         self.world_services = cfg.simulation_services and SimulationServices.create(self)
-        self.tick_runner = TickRunner(self, self.world, time_base, self._publish, self._report)
+        self.tick_runner = TickRunner(self, self.world, time_base, self._publish, self._report,
+                                      self.command_subscriptions)
 
     # State ------------------------------------------------------------------------------------
 
@@ -103,9 +105,9 @@ class SimulatorNode(Node):
         each message taken, tap.on_change() when robots come or go (the pytest kit's delivery
         counts). None removes it.
         """
-        self._tap = tap
-        for group in self.world.groups:
-            group.io.tap = tap
+        self._tap = self.map_io.tap = tap
+        for group_io in self._group_io.values():
+            group_io.tap = tap
 
     # Requests: the World's, carried out with their I/O, time and publishing (see core.world) --
 
@@ -154,6 +156,21 @@ class SimulatorNode(Node):
         """Back to the endless plane; its Reply."""
         return self._call(self.world.unload_world)
 
+    def _make_group_io(self, group):
+        """Make the I/O of a group and of every robot in it."""
+        group_io = self._group_io[group] = GroupIO(self, group, self._handlers, self._tap)
+        for entity in group.entities:
+            self._placed[entity] = group_io
+
+    def group_io(self, group):
+        """Return the GroupIO of ``group`` (its robots' subscriptions and publishers)."""
+        return self._group_io[group]
+
+    def command_subscriptions(self):
+        """Return every robot's command subscriptions (cmd_vel, wheel_cmd)."""
+        return [sub for group_io in self._group_io.values()
+                for sub in group_io.command_subscriptions()]
+
     def _call(self, request, *args, **kwargs):
         """Carry out one World request (its time, if any, already read); its Reply."""
         stepping = self.world.stepping
@@ -163,16 +180,17 @@ class SimulatorNode(Node):
         """Make and drop the I/O a World reply asks for, run its time actions, publish."""
         world = self.world
         for entity in reply.removed:
-            entity.io.destroy(self)
-            entity.io = None
+            self._placed.pop(entity).detach(entity)
             self.map_io.forget(entity)
         for group in reply.dropped:
-            group.io.destroy()
+            self._group_io.pop(group).destroy()
         for entity in reply.added:
-            if entity.group.io is None:
-                entity.group.io = GroupIO(self, entity.group, self._handlers, self._tap)
-            elif entity.io is None:
-                entity.group.io.attach(entity)
+            group_io = self._group_io.get(entity.group)
+            if group_io is None:
+                self._make_group_io(entity.group)
+            elif entity not in self._placed:
+                group_io.attach(entity)
+                self._placed[entity] = group_io
         if reply.added or reply.removed:
             self.tick_runner.changed()
             if self._tap is not None:
@@ -201,19 +219,19 @@ class SimulatorNode(Node):
             elif event.kind == PlantEvent.TIMEOUT:
                 self.timeouts += 1
         group = group or self.world.base
-        group.io.log.log(events)
+        self._group_io[group].log.log(events)
         self.map_io.on_events(group, events)
 
     def _publish(self, entities=None):
         """Publish every robot's tick, or only ``entities``'."""
         if entities is None:
-            for group in self.world.groups:
-                group.io.publish()
+            for group_io in self._group_io.values():
+                group_io.publish()
             if self.world.time_ns is not None:
                 self.map_io.on_tick(self.world.time_ns)
         else:
             for entity in entities:
-                entity.group.io.publish([entity])
+                self._group_io[entity.group].publish([entity])
 
     # Callbacks --------------------------------------------------------------------------------
 
@@ -221,7 +239,7 @@ class SimulatorNode(Node):
         cfg = self.config = SimulatorConfig(**self._param_table.values())
         self.world.configure(cfg)
         for group in self.world.groups:
-            group.io.configure(group.config)
+            self._group_io[group].configure(group.config)
         self.tick_runner.configure(cfg)
 
     def _taken(self, robot):
@@ -259,7 +277,7 @@ class SimulatorNode(Node):
         group = robot.group
         events = group.plant.command_wheels(robot.row, msg.data, self.now())
         if events and events[-1].kind == PlantEvent.REFUSED_WHEELS:
-            names = group.io.joint_names
+            names = self._group_io[group].joint_names
             self.get_logger().warning(
                 f'{log_prefix(robot)}refused wheel_cmd {list(msg.data)[:8]}: need '
                 f'{len(names)} finite wheel speeds ({", ".join(names)}): stopping',

@@ -15,10 +15,14 @@ from mobile_robot_kinematics.ros.time_bases import ExternalTime, ns
 class TickRunner:
     """The ticks of ``world`` from ``time`` (a TimeBase), published by ``publish()``."""
 
-    def __init__(self, node, world, time_base, publish, report):
-        """Make the timer; ``report(events, group=None)`` logs what the world returns."""
+    def __init__(self, node, world, time_base, publish, report, commands):
+        """
+        Make the timer; ``report(events, group=None)`` logs what the world returns.
+
+        ``commands()`` returns the robots' command subscriptions (whose publishers answer).
+        """
         self._node, self._world, self.time_base = node, world, time_base
-        self._publish, self._report = publish, report
+        self._publish, self._report, self._commands = publish, report, commands
         self._timer = self._step_timer = self._expected = None
         self.count = 0  # ticks that stepped time
         self._replace_timer()
@@ -97,8 +101,7 @@ class TickRunner:
             self.run(ticks)
 
     def _command_publishers(self):
-        return sum(sub.get_publisher_count() for entity in self._world.entities.values()
-                   for sub in entity.io.commands)
+        return sum(sub.get_publisher_count() for sub in self._commands())
 
     def _replace_timer(self):
         period = self.time_base.period

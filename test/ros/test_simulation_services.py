@@ -548,7 +548,7 @@ def test_hundred_spawned_and_deleted_leave_nothing(make_node, probe, executor, c
     def endpoints():
         return (len(list(node.publishers)), len(list(node.subscriptions)), len(node.entities),
                 len(node.groups), node.plant.count,
-                sum(len(e.io.commands) for e in node.entities.values()))
+                len(node.command_subscriptions()))
     before = endpoints()
     topics_before = {t for t, _ in probe.get_topic_names_and_types()}
     gc.collect()
