@@ -85,7 +85,7 @@ def record_rows(repeats=3):
 def write_rows(count=20000, repeats=5):
     """Our Bag.write beside rosbags' own Writer.write of the same Odometry bytes."""
     from mobile_robot_kinematics.ros.bags import Bag, typestore
-    from mobile_robot_kinematics.ros.conversions import CdrWriter
+    from mobile_robot_kinematics.ros.cdr import CdrWriter
     from rosbags.rosbag2 import StoragePlugin, Writer
     data = CdrWriter('odometry', 'odom', 'base_link').message((0.1, 0.0, 0.2),
                                                               (1.0, 2.0, 0.3), 10 ** 9)

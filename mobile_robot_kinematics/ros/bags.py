@@ -137,12 +137,12 @@ def write_run(path, t, eta, zeta, odom_frame_id='odom', base_frame_id='base_link
     """
     Write an offline run as a bag: /odom, /tf, /cmd_vel and /clock at each time of t (s).
 
-    Odometry and Twist are the bytes the simulator publishes (``conversions.CdrWriter``). With
+    Odometry and Twist are the bytes the simulator publishes (``cdr.CdrWriter``). With
     ``grid`` (a core.maps.GridMap) also /map once and /scan every scan_publish_dur, cast at
     once for every scan of the run by the simulator's own model (``core.sensors``, the
     parameter rows' defaults).
     """
-    from mobile_robot_kinematics.ros.conversions import CdrWriter
+    from mobile_robot_kinematics.ros.cdr import CdrWriter
     store = typestore()
     types = store.types
     Time = types['builtin_interfaces/msg/Time']

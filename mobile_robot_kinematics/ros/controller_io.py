@@ -11,7 +11,7 @@ import time
 
 from geometry_msgs.msg import Vector3Stamped
 from mobile_robot_kinematics.core.events import TrackerEvent
-from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros import cdr, conversions
 from mobile_robot_kinematics.ros.node_common import (
     command_type, INFO, ONCE, publisher, scoped, WARN)
 from nav_msgs.msg import Odometry
@@ -68,8 +68,8 @@ class Commands:
         """Create cmd_vel (and wheel_cmd for a wheeled drive) publishers for every robot."""
         kind = command_type(cfg.cmd_vel_stamped)
         self.cmd = [publisher(node, kind, scoped(n, 'cmd_vel')) for n in names]
-        self.writers = [conversions.CdrWriter('twist_stamped', scoped(n, cfg.base_frame_id))
-                        if cfg.cmd_vel_stamped else conversions.CdrWriter('twist')
+        self.writers = [cdr.CdrWriter('twist_stamped', scoped(n, cfg.base_frame_id))
+                        if cfg.cmd_vel_stamped else cdr.CdrWriter('twist')
                         for n in names]
         self.wheels = None
         if drive is not None:

@@ -18,7 +18,7 @@ from mobile_robot_kinematics.core.parameters import (
     CONTROLLER_SPECS as SPECS, ControllerConfig, TRAJECTORY_PARAMETERS)
 from mobile_robot_kinematics.core.tracker import State, Tracker
 from mobile_robot_kinematics.resources import TrajectoryFiles
-from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros import cdr, conversions
 from mobile_robot_kinematics.ros.callbacks import guarded
 from mobile_robot_kinematics.ros.controller_io import (
     Commands, Feedback, MESSAGES, PATH_SAMPLES, SUMMARIES, summary_line)
@@ -153,7 +153,7 @@ class ControllerNode(Node):
 
     def _on_odom(self, data, i=0):
         """Take robot i's serialized Odometry."""
-        eta, zeta, stamp = conversions.odometry_from_cdr(data)
+        eta, zeta, stamp = cdr.odometry_from_cdr(data)
         by_odometry = self._timer is None
         if self._clock_from_odometry and stamp:
             self.get_clock().set_ros_time_override(Time(nanoseconds=stamp))

@@ -19,7 +19,7 @@ import foxglove
 from foxglove.messages import FrameTransform, FrameTransforms, Quaternion, Timestamp, Vector3
 from foxglove.websocket import Capability
 from mobile_robot_kinematics.core.specs import make_config, Spec
-from mobile_robot_kinematics.ros import bags, conversions
+from mobile_robot_kinematics.ros import bags, cdr, conversions
 from mobile_robot_kinematics.ros.node_main import run
 from mobile_robot_kinematics.ros.parameters import ParameterTable
 from mobile_robot_kinematics.ros.recorder_node import message_class, SKIPPED
@@ -148,7 +148,7 @@ class FoxgloveNode(Node):
         if frames is None:
             msg = deserialize_message(bytes(data), Odometry)
             frames = self._frames[topic] = (msg.header.frame_id, msg.child_frame_id)
-        eta, _, stamp = conversions.odometry_from_cdr(bytes(data))
+        eta, _, stamp = cdr.odometry_from_cdr(bytes(data))
         x, y, psi = eta
         stamp = stamp if stamp is not None else now
         qx, qy, qz, qw = conversions.yaw_xyzw(psi)

@@ -10,7 +10,7 @@ hold none of this: the node keeps its own map from each group to its GroupIO.
 
 Robot topics and frames are scoped by the robot's scope (``scoped``): '' for the single robot
 (the plain names), else ``<name>/odom`` and frames ``<name>/odom`` -> ``<name>/base_link``. The
-odom messages are written as bytes (``conversions.CdrWriter``), which keeps a fleet's tick near
+odom messages are written as bytes (``cdr.CdrWriter``), which keeps a fleet's tick near
 the cost of publishing. A ``tap`` (the kit's, see ``SimulatorNode.set_tap``) is told of every
 message published and taken.
 """
@@ -18,7 +18,7 @@ message published and taken.
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from mobile_robot_kinematics.core.events import ClockEvent, PlantEvent
 from mobile_robot_kinematics.core.kinematics import map_to_odom
-from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros import cdr, conversions
 from mobile_robot_kinematics.ros.node_common import (
     command_type, EventLog, INFO, ONCE, publisher, QOS, scoped, tf_broadcaster, WARN)
 from nav_msgs.msg import Odometry
@@ -88,7 +88,7 @@ class RobotIO:
         on_cmd_vel, on_wheel_cmd, on_initial_pose = handlers
         scope, stamped = entity.scope, node.config.cmd_vel_stamped
         self.scope, self.frames = scope, entity.frames  # read-only: messages made once with them
-        self.commands = [node.create_subscription(  # raw: see conversions' CDR
+        self.commands = [node.create_subscription(  # raw: the bytes cdr reads
             command_type(stamped), scoped(scope, 'cmd_vel'),
             lambda data: on_cmd_vel(data, entity), QOS, raw=True)]
         if group_io.joint_names:
@@ -99,7 +99,7 @@ class RobotIO:
             PoseWithCovarianceStamped, scoped(scope, 'initialpose'),
             lambda msg: on_initial_pose(msg, entity), QOS)
         self.odom = publisher(node, Odometry, scoped(scope, 'odom'))
-        self.writer = conversions.CdrWriter('odometry', *self.frames)
+        self.writer = cdr.CdrWriter('odometry', *self.frames)
         self.joints = (publisher(node, JointState, scoped(scope, 'joint_states'))
                        if group_io.joint_names else None)
         self.truth = self.truth_writer = None
@@ -107,7 +107,7 @@ class RobotIO:
     def add_truth(self, node):
         """Publish ground_truth too."""
         self.truth = publisher(node, Odometry, scoped(self.scope, 'ground_truth'))
-        self.truth_writer = conversions.CdrWriter('odometry', *self.frames)
+        self.truth_writer = cdr.CdrWriter('odometry', *self.frames)
 
     def destroy(self, node):
         """Destroy every endpoint of this robot."""
@@ -189,7 +189,7 @@ class GroupIO:
         if entities is rows and not noisy and tap is None and len(rows) >= BATCH:
             if self._version != group.version:
                 self._senders = ([robots[e].odom.publish for e in rows],
-                                 conversions.OdometryBatch([robots[e].writer for e in rows]))
+                                 cdr.OdometryBatch([robots[e].writer for e in rows]))
                 self._version = group.version
             sends, batch = self._senders
             for row, data in batch.messages(plant.odom_eta, plant.odom_zeta, stamp_ns):

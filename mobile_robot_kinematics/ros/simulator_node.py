@@ -15,7 +15,7 @@ from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS as SPECS, SimulatorConfig
 from mobile_robot_kinematics.core.world import World
 from mobile_robot_kinematics.resources import read_yaml
-from mobile_robot_kinematics.ros import conversions
+from mobile_robot_kinematics.ros import cdr, conversions
 from mobile_robot_kinematics.ros.callbacks import guarded, guarded_service
 from mobile_robot_kinematics.ros.map_io import MapIO
 from mobile_robot_kinematics.ros.node_common import publisher
@@ -252,7 +252,7 @@ class SimulatorNode(Node):
         """Take a robot's serialized Twist (or TwistStamped); the first robot's by default."""
         robot = self._taken(robot)
         try:
-            zeta, stamp = conversions.twist_from_cdr(data, self._stamped)
+            zeta, stamp = cdr.twist_from_cdr(data, self._stamped)
         except (IndexError, struct.error, TypeError, ValueError, RuntimeError):
             self.refused_commands += 1
             self.get_logger().warning(f'{log_prefix(robot)}refused cmd_vel: {len(data)} bytes '

@@ -20,7 +20,7 @@ COUNT, SPACING, DT, PERIOD = 100, 3.0, 0.05, 10.0
 def _record(count, deadline, controller_log):
     """Hear robot_i/odom for every robot until the controller's summary; return paths, line."""
     import rclpy
-    from mobile_robot_kinematics.ros.conversions import odometry_from_cdr
+    from mobile_robot_kinematics.ros.cdr import odometry_from_cdr
     from mobile_robot_kinematics.ros.node_main import make_executor
     from nav_msgs.msg import Odometry
     from rclpy.context import Context

@@ -4,8 +4,8 @@ import math
 import struct
 
 from geometry_msgs.msg import Twist, TwistStamped
-from mobile_robot_kinematics.ros import conversions
-from mobile_robot_kinematics.ros.conversions import CdrWriter
+from mobile_robot_kinematics.ros import cdr, conversions
+from mobile_robot_kinematics.ros.cdr import CdrWriter
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
@@ -37,11 +37,11 @@ def test_odometry_written_as_rclpy_serializes_it(frame_id, child_frame_id):
         writer.covariances(pose_cov, twist_cov)
         data = writer.message(zeta, eta, stamp_ns)
         assert same(data, msg), k
-        eta_back, zeta_back, stamp_back = conversions.odometry_from_cdr(data)
+        eta_back, zeta_back, stamp_back = cdr.odometry_from_cdr(data)
         assert stamp_back == stamp_ns and zeta_back == tuple(zeta)
         assert eta_back[:2] == tuple(eta[:2])
         assert eta_back[2] == pytest.approx(math.remainder(eta[2], 2 * math.pi), abs=1e-12)
-        assert conversions.odometry_from_cdr(serialize_message(msg)) == (
+        assert cdr.odometry_from_cdr(serialize_message(msg)) == (
             (*conversions.odometry_to_state(msg)[0],), conversions.odometry_to_state(msg)[1],
             stamp_ns)
 
@@ -50,7 +50,7 @@ def test_a_negative_stamp_reads_as_none():
     """A stamp before 0 (as stamp_to_ns) is None, whatever the frames."""
     msg = conversions.make_odometry((1.0, 2.0, 0.5), (0.1, 0.0, 0.2), None, 'odom', 'base')
     msg.header.stamp.sec = -3
-    assert conversions.odometry_from_cdr(serialize_message(msg))[2] is None
+    assert cdr.odometry_from_cdr(serialize_message(msg))[2] is None
 
 
 @pytest.mark.parametrize('frame_id', ['', 'base_link', 'robot_12/base_link'])
@@ -62,34 +62,34 @@ def test_twist_and_twist_stamped(frame_id):
                                        frame_id)
     data = CdrWriter('twist_stamped', frame_id).message(zeta, stamp_ns=12 * 10**9 + 5)
     assert same(data, stamped)
-    assert conversions.twist_from_cdr(data, stamped=True) == (zeta, 12 * 10**9 + 5)
+    assert cdr.twist_from_cdr(data, stamped=True) == (zeta, 12 * 10**9 + 5)
     twist = Twist()
     twist.linear.x, twist.angular.z, twist.linear.z = math.nan, -math.inf, 7.0
-    u, v, r = conversions.twist_from_cdr(serialize_message(twist))[0]
+    u, v, r = cdr.twist_from_cdr(serialize_message(twist))[0]
     assert math.isnan(u) and v == 0.0 and r == -math.inf
-    assert conversions.twist_from_cdr(serialize_message(TwistStamped()), True) == (
+    assert cdr.twist_from_cdr(serialize_message(TwistStamped()), True) == (
         (0.0, 0.0, 0.0), 0)
 
 
 def test_big_endian_is_read_too():
     """The encapsulation header says the byte order; a big-endian Twist reads the same."""
     data = b'\x00\x00\x00\x00' + struct.pack('>6d', 1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
-    assert conversions.twist_from_cdr(data) == ((1.0, 2.0, 6.0), None)
+    assert cdr.twist_from_cdr(data) == ((1.0, 2.0, 6.0), None)
 
 
 def test_xcdr2_is_read_through_rclpy():
     """Another encapsulation (XCDR2: 8-byte values aligned to 4) is not misread as CDR."""
     msg = conversions.make_odometry((1.0, -2.0, 0.5), (0.25, 0.0, -0.5),
                                     conversions.ns_to_stamp(7 * 10**9 + 3), 'odom', 'base_link')
-    cdr = serialize_message(msg)
+    plain = serialize_message(msg)
     # 'base_link' ends at payload byte 34: CDR pads the pose to 40, XCDR2 to 36.
-    xcdr2 = b'\x00\x07\x00\x00' + cdr[4:40] + cdr[44:]
+    xcdr2 = b'\x00\x07\x00\x00' + plain[4:40] + plain[44:]
     assert deserialize_message(xcdr2, type(msg)) == msg
-    eta, zeta, stamp = conversions.odometry_from_cdr(xcdr2)
+    eta, zeta, stamp = cdr.odometry_from_cdr(xcdr2)
     assert eta == pytest.approx((1.0, -2.0, 0.5), abs=1e-12) and zeta == (0.25, 0.0, -0.5)
     assert stamp == 7 * 10**9 + 3
     twist = b'\x00\x07\x00\x00' + serialize_message(conversions.zeta_to_twist(zeta))[4:]
-    assert conversions.twist_from_cdr(twist) == (zeta, None)
+    assert cdr.twist_from_cdr(twist) == (zeta, None)
 
 
 def test_a_batch_writes_the_bytes_of_each_robots_writer():
@@ -97,7 +97,7 @@ def test_a_batch_writes_the_bytes_of_each_robots_writer():
     names = ['robot_0', 'robot_10', 'r', 'robot_100', 'robot_1']
     writers = [CdrWriter('odometry', f'{n}/odom', f'{n}/base_link') for n in names]
     writers[2].covariances([float(k) for k in range(36)], [0.5] * 36)
-    batch = conversions.OdometryBatch(writers)
+    batch = cdr.OdometryBatch(writers)
     rng = np.random.default_rng(5)
     for stamp in (0, 123_456_789_012, 10 ** 9):
         eta, zeta = rng.normal(size=(5, 3)) * 10, rng.normal(size=(5, 3))
