@@ -70,6 +70,19 @@ class PlantConfig:
                     or any(self.odom_noise) or self.wheel_noise)
 
 
+def equal_steps(duration, dt):
+    """
+    Yield the step lengths (s) that cut each duration into its fewest equal steps of at most dt.
+
+    ``duration``: seconds, a float or an array of rows; a row done in fewer steps than the
+    longest gets 0 for the rest (it holds). Every integrate path steps by these.
+    """
+    steps = np.maximum(1, np.ceil(np.asarray(duration) / dt - 1e-9)).astype(np.int64)
+    h = duration / steps
+    for k in range(int(steps.max())):
+        yield h if k == 0 else np.where(k < steps, h, 0.0)
+
+
 def _finite(values):
     return all(map(math.isfinite, values))
 
@@ -286,10 +299,8 @@ class Plant:
         if elapsed <= self._dt_ns:
             eta = step(eta, zeta, duration)
         else:
-            n = math.ceil(duration / self.config.dt - 1e-9)
-            h = duration / n
-            for _ in range(n):
-                eta = step(eta, zeta, h)
+            for h in equal_steps(duration, self.config.dt):
+                eta = step(eta, zeta, float(h))
         x, y, psi = eta
         if (x - x) + (y - y) + (psi - psi) != 0.0:  # NaN unless all three are finite
             events.append(Event(PlantEvent.REFUSED_OVERFLOW, i, tuple(zeta)))
@@ -308,12 +319,9 @@ class Plant:
         self._t_robot[:] = t_ns
         if not self.zeta.any():
             return
-        steps = np.maximum(1, np.ceil(duration / self.config.dt - 1e-9)).astype(np.int64)
-        h = duration / steps
         eta = self.eta.copy()
         method = self.config.integration_method
-        for k in range(int(steps.max())):
-            hk = h if k == 0 else np.where(k < steps, h, 0.0)
+        for hk in equal_steps(duration, self.config.dt):
             with np.errstate(over='ignore', invalid='ignore'):
                 eta += increments(method, eta[:, 2], self.zeta, hk)
         bad = ~np.all(np.isfinite(eta), axis=1)
@@ -366,11 +374,8 @@ class Plant:
         """
         dt = self._dt_ns
         if not self._real.noisy:
-            duration = (t_ns - start) * 1e-9
-            steps = np.maximum(1, np.ceil(duration / self.config.dt - 1e-9)).astype(np.int64)
-            h = duration / steps
-            for k in range(int(steps.max())):
-                yield np.where(k < steps, h, 0.0), None
+            for h in equal_steps((t_ns - start) * 1e-9, self.config.dt):
+                yield h, None
             return
         for cell in range(int(start.min()) // dt, (t_ns - 1) // dt + 1):
             low = np.maximum(start, cell * dt)
