@@ -50,7 +50,7 @@
        no rosdep key: pip install mcap (requirements.txt) -->
   <!-- the documentation site (doc/, built by a test; rosdoc2 builds it the same way) -->
   <test_depend>python3-sphinx</test_depend>
-  <test_depend>python3-myst-parser</test_depend>
+  <test_depend>python3-myst-parser-pip</test_depend>
   <test_depend>python3-docutils</test_depend>
 
   <export>

@@ -4,14 +4,13 @@ Benchmark 7b-7d: the pytest kit, a lock-step tick and a 1000-robot tick, beside 
 7b: a user package outside the repository (a temporary folder) holds a typical rclpy node:
 typed nav_msgs/Odometry in, geometry_msgs/Twist out, five parameters read with get_parameter in
 its callback. The kit ticks one robot at dt 0.1 for 60 simulated seconds with it. The floor is
-the same user node answering a bare Odometry publisher on one executor (so the floor holds the
-node's own work). The floor, today's kit and the kit before issue 27 (``baseline/previous.py``,
-under another package name) share one process, each on its own Context and namespace, and run
-in alternated blocks of ticks: from one process to the next here the same code ran up to 2x
-slower, within one process all three meet the same heap and CPU. 7c: a lock-step figure8 lap
-(both nodes in one process), both codes in one process, whole laps alternated. 7d: one tick of
-a 1000-robot simulator (``tick``, nothing subscribed), both codes in one process, blocks
-alternated.
+the same user node (use_sim_time) answering a bare publisher of one /clock and one Odometry a
+round trip (so the floor holds the node's own work). The kit and the floor each run alone in a
+process of their own, as a user's test runs, the processes alternated. 7c-7e beside the code
+before issue 35 (``baseline/previous.py``, under another package name): 7c a lock-step
+figure8 lap (both nodes in one process), whole laps alternated; 7d one tick of a 1000-robot
+simulator (``tick``, nothing subscribed), blocks alternated; 7e the same robots scanning in the
+warehouse every tick.
 
 ``python bench_kit.py measure MODE EXECUTOR`` is one such process; it prints seconds per tick.
 """
@@ -79,26 +78,38 @@ def _context():
 
 
 class _Floor:
-    """The floor of 7b: the user's node answering a bare Odometry publisher, in ``namespace``."""
+    """
+    The floor of 7b: the user's node (use_sim_time) answering a bare publisher, in ``namespace``.
+
+    Each round trip the bare node sends one /clock and one Odometry, 0.1 s of simulated time
+    on; the user's node answers with its Twist: the kit's work, less the kit.
+    """
 
     def __init__(self, executor_name, namespace):
         from geometry_msgs.msg import Twist
         from mobile_robot_kinematics.ros.node_main import make_executor
         from nav_msgs.msg import Odometry
         import rclpy
+        from rclpy.parameter import Parameter
+        from rosgraph_msgs.msg import Clock
         self.context = _context()
         self.nodes = [rclpy.create_node('bare_odometry', context=self.context,
                                         namespace=namespace),
-                      _follower()(context=self.context, namespace=namespace)]
+                      _follower()(context=self.context, namespace=namespace,
+                                  parameter_overrides=[Parameter('use_sim_time', value=True)])]
         bare, user = self.nodes
         pub = bare.create_publisher(Odometry, 'odom', 10)
+        clock_pub, clock = bare.create_publisher(Clock, '/clock', 10), Clock()
         msg, self.answers = Odometry(), []
         msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
         msg.pose.pose.orientation.w = 1.0
 
         def on_twist(twist):
             self.answers.append(1)
-            msg.header.stamp.nanosec = len(self.answers)
+            t_ns = 100 * 10 ** 9 + len(self.answers) * 10 ** 8
+            clock.clock.sec = msg.header.stamp.sec = t_ns // 10 ** 9
+            clock.clock.nanosec = msg.header.stamp.nanosec = t_ns % 10 ** 9
+            clock_pub.publish(clock)
             pub.publish(msg)
         bare.create_subscription(Twist, 'cmd_vel', on_twist, 10)
         self.executor = make_executor(executor_name, context=self.context)
@@ -143,31 +154,29 @@ class _Kit:
         self.context.try_shutdown()
 
 
-def kit_pair(executor_name, block=50, rounds=12):
-    """
-    Return {floor, now, before}: seconds per tick, medians of alternated blocks in this process.
-
-    ``block`` ticks of each in turn, ``rounds`` times (two more first, to warm up): 600 ticks,
-    60 simulated seconds of each code, as the issue times them.
-    """
-    import importlib
-    before = importlib.import_module(os.environ['MRK_BEFORE_NAME'] + '.testing')
-    from mobile_robot_kinematics import testing
-    subjects = {'floor': _Floor(executor_name, 'floor'),
-                'now': _Kit(testing, executor_name, 'now'),
-                'before': _Kit(before, executor_name, 'before')}
-    times = {key: [] for key in subjects}
+def _alone(make, block=50, rounds=12):
+    """Return the median seconds per tick of ``rounds`` blocks of ``make()``, two to warm up."""
+    subject, times = make(), []
     try:
         for round_ in range(rounds + 2):
-            for key, subject in subjects.items():
-                start = time.perf_counter()
-                subject.run(block)
-                if round_ >= 2:
-                    times[key].append((time.perf_counter() - start) / block)
-        return {key: statistics.median(values) for key, values in times.items()}
+            start = time.perf_counter()
+            subject.run(block)
+            if round_ >= 2:
+                times.append((time.perf_counter() - start) / block)
+        return statistics.median(times)
     finally:
-        for subject in subjects.values():
-            subject.close()
+        subject.close()
+
+
+def kit_alone(executor_name):
+    """Return seconds per tick of today's kit, alone in this process (as a user's test runs)."""
+    from mobile_robot_kinematics import testing
+    return _alone(lambda: _Kit(testing, executor_name, 'kit'))
+
+
+def floor_alone(executor_name):
+    """Return seconds per round trip of the floor, alone in this process."""
+    return _alone(lambda: _Floor(executor_name, 'floor'))
 
 
 def lockstep_pair(executor_name, rounds=6):
@@ -229,46 +238,89 @@ def fleet_pair(executor_name, robots=1000, block=20, rounds=15):
         context.try_shutdown()
 
 
-MODES = {'lockstep_pair': lockstep_pair, 'fleet_pair': fleet_pair, 'kit_pair': kit_pair}
-
-
-def kit_rows(repeats=3):
+def scan_pair(executor_name, robots=1000, block=10, rounds=12):
     """
-    7b: the kit's tick with a user node from outside, beside the floor and the code before.
+    Return (now, before): CPU seconds per tick of 1000 robots scanning in the warehouse.
 
-    Each executor in ``repeats`` processes (``kit_pair``); the ratios are the medians of the
-    processes' own ratios, the times the medians of their times.
+    Every tick a scan (scan_publish_dur = dt), walls and the other robots, published with
+    nobody subscribed; both codes in this process, blocks alternated, as ``fleet_pair``.
+    """
+    import importlib
+    from bench_scan import free_poses
+    from mobile_robot_kinematics.resources import load
+    from rclpy.parameter import Parameter
+    before = importlib.import_module(os.environ['MRK_BEFORE_NAME'] + '.ros.simulator_node')
+    from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
+    world = 'package://mobile_robot_kinematics/worlds/warehouse.yaml'
+    poses = free_poses(load(world), robots)  # as 12a places them: clear of walls and each other
+    context = _context()
+    params = [Parameter('robot_count', value=robots), Parameter('dt', value=0.1),
+              Parameter('use_sim_time', value=True), Parameter('scan_publish_dur', value=0.1),
+              Parameter('initial_poses', value=poses.ravel().tolist()),
+              Parameter('world', value=world)]
+    nodes = [SimulatorNode(context=context, parameter_overrides=params, namespace='now'),
+             before.SimulatorNode(context=context, parameter_overrides=params,
+                                  namespace='before')]
+    try:
+        t, dt = 100 * 10 ** 9, 100_000_000
+        for node in nodes:
+            node.set_clock(t)
+        times = ([], [])
+        for round_ in range(rounds + 2):
+            t += block * dt
+            for k, node in enumerate(nodes):
+                start = time.process_time()
+                for i in range(block):
+                    node.tick(t + i * dt)
+                if round_ >= 2:
+                    times[k].append((time.process_time() - start) / block)
+        return statistics.median(times[0]), statistics.median(times[1])
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        context.try_shutdown()
+
+
+MODES = {'lockstep_pair': lockstep_pair, 'fleet_pair': fleet_pair, 'kit_alone': kit_alone,
+         'floor_alone': floor_alone, 'scan_pair': scan_pair}
+
+
+def kit_rows(repeats=5):
+    """
+    7b: the kit's tick with a user node from outside, beside its floor.
+
+    The kit and the floor each run alone in a process of their own, as a user's test runs
+    (a floor sharing a process with other participants is slowed by their DDS threads);
+    the two processes alternate, ``repeats`` pairs per executor. The ratio is the median of
+    the pairs' ratios, the times the medians of their times.
     """
     rows = []
     for executor_name in ('single_threaded', 'events'):
-        runs = _pairs('kit_pair', executor_name, repeats)
-        now, old, floor = (statistics.median(run[key] for run in runs)
-                           for key in ('now', 'before', 'floor'))
-        ratio = {key: statistics.median(run[a] / run[b] for run in runs)
-                 for key, a, b in (('now/old', 'now', 'before'), ('now/floor', 'now', 'floor'),
-                                   ('old/floor', 'before', 'floor'))}
-        rows.append(['kit tick, a user node from outside the package (the three in one '
-                     f'process, alternated blocks; median of {repeats} processes)',
-                     executor_name, f'{1e3 * now:.3f}', f'{1e3 * old:.3f}',
-                     f'**{ratio["now/old"]:.2f}**', f'{1e3 * floor:.3f}',
-                     f'**{ratio["now/floor"]:.2f}**', f'{ratio["old/floor"]:.2f}'])
-    return table(['what', 'executor', 'per tick [ms]', 'before issue 27 [ms]', 'now / before',
-                  'floor [ms]', 'now / floor', 'before / floor'], rows)
+        kits, floors = [], []
+        for _ in range(repeats):
+            floors.append(_pairs('floor_alone', executor_name, 1)[0])
+            kits.append(_pairs('kit_alone', executor_name, 1)[0])
+        ratio = statistics.median(k / f for k, f in zip(kits, floors))
+        rows.append(['kit tick, a user node from outside the package (the kit and the floor '
+                     f'each alone in a process; {repeats} alternated pairs)', executor_name,
+                     f'{1e3 * statistics.median(kits):.3f}',
+                     f'{1e3 * statistics.median(floors):.3f}', f'**{ratio:.2f}**'])
+    return table(['what', 'executor', 'per tick [ms]', 'floor [ms]', 'kit / floor'], rows)
 
 
 def _pairs(mode, executor_name, repeats):
     """
-    Run MODE (both codes in one process) in ``repeats`` processes; return their results.
+    Run MODE in ``repeats`` processes; return their results.
 
-    The code before is the renamed package of ``baseline.previous``, the user's node a module
-    in a folder outside the repository; both go on the processes' path.
+    The code before (main before issue 35) is the renamed package of ``baseline.previous``, the
+    user's node a module in a folder outside the repository; both go on the processes' path.
     """
-    from baseline.previous import extract
+    from baseline.previous import extract, ISSUE_35_COMMIT
     results = []
     with tempfile.TemporaryDirectory() as user, tempfile.TemporaryDirectory() as before:
         with open(os.path.join(user, 'follower.py'), 'w') as stream:
             stream.write(USER_NODE)
-        extract(before, name='mrk_before')
+        extract(before, name='mrk_before', commit=ISSUE_35_COMMIT)
         env = ros_environment()
         env['MRK_USER_PACKAGE'], env['MRK_BEFORE_NAME'] = user, 'mrk_before'
         env['PYTHONPATH'] = before + os.pathsep + env.get('PYTHONPATH', '')
@@ -285,11 +337,12 @@ def _pairs(mode, executor_name, repeats):
 
 def world_rows(repeats=3):
     """
-    7c/7d: a lock-step tick and a 1000-robot tick, beside the code before.
+    7c-7e: a lock-step tick, a 1000-robot tick and 1000 robots scanning, beside the code before.
 
-    Both codes in one process (the code before renamed), alternated: whole laps for the
-    lock-step tick, blocks of ticks for the 1000 robots. From one process to the next here the
-    same code ran 3.6 or 11.6 ms a tick, steady within one. Ratios: medians of the processes'.
+    The code before: main before issue 35. Both codes in one process (the code before renamed,
+    with the same built scan kernel), alternated: whole laps for the lock-step tick, blocks of
+    ticks for the 1000 robots. From one process to the next here the same code ran 3.6 or 11.6
+    ms a tick, steady within one. Ratios: medians of the processes'.
     """
     cases = [(f'lock-step lap tick, one process (both codes in one process, alternated laps; '
               f'median of {repeats} processes)', 'lockstep_pair', name)
@@ -297,6 +350,8 @@ def world_rows(repeats=3):
     cases.append(('one tick of 1000 robots (tick(), no subscriber; CPU; both codes in one '
                   f'process, alternated blocks; median of {repeats} processes)', 'fleet_pair',
                   'events'))
+    cases.append(('one tick of 1000 robots scanning in the warehouse (241 beams each, walls and '
+                  'robots, published, no subscriber; CPU; as above)', 'scan_pair', 'events'))
     rows = []
     for what, mode, executor_name in cases:
         pairs = _pairs(mode, executor_name, repeats)
@@ -304,7 +359,7 @@ def world_rows(repeats=3):
         ratio = statistics.median(p[0] / p[1] for p in pairs)
         rows.append([what, executor_name, f'{1e3 * now:.3f}', f'{1e3 * old:.3f}',
                      f'**{ratio:.2f}**'])
-    return table(['what', 'executor', 'per tick [ms]', 'before issue 27 [ms]', 'now / before'],
+    return table(['what', 'executor', 'per tick [ms]', 'before issue 35 [ms]', 'now / before'],
                  rows)
 
 

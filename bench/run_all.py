@@ -77,10 +77,10 @@ def main():
          bench_clock.clock_rows),
         ('7a. A lock-step tick beside the floor (a bare Odometry-out, Twist-back round trip)',
          bench_clock.floor_rows),
-        ('7b. A tick of the pytest kit with a user node from outside, beside its floor and the '
-         'code before issue 27', bench_kit.kit_rows),
-        ('7c/7d. A lock-step tick and a 1000-robot tick beside the code before issue 27',
-         bench_kit.world_rows),
+        ('7b. A tick of the pytest kit with a user node from outside, beside its floor (each '
+         'alone in a process)', bench_kit.kit_rows),
+        ('7c-7e. A lock-step tick, a 1000-robot tick and 1000 robots scanning, beside the code '
+         'before issue 35', bench_kit.world_rows),
         ('8. Fleet: many robots in one simulator process (EventsExecutor)',
          bench_fleet.fleet_rows),
         ('9a. Spawn and delete one robot (simulation_interfaces) beside a service round trip',

@@ -109,7 +109,7 @@ class Robot:
     def __init__(self, name, node, index=0):
         """Wrap row ``index`` of ``node``; rows of the history are added each tick."""
         self.name, self.node, self.index, self._rows = name, node, index, []
-        self._entity = node.world.base.entities[index]  # its row moves when one before it goes
+        self._entity = node.launched()[index]  # its row moves when one before it goes
 
     @property
     def deleted(self):
@@ -135,13 +135,13 @@ class Robot:
     @property
     def scan(self):
         """Return the ranges (float32 array, m) of its latest scan, or None before one."""
-        latest = self.node.map_io.last_scans.get(self._entity.name)
+        latest = self.node.latest_scan(self._entity.name)
         return None if latest is None else latest[1]
 
     @property
     def scan_time(self):
         """Return the simulated time (s) its latest scan was cast at, or None."""
-        latest = self.node.map_io.last_scans.get(self._entity.name)
+        latest = self.node.latest_scan(self._entity.name)
         return None if latest is None else latest[0] * 1e-9
 
     @property

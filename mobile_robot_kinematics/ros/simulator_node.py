@@ -82,6 +82,14 @@ class SimulatorNode(Node):
                          doc='The TimeBase the ticks come from.')
     ticks = property(lambda self: self.tick_runner.count, doc='Ticks that stepped time.')
 
+    def launched(self):
+        """Return the entities of the launch's group, in their rows (a fleet's robot_i at i)."""
+        return list(self.world.base.entities)
+
+    def latest_scan(self, name):
+        """Return (stamp ns, float32 ranges) of robot ``name``'s latest scan, or None."""
+        return self.map_io.last_scans.get(name)
+
     def now(self):
         """Return the time in ns (or None before a clock), after running every tick due."""
         return self.tick_runner.now()

@@ -13,7 +13,7 @@ from helpers import REPO
 ROSDEP = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',
           'yaml': 'python3-yaml', 'hypothesis': 'python3-hypothesis', 'pytest': 'python3-pytest',
           'rosbags': 'python3-rosbags-pip', 'websockets': 'python3-websockets',
-          'sphinx': 'python3-sphinx', 'myst_parser': 'python3-myst-parser',
+          'sphinx': 'python3-sphinx', 'myst_parser': 'python3-myst-parser-pip',
           'docutils': 'python3-docutils'}
 # Imported, but with no rosdep key known: from pip on both routes (requirements.txt, README).
 PIP_ONLY = {'foxglove', 'mcap'}
