@@ -199,79 +199,36 @@ def lockstep_pair(executor_name, rounds=6):
     return statistics.median(times[0]), statistics.median(times[1])
 
 
-def fleet_pair(executor_name, robots=1000, block=20, rounds=15):
+def _tick_pair(values, dt, block, rounds):
     """
-    Return (now, before): CPU seconds per tick of 1000 robots, both codes in this process.
+    Return (now, before): CPU seconds per tick of a simulator of ``values``, both codes here.
 
     The code before is the renamed package of ``baseline.previous`` (MRK_BEFORE_NAME on the
-    path); blocks of ``block`` ticks alternate between the two nodes, so that both run on the
-    same heap and CPU state (from one process to the next here the same code ran 3.6 or
-    11.6 ms a tick). Medians of ``rounds`` blocks each.
+    path); blocks of ``block`` ticks of ``dt`` alternate between the two nodes, so that both run
+    on the same heap and CPU state (from one process to the next here the same code ran 3.6 or
+    11.6 ms a tick). Medians of ``rounds`` blocks each, after two to warm up.
     """
     import importlib
     from rclpy.parameter import Parameter
     before = importlib.import_module(os.environ['MRK_BEFORE_NAME'] + '.ros.simulator_node')
     from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
     context = _context()
-    params = [Parameter('robot_count', value=robots), Parameter('dt', value=0.02),
-              Parameter('use_sim_time', value=True)]
+    params = [Parameter(name, value=value) for name, value in values.items()]
+    params.append(Parameter('use_sim_time', value=True))
     nodes = [SimulatorNode(context=context, parameter_overrides=params, namespace='now'),
              before.SimulatorNode(context=context, parameter_overrides=params,
                                   namespace='before')]
     try:
-        t, dt = 100 * 10 ** 9, 20_000_000
-        for node in nodes:
-            node.set_clock(t)
-        times = ([], [])
-        for round_ in range(rounds + 2):  # two rounds to warm up
-            t += block * dt
-            for k, node in enumerate(nodes):
-                start = time.process_time()
-                for i in range(block):
-                    node.tick(t + i * dt)
-                if round_ >= 2:
-                    times[k].append((time.process_time() - start) / block)
-        return statistics.median(times[0]), statistics.median(times[1])
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        context.try_shutdown()
-
-
-def scan_pair(executor_name, robots=1000, block=10, rounds=12):
-    """
-    Return (now, before): CPU seconds per tick of 1000 robots scanning in the warehouse.
-
-    Every tick a scan (scan_publish_dur = dt), walls and the other robots, published with
-    nobody subscribed; both codes in this process, blocks alternated, as ``fleet_pair``.
-    """
-    import importlib
-    from bench_scan import free_poses
-    from mobile_robot_kinematics.resources import load
-    from rclpy.parameter import Parameter
-    before = importlib.import_module(os.environ['MRK_BEFORE_NAME'] + '.ros.simulator_node')
-    from mobile_robot_kinematics.ros.simulator_node import SimulatorNode
-    world = 'package://mobile_robot_kinematics/worlds/warehouse.yaml'
-    poses = free_poses(load(world), robots)  # as 12a places them: clear of walls and each other
-    context = _context()
-    params = [Parameter('robot_count', value=robots), Parameter('dt', value=0.1),
-              Parameter('use_sim_time', value=True), Parameter('scan_publish_dur', value=0.1),
-              Parameter('initial_poses', value=poses.ravel().tolist()),
-              Parameter('world', value=world)]
-    nodes = [SimulatorNode(context=context, parameter_overrides=params, namespace='now'),
-             before.SimulatorNode(context=context, parameter_overrides=params,
-                                  namespace='before')]
-    try:
-        t, dt = 100 * 10 ** 9, 100_000_000
+        t, dt_ns = 100 * 10 ** 9, int(round(dt * 1e9))
         for node in nodes:
             node.set_clock(t)
         times = ([], [])
         for round_ in range(rounds + 2):
-            t += block * dt
+            t += block * dt_ns
             for k, node in enumerate(nodes):
                 start = time.process_time()
                 for i in range(block):
-                    node.tick(t + i * dt)
+                    node.tick(t + i * dt_ns)
                 if round_ >= 2:
                     times[k].append((time.process_time() - start) / block)
         return statistics.median(times[0]), statistics.median(times[1])
@@ -279,6 +236,27 @@ def scan_pair(executor_name, robots=1000, block=10, rounds=12):
         for node in nodes:
             node.destroy_node()
         context.try_shutdown()
+
+
+def fleet_pair(executor_name, robots=1000):
+    """Return (now, before): CPU seconds per tick of 1000 robots, both codes in this process."""
+    return _tick_pair({'robot_count': robots, 'dt': 0.02}, 0.02, block=20, rounds=15)
+
+
+def scan_pair(executor_name, robots=1000):
+    """
+    Return (now, before): CPU seconds per tick of 1000 robots scanning in the warehouse.
+
+    Every tick a scan (scan_publish_dur = dt), walls and the other robots, published with
+    nobody subscribed; the robots placed as 12a places them, clear of walls and each other.
+    """
+    from bench_scan import free_poses
+    from mobile_robot_kinematics.resources import load
+    world = 'package://mobile_robot_kinematics/worlds/warehouse.yaml'
+    poses = free_poses(load(world), robots)
+    return _tick_pair({'robot_count': robots, 'dt': 0.1, 'scan_publish_dur': 0.1,
+                       'initial_poses': poses.ravel().tolist(), 'world': world}, 0.1,
+                      block=10, rounds=12)
 
 
 MODES = {'lockstep_pair': lockstep_pair, 'fleet_pair': fleet_pair, 'kit_alone': kit_alone,

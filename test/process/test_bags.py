@@ -126,19 +126,28 @@ def test_kit_bags_are_deterministic_and_faithful(context, tmp_path):
         world.close()
 
 
+def recording(probe, executor, path):
+    """Start a 50 Hz simulator and a record of it into ``path``; return both once it records."""
+    simulator = start('simulator', '--ros-args', '-p', 'dt:=0.02')
+    recorder = start('record', '--ros-args', '-p', f'output:={path}')
+
+    def subscribed():
+        return any(i.node_name == 'record' for i in probe.get_subscriptions_info_by_topic(
+            '/odom'))
+    if not spin_until(executor, subscribed, timeout=30.0):
+        err = stop(recorder)[1][-2000:]
+        stop(simulator)
+        raise AssertionError(f'record never subscribed to /odom: {err}')
+    return simulator, recorder
+
+
 def test_record_executable_records_the_simulator(tmp_path, probe, executor):
     """record: the simulator's topics found on the graph; SIGINT finishes the bag, exit 0."""
-    simulator = start('simulator', '--ros-args', '-p', 'dt:=0.02')
     path = str(tmp_path / 'live')
-    recorder = start('record', '--ros-args', '-p', f'output:={path}')
     seen = []
     probe.create_subscription(Odometry, '/odom', seen.append, 1000)
+    simulator, recorder = recording(probe, executor, path)
     try:
-        def recording():
-            return any(i.node_name == 'record' for i in probe.get_subscriptions_info_by_topic(
-                '/odom'))
-        if not spin_until(executor, recording, timeout=30.0):
-            raise AssertionError(f'record never subscribed to /odom: {stop(recorder)[1][-2000:]}')
         count = len(seen)
         assert spin_until(executor, lambda: len(seen) > count + 25, timeout=30.0)
         code, err = stop(recorder)
@@ -190,17 +199,11 @@ def streamed(path):
 def test_a_recording_killed_outright_keeps_all_but_its_last_second(tmp_path, probe, executor):
     """A record killed by SIGKILL: its .mcap reads by records to within a second of the kill."""
     import time
-    simulator = start('simulator', '--ros-args', '-p', 'dt:=0.02')
     path = tmp_path / 'killed'
-    recorder = start('record', '--ros-args', '-p', f'output:={path}')
     seen = []
     probe.create_subscription(Odometry, '/odom', lambda m: seen.append(time.time_ns()), 1000)
+    simulator, recorder = recording(probe, executor, path)
     try:
-        def recording():
-            return any(i.node_name == 'record' for i in probe.get_subscriptions_info_by_topic(
-                '/odom'))
-        if not spin_until(executor, recording, timeout=30.0):
-            raise AssertionError(f'record never subscribed to /odom: {stop(recorder)[1][-2000:]}')
         count = len(seen)
         assert spin_until(executor, lambda: len(seen) > count + 150, timeout=30.0)
         killed_ns = time.time_ns()
