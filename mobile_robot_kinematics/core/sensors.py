@@ -13,7 +13,7 @@ alike.
 from dataclasses import dataclass
 import zlib
 
-from mobile_robot_kinematics.core import scan as cast
+from mobile_robot_kinematics.core import contacts, scan as cast
 import numpy as np
 
 
@@ -106,3 +106,29 @@ class Scanner:
                              model.range_max, x, y, radius, own, polygons)
         noise = [self.noise(name) for name in names] if model.noise_std > 0.0 else None
         return model.finish(ranges, noise)
+
+
+def due_scans(grid, groups, t_ns):
+    """
+    Return [(group, (R, B) float32 ranges)] of the groups whose robots scan at t_ns on ``grid``.
+
+    Each group's ``Scanner`` (made at its first scan, anew when its configuration changes) says
+    when; every robot's beams see the walls and the other robots' bodies, not its own.
+    """
+    found, bodies, first = [], None, 0
+    for group in groups:
+        rows, first = slice(first, first + len(group.entities)), first + len(group.entities)
+        cfg = group.config
+        if not cfg.scan or not group.entities:
+            continue
+        if group.scanner is None or group.scanner.config is not cfg:
+            group.scanner = Scanner(cfg)
+        if not group.scanner.due(t_ns):
+            continue
+        if bodies is None:
+            _, x, y, radius = contacts.bodies(groups)
+            bodies = (x, y, radius, contacts.footprints(groups))
+        own = np.arange(rows.start, rows.stop)
+        found.append((group, group.scanner.ranges(
+            grid, group.plant.eta, [e.name for e in group.entities], bodies, own)))
+    return found

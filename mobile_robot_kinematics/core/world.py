@@ -21,10 +21,9 @@ from mobile_robot_kinematics.core.entities import (
     claim_name, Entity, Group, pose_in_world, scoped, yaw_of)
 from mobile_robot_kinematics.core.kinematics import body_to_world_cs
 from mobile_robot_kinematics.core.resources import SpawnError
-from mobile_robot_kinematics.core.sensors import Scanner
+from mobile_robot_kinematics.core.sensors import due_scans
 from mobile_robot_kinematics.core.specs import shown
 from mobile_robot_kinematics.core.standard import Code, Reply, Scope, SimState, Stepping, Time
-import numpy as np
 
 __all__ = ['Code', 'Entity', 'Group', 'Reply', 'Scope', 'scoped', 'SimState', 'Stepping', 'Time',
            'World', 'yaw_of']
@@ -112,39 +111,8 @@ class World:
         return reports
 
     def scans(self, t_ns):
-        """
-        Return [(group, (R, B) float32 ranges)] of the groups whose robots scan at t_ns.
-
-        Each group's ``Scanner`` (core.sensors) says when; every robot's beams see the walls and
-        the other robots' bodies. Nothing while no map is loaded.
-        """
-        if self.grid is None:
-            return []
-        found, bodies, first = [], None, 0
-        for group in self.groups:
-            rows, first = slice(first, first + len(group.entities)), first + len(group.entities)
-            cfg = group.config
-            if not cfg.scan or not group.entities:
-                continue
-            if group.scanner is None or group.scanner.config is not cfg:
-                group.scanner = Scanner(cfg)
-            if not group.scanner.due(t_ns):
-                continue
-            if bodies is None:
-                _, x, y, radius = self.discs()
-                bodies = (x, y, radius, self.footprints())
-            own = np.arange(rows.start, rows.stop)
-            found.append((group, group.scanner.ranges(
-                self.grid, group.plant.eta, [e.name for e in group.entities], bodies, own)))
-        return found
-
-    def discs(self):
-        """Return (entities, x, y, radius) of every robot as it stands (its footprint's disc)."""
-        return contacts.bodies(self.groups)
-
-    def footprints(self):
-        """Return the polygon footprints in the world (C, E, 2), NaN for discs; None: all discs."""
-        return contacts.footprints(self.groups)
+        """Return [(group, (R, B) float32 ranges)] of the groups whose robots scan at t_ns."""
+        return due_scans(self.grid, self.groups, t_ns) if self.grid is not None else []
 
     def _contacts(self, colliding, before):
         """Hold every robot of ``colliding`` groups at its first contact of this tick."""
@@ -171,10 +139,6 @@ class World:
                 self._end_stepping(canceled=False)
 
     # Entities ---------------------------------------------------------------------------------
-
-    def find(self, name):
-        """Return the entity called name, or None."""
-        return self.entities.get(name)
 
     def _group_for(self, overrides):
         """Return (the group whose configuration these per-robot values give or None, config)."""
@@ -238,7 +202,7 @@ class World:
 
     def entity_state(self, name):
         """Reply.state = (stamp ns, eta, world twist (vx, vy, r)): the ground truth."""
-        robot = self.find(name)
+        robot = self.entities.get(name)
         if robot is None:
             return Reply(Code.NOT_FOUND, f'no entity {name[:100]!r}')
         plant, row = robot.group.plant, robot.row
@@ -249,7 +213,7 @@ class World:
     def set_entity_state(self, name, position, orientation, *, frame='', twist=(0.0, 0.0, 0.0),
                          t_ns=None):
         """Teleport a robot and hold ``twist`` (vx, vy, r in the world frame) as its command."""
-        robot = self.find(name)
+        robot = self.entities.get(name)
         if robot is None:
             return Reply(Code.NOT_FOUND, f'no entity {name[:100]!r}')
         eta, why = pose_in_world(self.entities, position, orientation, frame)

@@ -226,12 +226,12 @@ def test_footprints_follow_their_robots_and_discs_hold_them():
     w = World(config(robot_count=2, initial_poses=(1.0, 2.0, math.pi / 2, 5.0, 5.0, 0.0),
                      footprint='[[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]]'),
               yaml.safe_load, T0)
-    shapes = w.footprints()
+    shapes = contacts.footprints(w.groups)
     assert shapes.shape == (2, 4, 2)
     assert np.allclose(shapes[0], [[0.8, 2.3], [1.2, 2.3], [1.2, 1.7], [0.8, 1.7]])
-    _, x, y, radius = w.discs()
+    _, x, y, radius = contacts.bodies(w.groups)
     assert radius.tolist() == pytest.approx([math.hypot(0.3, 0.2)] * 2)
-    assert World(config(), yaml.safe_load, T0).footprints() is None
+    assert contacts.footprints(World(config(), yaml.safe_load, T0).groups) is None
     assert config(robot_radius=0.4).footprint_radius() == 0.4
     assert config().footprint_radius() == pytest.approx(0.5 * math.hypot(0.3, 0.2))  # the body
 
