@@ -187,7 +187,8 @@ def map_parameters(doc, where):
                        f'(read up to {MAX_KEYS})')
     image = doc['image']
     if not isinstance(image, str) or not image or len(image) > 4096:
-        raise MapError('RESOURCE_PARSE_ERROR', f'{where}: the image tag is empty')
+        raise MapError('RESOURCE_PARSE_ERROR', f'{where}: the image tag is empty (or over 4096 '
+                       'characters)')
     for key in ('origin', 'negate', 'occupied_thresh', 'free_thresh'):
         if key not in doc:
             raise MapError('RESOURCE_PARSE_ERROR', f'{where}: {key!r} is missing')

@@ -86,10 +86,6 @@ class Scanner:
             rng = self._noise[name] = np.random.default_rng(seed)
         return rng
 
-    def forget(self, name):
-        """Drop the noise stream of a robot that left."""
-        self._noise.pop(name, None)
-
     def ranges(self, grid, eta, names, bodies=None, own=None):
         """
         Return the (R, B) float32 ranges of robots at eta (R, 3) named ``names``, now.
@@ -117,7 +113,8 @@ def due_scans(grid, groups, t_ns):
     """
     found, bodies, first = [], None, 0
     for group in groups:
-        rows, first = slice(first, first + len(group.entities)), first + len(group.entities)
+        own = np.arange(first, first + len(group.entities))  # its rows among every robot's
+        first += len(group.entities)
         cfg = group.config
         if not cfg.scan or not group.entities:
             continue
@@ -128,7 +125,6 @@ def due_scans(grid, groups, t_ns):
         if bodies is None:
             _, x, y, radius = contacts.bodies(groups)
             bodies = (x, y, radius, contacts.footprints(groups))
-        own = np.arange(rows.start, rows.stop)
         found.append((group, group.scanner.ranges(
             grid, group.plant.eta, [e.name for e in group.entities], bodies, own)))
     return found

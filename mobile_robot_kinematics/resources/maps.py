@@ -27,8 +27,7 @@ def load(uri, resource_string=''):
         raise maps.MapError('RESOURCE_PARSE_ERROR', f'resource_string of {len(resource_string)} '
                             f'characters is over the limit of {MAX_YAML_BYTES}')
     path = resolve(uri) if uri else ''
-    return maps.load_map(path, resource_string, read_map_yaml, read_yaml, read_image,
-                         name=os.path.splitext(os.path.basename(path))[0] if path else '')
+    return maps.load_map(path, resource_string, read_map_yaml, read_yaml, read_image)
 
 
 def read_map_yaml(path):

@@ -148,8 +148,11 @@ def write_run(path, t, eta, zeta, odom_frame_id='odom', base_frame_id='base_link
     Time = types['builtin_interfaces/msg/Time']
     odometry = CdrWriter('odometry', odom_frame_id, base_frame_id)
     twist = CdrWriter('twist')
-    scans = _scans(grid, t, eta) if grid is not None else {}
-    scan_frame = _defaults().scan_frame_id
+    from mobile_robot_kinematics.core.parameters import simulator_defaults
+    from mobile_robot_kinematics.core.sensors import ScanModel
+    defaults = simulator_defaults()  # the simulator's own scan, from the parameter rows
+    model = ScanModel.from_config(defaults)
+    scans = _scans(grid, t, eta, model) if grid is not None else {}
     with Bag(path) as bag:
         if grid is not None:
             bag.write_message('/map', _grid_message(grid, odom_frame_id), 0)
@@ -165,28 +168,15 @@ def write_run(path, t, eta, zeta, odom_frame_id='odom', base_frame_id='base_link
             bag.write('/cmd_vel', 'geometry_msgs/msg/Twist', stamp_ns, twist.message(z))
             bag.write_message('/clock', types['rosgraph_msgs/msg/Clock'](clock=stamp), stamp_ns)
             if k in scans:
-                bag.write_message('/scan', _scan_message(stamp, scans[k], scan_frame),
+                bag.write_message('/scan', _scan_message(stamp, scans[k], model, defaults),
                                   stamp_ns)
         return dict(bag.counts)
 
 
-def _defaults():
-    """Return the simulator's configuration of every parameter row's default."""
-    from mobile_robot_kinematics.core.parameters import simulator_defaults
-    return simulator_defaults()
-
-
-def _scan_model():
-    """Return the simulator's default scan (core.sensors, from the parameter rows)."""
-    from mobile_robot_kinematics.core.sensors import ScanModel
-    return ScanModel.from_config(_defaults())
-
-
-def _scans(grid, t, eta):
-    """Return {sample index: float32 ranges} of a scan every period along a run."""
+def _scans(grid, t, eta, model):
+    """Return {sample index: float32 ranges} of a scan of ``model`` every period along a run."""
     import numpy as np
     from mobile_robot_kinematics.core.scan import cast_grid
-    model = _scan_model()
     stamps = np.round(np.asarray(t) * 1e9).astype(np.int64)
     due = np.nonzero(stamps % model.period_ns == 0)[0]
     poses = np.asarray(eta)[due]
@@ -195,16 +185,16 @@ def _scans(grid, t, eta):
     return dict(zip(due.tolist(), model.finish(ranges)))
 
 
-def _scan_message(stamp, ranges, frame_id):
+def _scan_message(stamp, ranges, model, config):
     """Return a rosbags sensor_msgs/LaserScan of one scan (the simulator's fields)."""
     import numpy as np
-    model, types = _scan_model(), typestore().types
-    header = types['std_msgs/msg/Header'](stamp=stamp, frame_id=frame_id)
+    types = typestore().types
+    header = types['std_msgs/msg/Header'](stamp=stamp, frame_id=config.scan_frame_id)
     beams = model.beams
     return types['sensor_msgs/msg/LaserScan'](
         header=header, angle_min=float(beams[0]), angle_max=float(beams[-1]),
         angle_increment=model.angle_increment, time_increment=0.0,
-        scan_time=_defaults().scan_publish_dur, range_min=model.range_min,
+        scan_time=config.scan_publish_dur, range_min=model.range_min,
         range_max=model.range_max, ranges=np.asarray(ranges, np.float32),
         intensities=np.zeros(0, np.float32))
 

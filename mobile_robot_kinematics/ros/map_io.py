@@ -59,9 +59,8 @@ def grid_from_message(msg):
     if cells != len(msg.data):
         raise maps.MapError('RESOURCE_PARSE_ERROR', f'width x height is {info.width} x '
                             f'{info.height} = {cells} cells, but {len(msg.data)} were sent')
-    maps.check_extent(info.width, info.height, 0.0, (0.0, 0.0), 'the grid')
     yaw = 2.0 * math.atan2(q.z, q.w)
-    data = np.frombuffer(bytes(array('b', msg.data)), dtype=np.int8)
+    data = np.frombuffer(msg.data, dtype=np.int8)  # a view: the checks below come before a copy
     return maps.grid_from_cells(data.reshape(info.height, info.width), info.resolution,
                                 (info.origin.position.x, info.origin.position.y, yaw),
                                 name=msg.header.frame_id or 'map')

@@ -134,11 +134,13 @@ class SimulationServices:
             folders.append(default)
         for source in sources:
             try:
-                folder = resolve(source) if source.startswith(
-                    ('file://', 'package://')) else os.path.expanduser(source)
+                folder = resolve(source)
             except maps.MapError:
                 folder = source
-            (folders if os.path.isdir(folder) else failed).append(maps.shown_path(folder))
+            if os.path.isdir(folder):
+                folders.append(folder)
+            else:
+                failed.append(maps.shown_path(folder))
         if failed and not request.continue_on_error:
             _result(response.result, 'NOT_FOUND', 'not a folder: ' + ', '.join(failed))
             return response

@@ -56,7 +56,7 @@ class SimulatorNode(Node):
         self._handlers = (guarded(self, self._on_cmd_vel, 'cmd_vel'),
                           guarded(self, self._on_wheel_cmd, 'wheel_cmd'),
                           guarded(self, self._on_initial_pose, 'initialpose'))
-        self._group_io, self._placed = {}, {}  # group: its GroupIO; entity: its group's
+        self._group_io = {}  # group: its GroupIO (which holds its robots' RobotIO)
         for group in self.world.groups:
             self._make_group_io(group)
         guarded_service(self, Trigger, '~/reset', self._on_reset)
@@ -166,13 +166,7 @@ class SimulatorNode(Node):
 
     def _make_group_io(self, group):
         """Make the I/O of a group and of every robot in it."""
-        group_io = self._group_io[group] = GroupIO(self, group, self._handlers, self._tap)
-        for entity in group.entities:
-            self._placed[entity] = group_io
-
-    def group_io(self, group):
-        """Return the GroupIO of ``group`` (its robots' subscriptions and publishers)."""
-        return self._group_io[group]
+        self._group_io[group] = GroupIO(self, group, self._handlers, self._tap)
 
     def command_subscriptions(self):
         """Return every robot's command subscriptions (cmd_vel, wheel_cmd)."""
@@ -188,7 +182,8 @@ class SimulatorNode(Node):
         """Make and drop the I/O a World reply asks for, run its time actions, publish."""
         world = self.world
         for entity in reply.removed:
-            self._placed.pop(entity).detach(entity)
+            # it left its group already: the GroupIO that holds it
+            next(g for g in self._group_io.values() if entity in g.robots).detach(entity)
             self.map_io.forget(entity)
         for group in reply.dropped:
             self._group_io.pop(group).destroy()
@@ -196,9 +191,8 @@ class SimulatorNode(Node):
             group_io = self._group_io.get(entity.group)
             if group_io is None:
                 self._make_group_io(entity.group)
-            elif entity not in self._placed:
+            elif entity not in group_io.robots:
                 group_io.attach(entity)
-                self._placed[entity] = group_io
         if reply.added or reply.removed:
             self.tick_runner.changed()
             if self._tap is not None:
@@ -285,7 +279,7 @@ class SimulatorNode(Node):
         group = robot.group
         events = group.plant.command_wheels(robot.row, msg.data, self.now())
         if events and events[-1].kind == PlantEvent.REFUSED_WHEELS:
-            names = self._group_io[group].joint_names
+            names = group.joint_names
             self.get_logger().warning(
                 f'{log_prefix(robot)}refused wheel_cmd {list(msg.data)[:8]}: need '
                 f'{len(names)} finite wheel speeds ({", ".join(names)}): stopping',

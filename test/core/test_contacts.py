@@ -5,7 +5,7 @@ import math
 from mobile_robot_kinematics.core import contacts
 from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.core.maps import grid_from_cells
-from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS, SimulatorConfig
+from mobile_robot_kinematics.core.parameters import simulator_defaults as config
 from mobile_robot_kinematics.core.resources import URI_PREFIX
 from mobile_robot_kinematics.core.world import Code, SimState, World
 import numpy as np
@@ -16,12 +16,6 @@ import yaml
 Q0 = (0.0, 0.0, 0.0, 1.0)
 T0 = 100 * 10 ** 9
 RES = 0.05
-
-
-def config(**values):
-    defaults = {spec.name: tuple(spec.default) if isinstance(spec.default, list) else
-                spec.default for spec in SIMULATOR_SPECS}
-    return SimulatorConfig(**{**defaults, **values})
 
 
 def wall_grid(col=40, rows=40, cols=80):

@@ -6,7 +6,7 @@ from helpers import kinds
 from mobile_robot_kinematics.core import tracker
 from mobile_robot_kinematics.core.events import TrackerEvent
 from mobile_robot_kinematics.core.offline import closed_loop
-from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS, SimulatorConfig
+from mobile_robot_kinematics.core.parameters import simulator_defaults as fleet_config
 from mobile_robot_kinematics.core.plant import Plant, PlantConfig
 from mobile_robot_kinematics.core.tracker import State, Tracker, TrackerConfig
 from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
@@ -157,13 +157,6 @@ def test_one_row_at_its_start_pose_is_the_unshifted_run():
         out = fleet.tick(t, 1)
         plant.command(0, out.command[0].tolist(), t)
     assert np.allclose(plant.eta[0], run.truth[-1], atol=1e-12)
-
-
-def fleet_config(**values):
-    """Return the simulator's config with the defaults but for ``values``."""
-    defaults = {spec.name: tuple(spec.default) if isinstance(spec.default, list) else
-                spec.default for spec in SIMULATOR_SPECS}
-    return SimulatorConfig(**{**defaults, **values})
 
 
 def test_grid_and_names_of_the_fleet_config():

@@ -2,7 +2,7 @@
 
 import math
 
-from mobile_robot_kinematics.core.parameters import SIMULATOR_SPECS, SimulatorConfig
+from mobile_robot_kinematics.core.parameters import simulator_defaults as config
 from mobile_robot_kinematics.core.resources import URI_PREFIX
 from mobile_robot_kinematics.core.robot_description import urdf
 from mobile_robot_kinematics.core.world import Code, Entity, Scope, SimState, Time, World
@@ -13,13 +13,6 @@ import yaml
 Q0 = (0.0, 0.0, 0.0, 1.0)
 DT = 100_000_000
 T0 = 100 * 10 ** 9
-
-
-def config(**values):
-    """Return the simulator's config with the defaults but for ``values``."""
-    defaults = {spec.name: tuple(spec.default) if isinstance(spec.default, list) else
-                spec.default for spec in SIMULATOR_SPECS}
-    return SimulatorConfig(**{**defaults, **values})
 
 
 def world(**values):
