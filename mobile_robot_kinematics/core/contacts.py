@@ -12,6 +12,7 @@ Numpy only; the ``World`` applies it after every tick.
 """
 
 from mobile_robot_kinematics.core.events import Event, PlantEvent
+from mobile_robot_kinematics.core.specs import shown
 import numpy as np
 
 TOLERANCE = 1e-4  # m: how close to the contact a stopped robot stands
@@ -282,3 +283,13 @@ def settle(grid, groups, colliding, before):
             reports.append((group, events))
         group.settle()
     return reports
+
+
+def in_wall(grid, config, eta):
+    """Return why a robot of ``config`` cannot stand at eta in ``grid`` (None: it can)."""
+    if grid is None or not config.collisions:
+        return None
+    if grid_overlaps(grid, [eta[0]], [eta[1]], config.footprint_radius())[0]:
+        return (f'x={eta[0]:.3f} y={eta[1]:.3f} is in a wall of {shown(grid.name)} (a '
+                f'footprint of radius {config.footprint_radius():.3f} m)')
+    return None

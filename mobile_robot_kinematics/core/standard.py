@@ -3,7 +3,7 @@ The ROS 2 simulation standard's vocabulary, without ROS: states, reset scopes, r
 
 A request of the ``World`` returns a ``Reply``: a ``Code`` by the name the standard gives it
 (each service maps the name to its own number) with its message, and what the caller must do
-about time (``Time`` actions, in order), I/O and publishing.
+about time (``Time`` actions, in order), I/O and publishing; a tick returns a ``Tick``.
 """
 
 from dataclasses import dataclass, field
@@ -91,3 +91,15 @@ class Stepping:
         """Run ``steps`` ticks; on_progress(completed, remaining) after each; on_done(canceled)."""
         self.left, self.completed = steps, 0
         self.on_progress, self.on_done = on_progress, on_done
+
+
+@dataclass(frozen=True)
+class Tick:
+    """What one tick did, for the adapter to publish in this order: odometry, contacts, scans."""
+
+    t_ns: int
+    events: list          # [(group, plant events)] to report (the contacts among them)
+    odometry: list        # [(group, odom eta (N, 3), odom zeta (N, 3))] of every robot's group
+    contacts_began: list  # [(entity, what it touches: 'map' or a robot's name)]
+    contacts_ended: list  # [entity] led away from what it touched
+    scans: list           # [(group, (N, B) float32 ranges)] of the groups due a scan

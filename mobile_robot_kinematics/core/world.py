@@ -19,14 +19,16 @@ import math
 from mobile_robot_kinematics.core import contacts, resources
 from mobile_robot_kinematics.core.entities import (
     claim_name, Entity, Group, pose_in_world, scoped, yaw_of)
+from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.core.kinematics import body_to_world_cs
 from mobile_robot_kinematics.core.resources import SpawnError
 from mobile_robot_kinematics.core.sensors import due_scans
 from mobile_robot_kinematics.core.specs import shown
-from mobile_robot_kinematics.core.standard import Code, Reply, Scope, SimState, Stepping, Time
+from mobile_robot_kinematics.core.standard import (
+    Code, Reply, Scope, SimState, Stepping, Tick, Time)
 
-__all__ = ['Code', 'Entity', 'Group', 'Reply', 'Scope', 'scoped', 'SimState', 'Stepping', 'Time',
-           'World', 'yaw_of']
+__all__ = ['Code', 'Entity', 'Group', 'Reply', 'Scope', 'scoped', 'SimState', 'Stepping', 'Tick',
+           'Time', 'World', 'yaw_of']
 
 
 class World:
@@ -100,33 +102,30 @@ class World:
         return reports
 
     def tick(self, t_ns):
-        """Run the tick at t_ns: every group brought to it; return [(group, events)]."""
+        """Run the tick at t_ns: every group brought to it; return its ``Tick`` (what happened)."""
         colliding = self.grid is not None and [g for g in self.groups if g.config.collisions]
         if colliding:
             before = [group.settled_poses() for group in colliding]
         reports = self.advance(t_ns)
         if colliding:
-            reports += self._contacts(colliding, before)
+            reports += contacts.settle(self.grid, self.groups, colliding, before)
         self.time_ns = t_ns
-        return reports
+        return self.outputs(t_ns, reports)
+
+    def outputs(self, t_ns, reports=()):
+        """Return the ``Tick`` of the world as it stands at t_ns, with the plants' ``reports``."""
+        found = [(group.entities[e.robot], e) for group, events in reports for e in events
+                 if e.kind in (PlantEvent.CONTACT, PlantEvent.CONTACT_ENDED)]
+        began = [(robot, e.value) for robot, e in found if e.kind == PlantEvent.CONTACT]
+        ended = [robot for robot, e in found if e.kind == PlantEvent.CONTACT_ENDED]
+        odometry = [(group, group.plant.odom_eta, group.plant.odom_zeta)
+                    for group in self.groups if group.entities]
+        return Tick(t_ns, list(reports), odometry, began, ended,
+                    self.scans(t_ns) if t_ns is not None else [])
 
     def scans(self, t_ns):
         """Return [(group, (R, B) float32 ranges)] of the groups whose robots scan at t_ns."""
         return due_scans(self.grid, self.groups, t_ns) if self.grid is not None else []
-
-    def _contacts(self, colliding, before):
-        """Hold every robot of ``colliding`` groups at its first contact of this tick."""
-        return contacts.settle(self.grid, self.groups, colliding, before)
-
-    def clear_of_walls(self, config, eta, grid=None):
-        """Return why a robot of ``config`` cannot stand at eta in the map (or grid), or None."""
-        grid = grid or self.grid
-        if grid is None or not config.collisions:
-            return None
-        if contacts.grid_overlaps(grid, [eta[0]], [eta[1]], config.footprint_radius())[0]:
-            return (f'x={eta[0]:.3f} y={eta[1]:.3f} is in a wall of {shown(grid.name)} (a '
-                    f'footprint of radius {config.footprint_radius():.3f} m)')
-        return None
 
     def count_step(self):
         """Count a tick that stepped time (after its outputs): it may end the stepping."""
@@ -174,7 +173,7 @@ class World:
                 config.plant_config()
             except ValueError as error:
                 return Reply(Code.RESOURCE_PARSE_ERROR, str(error))
-        why = self.clear_of_walls(config, eta)
+        why = contacts.in_wall(self.grid, config, eta)
         if why:
             return Reply(Code.INVALID_POSE, 'initial_pose: ' + why)
         if group is None:
@@ -217,7 +216,7 @@ class World:
         if robot is None:
             return Reply(Code.NOT_FOUND, f'no entity {name[:100]!r}')
         eta, why = pose_in_world(self.entities, position, orientation, frame)
-        why = why or self.clear_of_walls(robot.group.config, eta)
+        why = why or contacts.in_wall(self.grid, robot.group.config, eta)
         if why:
             return Reply(Code.INVALID_POSE, why)
         if not all(math.isfinite(c) for c in twist):
@@ -318,7 +317,7 @@ class World:
         summary = f'{grid.name}: {grid.width} x {grid.height} cells of {grid.resolution:g} m'
         if not clear:
             for robot in self.entities.values():
-                why = self.clear_of_walls(robot.group.config, robot.pose, grid)
+                why = contacts.in_wall(grid, robot.group.config, robot.pose)
                 if why:
                     return Reply(Code.INVALID_POSE, f'robot {shown(robot.name)}: {why}')
             self.grid = grid

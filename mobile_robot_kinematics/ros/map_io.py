@@ -14,7 +14,6 @@ from array import array
 import math
 
 from mobile_robot_kinematics.core import maps
-from mobile_robot_kinematics.core.events import PlantEvent
 from mobile_robot_kinematics.resources import load_prepared
 from mobile_robot_kinematics.ros import conversions
 from mobile_robot_kinematics.ros.callbacks import guarded
@@ -134,10 +133,10 @@ class MapIO:
             self._contacts[entity] = publisher(self._node, String,
                                                scoped(entity.scope, 'contact'), CONTACT_QOS)
 
-    def on_tick(self, t_ns):
-        """Publish the scans due at t_ns (after the tick's odometry): the World casts them."""
+    def publish_scans(self, t_ns, scans):
+        """Publish the scans [(group, ranges)] a tick at t_ns found due, stamped t_ns."""
         stamp, tap = None, self.tap
-        for group, ranges in self._world.scans(t_ns):
+        for group, ranges in scans:
             stamp = stamp or conversions.ns_to_stamp(t_ns)
             scanner, frame = group.scanner, group.config.scan_frame_id
             for row, entity in enumerate(group.entities):
@@ -150,16 +149,13 @@ class MapIO:
                     tap.on_publish(pub, msg)
                 self.last_scans[entity.name] = (t_ns, ranges[row])
 
-    def on_events(self, group, events):
-        """Publish the contacts among a group's events on each robot's ``contact``."""
-        for event in events:
-            if event.kind not in (PlantEvent.CONTACT, PlantEvent.CONTACT_ENDED):
-                continue
-            entity = group.entities[event.robot]
+    def publish_contacts(self, began, ended):
+        """Publish on each robot's ``contact`` what it began to touch, and '' when led away."""
+        for entity, data in [(e, what) for e, what in began] + [(e, '') for e in ended]:
             if entity not in self._contacts:
                 self.attach(entity)
             pub = self._contacts[entity]
-            msg = String(data=event.value if event.kind == PlantEvent.CONTACT else '')
+            msg = String(data=data)
             pub.publish(msg)
             if self.tap is not None:
                 self.tap.on_publish(pub, msg)

@@ -176,8 +176,12 @@ class GroupIO:
             self._tf_on = cfg.publish_tf
             self._tf = tf_broadcaster(self._node, cfg.publish_tf)
 
-    def publish(self, entities=None):
-        """Publish the tick of every robot (or of ``entities``), stamped with the plant's time."""
+    def publish(self, entities=None, odometry=None):
+        """
+        Publish every robot's state (or ``entities``'), stamped with the plant's time.
+
+        ``odometry``: the (eta, zeta) arrays a core ``Tick`` gives (None: the plant's now).
+        """
         group = self._group
         plant, rows = group.plant, group.entities
         if not rows:  # every robot of the group was deleted
@@ -185,6 +189,7 @@ class GroupIO:
         stamp_ns = plant.time_ns or 0
         entities = rows if entities is None else entities
         noisy, tap, robots = plant.noisy, self.tap, self.robots
+        odom_eta, odom_zeta = odometry or (plant.odom_eta, plant.odom_zeta)
         each = entities
         if entities is rows and not noisy and tap is None and len(rows) >= BATCH:
             if self._version != group.version:
@@ -192,11 +197,11 @@ class GroupIO:
                                  cdr.OdometryBatch([robots[e].writer for e in rows]))
                 self._version = group.version
             sends, batch = self._senders
-            for row, data in batch.messages(plant.odom_eta, plant.odom_zeta, stamp_ns):
+            for row, data in batch.messages(odom_eta, odom_zeta, stamp_ns):
                 sends[row](data)
             each = ()
         if each or self._tf is not None:
-            eta, zeta = plant.odom_eta.tolist(), plant.odom_zeta.tolist()
+            eta, zeta = odom_eta.tolist(), odom_zeta.tolist()
         for entity in each:
             io, i = robots[entity], entity.row
             if noisy:
@@ -224,7 +229,7 @@ class GroupIO:
                           for e in entities]
             if self._node.world.grid is not None and group.config.publish_map_odom_tf:
                 rows = [e.row for e in entities]
-                offsets = map_to_odom(plant.eta[rows], plant.odom_eta[rows]).tolist()
+                offsets = map_to_odom(plant.eta[rows], odom_eta[rows]).tolist()
                 transforms += [conversions.make_transform(
                     offset, stamp, group.config.map_frame_id, robots[e].frames[0])
                     for offset, e in zip(offsets, entities)]

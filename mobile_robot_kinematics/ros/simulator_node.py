@@ -62,8 +62,8 @@ class SimulatorNode(Node):
         guarded_service(self, Trigger, '~/reset', self._on_reset)
         self.get_logger().info(start_line(cfg, self.names, self.world.grid))
         self.world_services = cfg.simulation_services and SimulationServices.create(self)
-        self.tick_runner = TickRunner(self, self.world, time_base, self._publish, self._report,
-                                      self.command_subscriptions)
+        self.tick_runner = TickRunner(self, self.world, time_base, self._publish_tick,
+                                      self._report, self.command_subscriptions)
 
     # State ------------------------------------------------------------------------------------
 
@@ -204,7 +204,7 @@ class SimulatorNode(Node):
         if stepping is not None and world.stepping is None:  # ended (or cancelled) by this
             self.tick_runner.stepping_ended()
         if reply.publish_all:
-            self._publish()
+            self._publish_tick(world.outputs(world.time_ns))
         elif reply.publish:
             self._publish(reply.publish)
         return reply
@@ -222,18 +222,19 @@ class SimulatorNode(Node):
                 self.timeouts += 1
         group = group or self.world.base
         self._group_io[group].log.log(events)
-        self.map_io.on_events(group, events)
 
-    def _publish(self, entities=None):
-        """Publish every robot's tick, or only ``entities``'."""
-        if entities is None:
-            for group_io in self._group_io.values():
-                group_io.publish()
-            if self.world.time_ns is not None:
-                self.map_io.on_tick(self.world.time_ns)
-        else:
-            for entity in entities:
-                self._group_io[entity.group].publish([entity])
+    def _publish_tick(self, tick):
+        """Publish a core ``Tick``: every robot's odometry (TF, joints), contacts, then scans."""
+        for group, eta, zeta in tick.odometry:
+            self._group_io[group].publish(odometry=(eta, zeta))
+        self.map_io.publish_contacts(tick.contacts_began, tick.contacts_ended)
+        if tick.t_ns is not None:
+            self.map_io.publish_scans(tick.t_ns, tick.scans)
+
+    def _publish(self, entities):
+        """Publish the state of ``entities`` (a request moved them) at the plant's time."""
+        for entity in entities:
+            self._group_io[entity.group].publish([entity])
 
     # Callbacks --------------------------------------------------------------------------------
 

@@ -13,7 +13,7 @@ from mobile_robot_kinematics.ros.time_bases import ExternalTime, ns
 
 
 class TickRunner:
-    """The ticks of ``world`` from ``time`` (a TimeBase), published by ``publish()``."""
+    """The ticks of ``world`` from ``time_base``, each core ``Tick`` given to ``publish(tick)``."""
 
     def __init__(self, node, world, time_base, publish, report, commands):
         """
@@ -60,10 +60,11 @@ class TickRunner:
         """Run ticks [(t_ns, stepped)]: the world, then every robot's outputs, then the step."""
         world = self._world
         for t_ns, stepped in ticks:
-            for group, events in world.tick(t_ns):
+            tick = world.tick(t_ns)
+            for group, events in tick.events:
                 self._report(events, group)
             self._expected = None
-            self._publish()
+            self._publish(tick)
             if stepped:
                 self.count += 1
                 if world.stepping is not None:

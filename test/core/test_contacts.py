@@ -32,8 +32,16 @@ def world_in(grid, **values):
     return w
 
 
-def events(reports, kind):
-    return [(e.robot, e.value) for _, evs in reports for e in evs if e.kind == kind]
+def events(ticks, kind):
+    """Return (row, what) of the contacts begun (CONTACT) or ended in ``ticks`` (core Ticks)."""
+    if kind == PlantEvent.CONTACT:
+        found = [(e.row, what) for tick in ticks for e, what in tick.contacts_began]
+    else:
+        found = [(e.row, '') for tick in ticks for e in tick.contacts_ended]
+    logged = [(e.robot, e.value if kind == PlantEvent.CONTACT else '') for tick in ticks
+              for _, evs in tick.events for e in evs if e.kind == kind]
+    assert found == logged  # every contact is reported as an event too
+    return found
 
 
 @pytest.mark.parametrize('dt', [0.02, 0.5, 10.0])
@@ -46,7 +54,7 @@ def test_a_robot_at_speed_stops_at_a_one_cell_wall_and_never_tunnels(dt):
     reports = []
     for _ in range(math.ceil(2.0 / (3.0 * dt)) + 2):
         t += int(dt * 1e9)
-        reports += w.tick(t)
+        reports.append(w.tick(t))
     x = plant.pose(0)[0]
     assert 2.0 - 0.2 - contacts.TOLERANCE <= x <= 2.0 - 0.2 + 1e-9  # the wall face: x = 2.0
     assert events(reports, PlantEvent.CONTACT) == [(0, 'map')]  # said once
@@ -54,8 +62,8 @@ def test_a_robot_at_speed_stops_at_a_one_cell_wall_and_never_tunnels(dt):
     # a command away from the wall leads away: the contact ends, once
     plant.command(0, (-1.0, 0.0, 0.0), t)
     t += int(dt * 1e9)
-    reports = w.tick(t)
-    assert plant.pose(0)[0] < x and events(reports, PlantEvent.CONTACT_ENDED) == [(0, 'map')]
+    reports = [w.tick(t)]
+    assert plant.pose(0)[0] < x and events(reports, PlantEvent.CONTACT_ENDED) == [(0, '')]
 
 
 def test_a_diagonal_dash_is_cut_at_the_first_touch_over_the_whole_step():
@@ -80,7 +88,7 @@ def test_robots_stop_at_each_other():
     reports = []
     for _ in range(20):
         t += 10 ** 8
-        reports += w.tick(t)
+        reports.append(w.tick(t))
         a, b = plant.pose(0), plant.pose(1)
         assert math.hypot(a[0] - b[0], a[1] - b[1]) >= 0.5 - 1e-9
     assert math.hypot(a[0] - b[0], a[1] - b[1]) == pytest.approx(0.5, abs=0.11)
@@ -102,7 +110,7 @@ def one_step(w, *commands):
     w.tick(T0)
     for plant, row, u in commands:
         plant.command(row, (u, 0.0, 0.0), T0)
-    return w.tick(T0 + 10 ** 9)
+    return [w.tick(T0 + 10 ** 9)]
 
 
 def test_a_fast_robot_never_passes_through_another_in_one_step():
@@ -167,7 +175,7 @@ def test_collisions_false_passes_through_as_before():
     plant = w.base.plant
     w.tick(T0)
     plant.command(0, (3.0, 0.0, 0.0), T0)
-    assert not events(w.tick(T0 + 10 ** 9), PlantEvent.CONTACT)
+    assert not events([w.tick(T0 + 10 ** 9)], PlantEvent.CONTACT)
     assert plant.pose(0)[0] == pytest.approx(3.5)
 
 

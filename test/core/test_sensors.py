@@ -86,3 +86,29 @@ def test_a_spawned_group_sees_the_launched_robots_and_is_not_its_own_body():
     (_, launched), (_, other) = world.scans(T0)
     assert launched[0, 2] == pytest.approx(0.9, abs=1e-6)  # sees the spawned one, radius 0.1
     assert other[0, 0] == pytest.approx(0.75, abs=1e-6)  # beam -pi of the spawned: the first
+
+
+def test_a_tick_returns_what_to_publish():
+    config = simulator_defaults(robot_count=2, initial_poses=(0.0, 0.0, 0.0, 2.0, 0.0, math.pi),
+                                robot_radius=0.25, scan_angle_increment=QUARTER, cmd_timeout=0.0)
+    world = World(config, None, T0)
+    assert world.load_world(open_floor(), clear=False).ok
+    plant = world.base.plant
+    first = world.tick(T0)
+    assert first.t_ns == T0 and not first.contacts_began and not first.contacts_ended
+    (group, eta, zeta), = first.odometry
+    assert group is world.base and eta.tolist() == [[0.0, 0.0, 0.0], [2.0, 0.0, math.pi]]
+    assert zeta.tolist() == [[0.0] * 3] * 2
+    (scanned, ranges), = first.scans
+    assert scanned is world.base and ranges[:, 2] == pytest.approx([1.75, 1.75], abs=1e-6)
+    plant.command(0, (1.0, 0.0, 0.0), T0)
+    second = world.tick(T0 + 50_000_000)  # half a scan period: odometry, no scan
+    assert second.scans == [] and second.odometry[0][1][0, 0] == pytest.approx(0.05)
+    assert second.odometry[0][2][0].tolist() == [1.0, 0.0, 0.0]
+    t = second.t_ns
+    while not world.base.entities[0].touching:  # drive into the other robot: one contact
+        t += 50_000_000
+        tick = world.tick(t)
+        assert t < T0 + 3 * 10 ** 9
+    assert [(e.name, what) for e, what in tick.contacts_began] == [('robot_0', 'robot_1')]
+    assert tick.events and not tick.contacts_ended
