@@ -12,10 +12,12 @@ rclpy's default context. Fixtures: ``ros_context`` (a private, initialised Conte
 
 The world owns simulated time. Each tick it sets the clock of every node in the world (in
 process: their /clock subscriptions are not needed and are dropped; /clock is still published
-when something outside the world listens) and, once every message that caused is delivered (it
-counts what each publisher sends to the world's subscriptions on its topic, and what each
-subscription receives), it ticks the robots, then again delivers everything their odometry
-causes. So a node that commands on each odometry, and one that commands from a timer whose
+when something outside the world listens) and, once everything that caused is done, it ticks
+the robots, then again delivers everything their odometry causes. "Done" is read from rclpy's
+public API only: the executor's own wait set has nothing ready (an rclpy ``Executor``), or, on
+the EventsExecutor, two rounds of a marker message through the world's own subscriptions pass
+with nothing published meanwhile (the world watches every topic your nodes publish on with a
+subscription of its own, which also keeps what ``record_bag`` writes). So a node that commands on each odometry, and one that commands from a timer whose
 period is a multiple of dt, see the same inputs at the same simulated times on every run.
 """
 
@@ -186,20 +188,25 @@ class SimWorld:
         self._node = rclpy.create_node(f'sim_world_{id(self):x}', context=context,
                                        start_parameter_services=False)
         self._executor.add_node(self._node)
+        from std_msgs.msg import Empty
         self._clock_type, self._time_type = Clock, Time
         self._clock_pub = publisher(self._node, Clock, '/clock', 10)
+        self._marks = self._activity = 0  # marker rounds seen; messages published or taken
+        self._marker = Empty()
+        self._node.create_subscription(Empty, '~/_delivered', self._on_marker, 10)
+        self._marker_pub = publisher(self._node, Empty, '~/_delivered', 10)
+        self._drains = hasattr(self._executor, 'wait_for_ready_callbacks')
         self._publishers = {}
         self._sent = []  # (simulated ns, topic, message type, message or bytes) of every publish
         self._nodes = [self._node]
         self._clocks = []  # every world node's clock, set each tick
         self._stale = True  # an endpoint or timer was made or dropped since _instrument
+        self._endpoints = None  # what the nodes other than the simulators had then
         self._timers = []
-        self._watch(self._node)
         self._robots = []
         self._simulators = []
-        self._pending = 0
         self._receivers = {}
-        self._wrapped = set()
+        self._witnessed = set()  # the topics of your nodes' publishers the world subscribes to
         self._settled = False
         self._tap = _Tap(self._on_publish, self._on_receive, self._on_change)
         self._named = {}  # publisher: (topic, message type)
@@ -295,8 +302,6 @@ class SimWorld:
         self._clocks.append(clock)
         if prepare is not None:
             prepare(node)  # a simulator: it tells the world what it sends, takes and makes
-        else:
-            self._watch(node)
         self._executor.add_node(node)
         self._nodes.append(node)
         self._settled = False
@@ -325,7 +330,7 @@ class SimWorld:
         """Return a list that fills with every message on ``topic``."""
         messages = []
         self._node.create_subscription(msg_type, topic, messages.append, depth)
-        self._settled = False
+        self._settled, self._stale = False, True
         return messages
 
     def publish(self, topic, msg):
@@ -333,9 +338,12 @@ class SimWorld:
         if topic not in self._publishers:
             from mobile_robot_kinematics.ros.node_common import publisher
             self._publishers[topic] = publisher(self._node, type(msg), topic, 10)
-            self._settled = False
+            self._settled, self._stale = False, True
         self._settle()
-        self._publishers[topic].publish(msg)
+        sender = self._publishers[topic]
+        data = self._serialize(msg)
+        sender.publish(data)
+        self._on_publish(sender, data)
         self._deliver()
 
     def call(self, client, request, timeout=2.0):
@@ -404,7 +412,9 @@ class SimWorld:
         for clock in self._clocks:
             clock.set_ros_time_override(now)
         if self._clock_pub.get_subscription_count():  # a listener outside the world
-            self._clock_pub.publish(self._clock_type(clock=now.to_msg()))
+            data = self._serialize(self._clock_type(clock=now.to_msg()))
+            self._clock_pub.publish(data)
+            self._on_publish(self._clock_pub, data)
         self._deliver()   # the timers due now fire, and all they cause
         for node in self._simulators:
             node.tick(self._t_ns)
@@ -414,70 +424,60 @@ class SimWorld:
 
     # Delivery ---------------------------------------------------------------------------------
 
-    def _watch(self, node):
-        """Mark the counts stale whenever ``node`` makes or drops an endpoint or a timer."""
-        for name in ('create_publisher', 'create_subscription', 'create_timer',
-                     'destroy_publisher', 'destroy_subscription', 'destroy_timer'):
-            def watched(*args, _method=getattr(node, name), **kwargs):
-                self._stale = True
-                return _method(*args, **kwargs)
-            setattr(node, name, watched)
-
     def _instrument(self):
-        """Count sends and receipts of every publisher and subscription of the world's nodes."""
-        if not self._stale:
+        """Take stock of the world's endpoints and timers: its subscriptions, what to watch."""
+        others = [node for node in self._nodes[1:] if node not in self._simulators]
+        endpoints = [(tuple(node.publishers), tuple(node.subscriptions), tuple(node.timers))
+                     for node in others]  # a simulator says itself (its tap's on_change)
+        if not self._stale and endpoints == self._endpoints:
             return
-        self._stale = False
+        self._stale, self._endpoints = False, endpoints
+        for node in others:
+            for sender in node.publishers:
+                if sender.topic_name not in self._witnessed:
+                    self._witness(sender)
         self._timers = [timer for node in self._nodes for timer in node.timers]
         self._receivers = {}
-        tapped = set(map(id, self._simulators))  # they tell the world themselves (set_tap)
         for node in self._nodes:
             for subscription in node.subscriptions:
                 topic = subscription.topic_name
                 self._receivers[topic] = self._receivers.get(topic, 0) + 1
-        for node in (n for n in self._nodes if id(n) not in tapped):
-            for publisher in list(node.publishers):
-                if id(publisher) not in self._wrapped:
-                    self._wrapped.add(id(publisher))
-                    publisher.publish = self._counted_publish(publisher, publisher.publish)
-            for subscription in list(node.subscriptions):
-                if id(subscription) not in self._wrapped:
-                    self._wrapped.add(id(subscription))
-                    subscription.callback = self._counted_callback(subscription.callback)
+
+    def _witness(self, sender):
+        """Subscribe the world to the topic of ``sender`` (a publisher of one of your nodes)."""
+        from rclpy.qos import DurabilityPolicy, QoSProfile
+        topic, msg_type, qos = sender.topic_name, sender.msg_type, sender.qos_profile
+        self._witnessed.add(topic)
+        self._node.create_subscription(
+            msg_type, topic, lambda data: self._on_witnessed(topic, msg_type, data),
+            QoSProfile(depth=max(qos.depth, 100), reliability=qos.reliability,
+                       durability=DurabilityPolicy.VOLATILE), raw=True)
+        self._settled = False
+
+    def _on_witnessed(self, topic, msg_type, data):
+        self._activity += 1
+        self._sent.append((self._t_ns, topic, msg_type, data))
 
     def _on_publish(self, publisher, msg):
-        """Count and keep what ``publisher`` sent (a simulator's tap, and every wrapped one)."""
+        """Count and keep what ``publisher`` sent (a simulator's tap, the world's own)."""
+        self._activity += 1
         named = self._named.get(publisher)
         if named is None:  # rclpy asks rcl for the name each time: once a publisher here
             named = self._named[publisher] = (publisher.topic_name, publisher.msg_type)
-        # The world's own subscriptions on the topic will each receive it; a subscriber
-        # elsewhere in the domain (another process, a test's leftover node) is not waited for.
-        self._pending += self._receivers.get(named[0], 0)
+        if named[0] in self._witnessed:  # the world's subscription keeps it
+            return
         # Kept as bytes: a node may reuse and change the message object it published.
         self._sent.append((self._t_ns, *named,
                            msg if isinstance(msg, bytes) else self._serialize(msg)))
 
     def _on_receive(self):
-        self._pending -= 1
+        self._activity += 1
 
     def _on_change(self):
         self._stale = True
 
-    def _counted_publish(self, publisher, publish):
-        msg_type, serialize = publisher.msg_type, self._serialize
-
-        def counted(msg):
-            if isinstance(msg, msg_type):  # serialized once: sent, and kept for record_bag
-                msg = serialize(msg)
-            publish(msg)  # rclpy refuses what is neither its type nor bytes
-            self._on_publish(publisher, msg)
-        return counted
-
-    def _counted_callback(self, callback):
-        def counted(*args):
-            self._pending -= 1
-            return callback(*args)
-        return counted
+    def _on_marker(self, msg):
+        self._marks += 1
 
     def _spin_until(self, done, deadline, failure):
         """Spin until ``done()``; past ``deadline`` (monotonic s) raise what ``failure()`` says."""
@@ -487,15 +487,55 @@ class SimWorld:
             self._executor.spin_once(timeout_sec=0.01)
 
     def _deliver(self, timeout=2.0):
-        """Spin until every counted message is received and no timer is due."""
+        """Spin until everything the world's nodes were sent is taken and no timer is due."""
         self._instrument()
-        try:
-            self._spin_until(
-                lambda: self._pending <= 0 and not any(t.is_ready() for t in self._timers),
-                time.monotonic() + timeout, lambda: 'messages were still undelivered after '
-                f'{timeout:g} s of wall time (a full queue? a node that blocks?)')
-        finally:
-            self._pending = 0
+        deadline = time.monotonic() + timeout
+        if self._drains:
+            self._drain(deadline)
+        else:
+            self._marker_rounds(deadline)
+
+    def _drain(self, deadline):
+        """Run what the executor's wait set has ready until it has nothing (rclpy Executors)."""
+        from rclpy.executors import TimeoutException
+        executor, ran = self._executor, False
+        while True:
+            try:
+                handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0)
+            except TimeoutException:  # also once a wait's ready work is all handed out
+                if not ran and not any(t.is_ready() for t in self._timers):
+                    return
+                ran = False
+            else:
+                ran = True
+                handler()
+                if handler.exception() is not None:
+                    raise handler.exception()
+            if time.monotonic() > deadline:
+                raise AssertionError(f'the sim world: {self._undelivered()}')
+
+    def _marker_rounds(self, deadline):
+        """
+        Spin marker rounds until two pass with nothing published or taken (the EventsExecutor).
+
+        A round ends when the world's own marker message arrives: what was sent before it has
+        been taken; what that caused is published before the next round ends. A round that
+        began with a timer due is not quiet either (its callback may run late in the round).
+        """
+        quiet = 0
+        while quiet < 2:
+            timer_due = any(t.is_ready() for t in self._timers)
+            activity, marks = self._activity, self._marks
+            self._marker_pub.publish(self._marker)
+            self._spin_until(lambda: self._marks > marks, deadline, self._undelivered)
+            quiet = quiet + 1 if self._activity == activity and not timer_due else 0
+            if time.monotonic() > deadline:
+                raise AssertionError(f'the sim world: {self._undelivered()}')
+
+    @staticmethod
+    def _undelivered():
+        return ('messages were still undelivered or timers due past the wall-time limit (a '
+                'full queue? a node that blocks, or one that answers each message it takes?)')
 
     def _settle(self, timeout=5.0):
         """Before a tick: wait until publishers see the subscriptions of their topics."""
