@@ -191,7 +191,7 @@ class SimWorld:
         from std_msgs.msg import Empty
         self._clock_type, self._time_type = Clock, Time
         self._clock_pub = publisher(self._node, Clock, '/clock', 10)
-        self._marks = self._activity = 0  # marker rounds seen; messages published or taken
+        self._marks = self._activity = self._sends = 0  # marker rounds; messages sent or taken
         self._marker = Empty()
         self._node.create_subscription(Empty, '~/_delivered', self._on_marker, 10)
         self._marker_pub = publisher(self._node, Empty, '~/_delivered', 10)
@@ -202,6 +202,7 @@ class SimWorld:
         self._clocks = []  # every world node's clock, set each tick
         self._stale = True  # an endpoint or timer was made or dropped since _instrument
         self._endpoints = None  # what the nodes other than the simulators had then
+        self._own_nodes = set()
         self._timers = []
         self._robots = []
         self._simulators = []
@@ -432,6 +433,7 @@ class SimWorld:
         if not self._stale and endpoints == self._endpoints:
             return
         self._stale, self._endpoints = False, endpoints
+        self._own_nodes = {self._node, *self._simulators}  # their callbacks send via the tap
         for node in others:
             for sender in node.publishers:
                 if sender.topic_name not in self._witnessed:
@@ -461,6 +463,7 @@ class SimWorld:
     def _on_publish(self, publisher, msg):
         """Count and keep what ``publisher`` sent (a simulator's tap, the world's own)."""
         self._activity += 1
+        self._sends += 1
         named = self._named.get(publisher)
         if named is None:  # rclpy asks rcl for the name each time: once a publisher here
             named = self._named[publisher] = (publisher.topic_name, publisher.msg_type)
@@ -496,21 +499,29 @@ class SimWorld:
             self._marker_rounds(deadline)
 
     def _drain(self, deadline):
-        """Run what the executor's wait set has ready until it has nothing (rclpy Executors)."""
+        """
+        Run what the executor's wait set has ready until it has nothing (rclpy Executors).
+
+        A wait hands out what was ready at once; one more wait is needed unless all that ran
+        was subscriptions of the world's and the simulators' (these send through the tap).
+        """
         from rclpy.executors import TimeoutException
-        executor, ran = self._executor, False
+        from rclpy.subscription import Subscription
+        executor, ran, own = self._executor, False, self._own_nodes
         while True:
+            sends = self._sends
             try:
-                handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0)
+                handler, entity, node = executor.wait_for_ready_callbacks(timeout_sec=0)
             except TimeoutException:  # also once a wait's ready work is all handed out
                 if not ran and not any(t.is_ready() for t in self._timers):
                     return
                 ran = False
             else:
-                ran = True
                 handler()
                 if handler.exception() is not None:
                     raise handler.exception()
+                ran = ran or self._sends != sends or node not in own or not isinstance(
+                    entity, Subscription)
             if time.monotonic() > deadline:
                 raise AssertionError(f'the sim world: {self._undelivered()}')
 
