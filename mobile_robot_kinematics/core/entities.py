@@ -45,7 +45,13 @@ class Entity:
     def frames(self):
         """Return (odom frame, base frame) of this robot."""
         config = self.group.config
-        return scoped(self.scope, config.odom_frame_id), scoped(self.scope, config.base_frame_id)
+        return self.frame(config.odom_frame_id), self.frame(config.base_frame_id)
+
+    def frame(self, frame_id):
+        """Return this robot's name of ``frame_id``: scoped, unless each robot has its own TF."""
+        if getattr(self.group.config, 'tf_layout', 'prefixed') == 'namespaced':
+            return frame_id
+        return scoped(self.scope, frame_id)
 
     @property
     def pose(self):

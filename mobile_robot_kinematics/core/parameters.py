@@ -52,6 +52,10 @@ SIMULATOR_SPECS = (
 ) + frame_specs('Frame of the pose: header.frame_id of odom and the TF parent.',
                 'Frame of the robot body: child_frame_id of odom.') + (
     Spec('publish_tf', True, 'Broadcast odom -> base_link on /tf when tf2_ros is installed.'),
+    Spec('tf_layout', 'prefixed', "A fleet's frames and TF: 'prefixed' (<name>/odom -> "
+         "<name>/base_link, all on /tf) or 'namespaced' (as nav2_bringup's multi-robot "
+         'launch reads them: plain frame ids, each robot on its own <name>/tf).',
+         choices=('prefixed', 'namespaced'), read_only=True),
     Spec('pose_covariance_diagonal', COVARIANCE,
          'Variances (x, y, z, roll, pitch, yaw) on the diagonal of odom pose.covariance.',
          length=6, non_negative=True),

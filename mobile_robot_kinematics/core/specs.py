@@ -192,11 +192,29 @@ def _name_prefix(value):
     return None
 
 
+def _robot_names_or_unset(value):
+    return None if list(value) == [''] else _robot_names(value)
+
+
+def _robot_names(value):
+    for name in value:
+        why = _name_prefix(name) if isinstance(name, str) else 'must be a string'
+        if why:
+            return f'every name {why}'
+    if len(set(value)) != len(value):
+        return 'must not repeat a name (each robot its own topics and frames)'
+    return None
+
+
 def fleet_specs():
     """Return the fleet parameters shared by the nodes: how many robots, their names, poses."""
     return (
         Spec('robot_count', 1, 'Number of robots; 1 with robot_offset 0 keeps the plain topic '
              'and frame names, more scope them by robot name.', 1, 100000, read_only=True),
+        Spec('robot_names', [''], "The robots' names (as nav2_bringup's robots: robot1, "
+             'robot2 ...), each scoping its topics; when given, robot_count is their number '
+             "and robot_prefix / robot_offset are not used. [''] = named by robot_prefix.",
+             read_only=True, check=_robot_names_or_unset),
         Spec('robot_prefix', 'robot_', 'Robot i is named <robot_prefix><robot_offset + i>: its '
              'topics <name>/cmd_vel, <name>/odom ..., its frames <name>/odom -> '
              '<name>/base_link.', read_only=True, check=_name_prefix),
@@ -218,19 +236,36 @@ def fleet_specs():
 class FleetConfig:
     """The frozen values of ``fleet_specs``: the robots' names and start poses."""
 
+    def __post_init__(self):
+        """With robot_names given, robot_count is their number (a conflict: fleet_check)."""
+        if self.named:
+            object.__setattr__(self, '_count_given', self.robot_count)
+            object.__setattr__(self, 'robot_count', len(self.robot_names))
+
+    @property
+    def named(self):
+        """Return True when the robots are named by robot_names (not by robot_prefix)."""
+        return list(self.robot_names) != ['']
+
     @property
     def fleet(self):
         """Return True when the topics and frames are scoped by robot name."""
-        return self.robot_count > 1 or self.robot_offset > 0
+        return self.named or self.robot_count > 1 or self.robot_offset > 0
 
-    def robot_names(self):
+    def entity_names(self):
         """Return the robots' names: [''] for the single unscoped robot."""
+        if self.named:
+            return list(self.robot_names)
         if not self.fleet:
             return ['']
         return [f'{self.robot_prefix}{self.robot_offset + i}' for i in range(self.robot_count)]
 
     def fleet_check(self):
-        """Return why initial_poses does not fit robot_count, or None."""
+        """Return why robot_names or initial_poses does not fit robot_count, or None."""
+        given = getattr(self, '_count_given', 1)
+        if given not in (1, self.robot_count):
+            return (f"parameter 'robot_count': {given} robots, but robot_names names "
+                    f'{self.robot_count} (leave robot_count at 1, or give as many names)')
         poses = self.initial_poses or ()
         if poses and len(poses) != 3 * self.robot_count:
             return (f"parameter 'initial_poses': must have 3 x robot_count = "

@@ -50,7 +50,7 @@ class World:
         self.grid = None               # the map (core.maps.GridMap), None: the endless plane
         poses = config.start_poses(config.initial_pose).tolist()
         self.launched = [(name or config.entity_name, name, pose)  # what a reset of ALL brings
-                         for name, pose in zip(config.robot_names(), poses)]
+                         for name, pose in zip(config.entity_names(), poses)]
         robots = [Entity(name, scope, pose, False) for name, scope, pose in self.launched]
         self.groups = [Group(config, {}, robots)]
         self.entities = {robot.name: robot for robot in robots}
@@ -76,7 +76,7 @@ class World:
     def configure(self, config):
         """Take new parameters: every group's values and the launched robots' start poses."""
         self.config = config
-        starts = dict(zip(config.robot_names(), config.start_poses(config.initial_pose).tolist()))
+        starts = dict(zip(config.entity_names(), config.start_poses(config.initial_pose).tolist()))
         for robot in self.entities.values():
             if not robot.spawned:
                 robot.start = starts[robot.scope]

@@ -50,7 +50,7 @@ class ControllerNode(Node):
         self.drive = cfg.make_drive()
         self.refused_odometry = self.refused_paths = self.refused_commands = 0
         self.executor_name = 'events'  # main()'s default: bench/RESULTS.md, sections 3 and 7
-        names = self.names = cfg.robot_names()
+        names = self.names = cfg.entity_names()
         self._log = EventLog(self, MESSAGES, names)
         self.tracker = Tracker(cfg.tracker_config(self.drive),
                                cfg.make_trajectory(self._trajectory_files.load),

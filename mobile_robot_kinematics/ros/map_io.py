@@ -143,7 +143,7 @@ class MapIO:
                 if entity not in self._scans:
                     self.attach(entity)
                 pub = self._scans[entity]
-                msg = scan_message(scanner, ranges[row], stamp, scoped(entity.scope, frame))
+                msg = scan_message(scanner, ranges[row], stamp, entity.frame(frame))
                 pub.publish(msg)
                 if tap is not None:
                     tap.on_publish(pub, msg)

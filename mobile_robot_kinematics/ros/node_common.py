@@ -14,6 +14,10 @@ try:
     from tf2_ros import TransformBroadcaster
 except ImportError:
     TransformBroadcaster = None
+try:
+    from tf2_msgs.msg import TFMessage
+except ImportError:
+    TFMessage = None
 
 PACKAGE = 'mobile_robot_kinematics'
 
@@ -89,6 +93,20 @@ def tf_broadcaster(node, enabled):
         node.get_logger().info('tf2_ros is not installed: odom -> base_link TF is off '
                                '(odometry is still published on odom)', once=True)
     return TransformBroadcaster(node) if enabled and TransformBroadcaster else None
+
+
+def robot_tf_publisher(node, scope, enabled):
+    """
+    Return a TFMessage publisher on ``<scope>/tf`` (tf2_ros's QoS), or None when off.
+
+    The namespaced TF layout: each robot's own TF tree, as nav2_bringup remaps /tf to tf.
+    """
+    if enabled and TFMessage is None:
+        node.get_logger().info('tf2_msgs is not installed: the TF of each robot is off '
+                               '(odometry is still published on odom)', once=True)
+    if not (enabled and TFMessage):
+        return None
+    return node.create_publisher(TFMessage, scoped(scope, 'tf'), QoSProfile(depth=100))
 
 
 def replace_timer(node, timer, period, callback):

@@ -20,7 +20,8 @@ from mobile_robot_kinematics.core.events import ClockEvent, PlantEvent
 from mobile_robot_kinematics.core.kinematics import map_to_odom
 from mobile_robot_kinematics.ros import cdr, conversions
 from mobile_robot_kinematics.ros.node_common import (
-    command_type, EventLog, INFO, ONCE, publisher, QOS, scoped, tf_broadcaster, WARN)
+    command_type, EventLog, INFO, ONCE, publisher, QOS, robot_tf_publisher, scoped, tf_broadcaster,
+    WARN)
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -103,6 +104,7 @@ class RobotIO:
         self.joints = (publisher(node, JointState, scoped(scope, 'joint_states'))
                        if group_io.joint_names else None)
         self.truth = self.truth_writer = None
+        self.tf = None  # its own TF publisher (tf_layout namespaced)
 
     def add_truth(self, node):
         """Publish ground_truth too."""
@@ -113,7 +115,7 @@ class RobotIO:
         """Destroy every endpoint of this robot."""
         for subscription in (*self.commands, self.pose):
             node.destroy_subscription(subscription)
-        for pub in (self.odom, self.joints, self.truth):
+        for pub in (self.odom, self.joints, self.truth, self.tf):
             if pub is not None:
                 node.destroy_publisher(pub)
 
@@ -142,6 +144,8 @@ class GroupIO:
         self._version = None
         if self._truth:
             io.add_truth(self._node)
+        if self._tf_on and self._group.config.tf_layout == 'namespaced':
+            self._own_tf(entity)
         if self._pose_cov is not None:
             io.writer.covariances(self._pose_cov, self._twist_cov)
 
@@ -174,7 +178,20 @@ class GroupIO:
                 self.robots[entity].add_truth(self._node)
         if cfg.publish_tf != self._tf_on:
             self._tf_on = cfg.publish_tf
-            self._tf = tf_broadcaster(self._node, cfg.publish_tf)
+            if cfg.tf_layout == 'namespaced':
+                for entity in entities:
+                    self._own_tf(entity)
+            else:
+                self._tf = tf_broadcaster(self._node, cfg.publish_tf)
+
+    def _own_tf(self, entity):
+        """Give ``entity`` its TF publisher on <name>/tf, or take it (tf_layout namespaced)."""
+        io = self.robots[entity]
+        if io.tf is not None and not self._tf_on:
+            self._node.destroy_publisher(io.tf)
+            io.tf = None
+        elif io.tf is None and self._tf_on:
+            io.tf = robot_tf_publisher(self._node, entity.scope, True)
 
     def publish(self, entities=None, odometry=None):
         """
@@ -200,7 +217,8 @@ class GroupIO:
             for row, data in batch.messages(odom_eta, odom_zeta, stamp_ns):
                 sends[row](data)
             each = ()
-        if each or self._tf is not None:
+        own_tf = [robots[e].tf for e in entities if robots[e].tf is not None]
+        if each or self._tf is not None or own_tf:
             eta, zeta = odom_eta.tolist(), odom_zeta.tolist()
         for entity in each:
             io, i = robots[entity], entity.row
@@ -221,22 +239,24 @@ class GroupIO:
                 io.truth.publish(data)
                 if tap is not None:
                     tap.on_publish(io.truth, data)
-        if self._tf is None and not self.joint_names:
+        if self._tf is None and not own_tf and not self.joint_names:
             return
         stamp = conversions.ns_to_stamp(stamp_ns)
+        if self._tf is not None or own_tf:
+            trees = self.transforms(entities, eta, odom_eta, stamp)
         if self._tf is not None:
-            transforms = [conversions.make_transform(eta[e.row], stamp, *robots[e].frames)
-                          for e in entities]
-            if self._node.world.grid is not None and group.config.publish_map_odom_tf:
-                rows = [e.row for e in entities]
-                offsets = map_to_odom(plant.eta[rows], odom_eta[rows]).tolist()
-                transforms += [conversions.make_transform(
-                    offset, stamp, group.config.map_frame_id, robots[e].frames[0])
-                    for offset, e in zip(offsets, entities)]
+            transforms = [t for tree in trees for t in tree]
             self._tf.sendTransform(transforms)
             if tap is not None:  # tf2_ros's publisher of TFMessage
                 tf = self._tf.pub_tf
                 tap.on_publish(tf, tf.msg_type(transforms=transforms))
+        elif own_tf:
+            for entity, tree in zip(entities, trees):
+                pub = robots[entity].tf
+                msg = pub.msg_type(transforms=tree)
+                pub.publish(msg)
+                if tap is not None:
+                    tap.on_publish(pub, msg)
         if self.joint_names:
             angles, omega = plant.odom_wheel_angles, plant.odom_omega
             for entity in entities:
@@ -245,3 +265,21 @@ class GroupIO:
                 robots[entity].joints.publish(msg)
                 if tap is not None:
                     tap.on_publish(robots[entity].joints, msg)
+
+    def transforms(self, entities, eta, odom_eta, stamp):
+        """
+        Return each robot's transforms: odom -> base, and map -> odom with a map loaded.
+
+        ``eta`` the odometry poses as lists, ``odom_eta`` as an array; frames as the robot's
+        ``frames`` say (prefixed, or plain with each robot's own TF).
+        """
+        group, robots = self._group, self.robots
+        trees = [[conversions.make_transform(eta[e.row], stamp, *robots[e].frames)]
+                 for e in entities]
+        if self._node.world.grid is not None and group.config.publish_map_odom_tf:
+            rows = [e.row for e in entities]
+            offsets = map_to_odom(group.plant.eta[rows], odom_eta[rows]).tolist()
+            for tree, offset, e in zip(trees, offsets, entities):
+                tree.append(conversions.make_transform(
+                    offset, stamp, group.config.map_frame_id, robots[e].frames[0]))
+        return trees

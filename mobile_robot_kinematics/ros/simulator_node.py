@@ -45,7 +45,7 @@ class SimulatorNode(Node):
             raise ParameterError(cfg.check())
         self.refused_commands = self.refused_poses = self.timeouts = 0
         self.executor_name = 'events'  # main()'s default: bench/RESULTS.md, sections 3 and 7
-        self.names, self._stamped = cfg.robot_names(), cfg.cmd_vel_stamped
+        self.names, self._stamped = cfg.entity_names(), cfg.cmd_vel_stamped
         clock_pub = publisher(self, ClockMessage, '/clock', QoSProfile(depth=10)) \
             if cfg.publish_clock else None
         time_base = make_time_base(cfg, self.get_clock(), clock_pub)
@@ -167,6 +167,10 @@ class SimulatorNode(Node):
     def _make_group_io(self, group):
         """Make the I/O of a group and of every robot in it."""
         self._group_io[group] = GroupIO(self, group, self._handlers, self._tap)
+
+    def group_io(self, group):
+        """Return the GroupIO of ``group`` (its robots' endpoints and message building)."""
+        return self._group_io[group]
 
     def command_subscriptions(self):
         """Return every robot's command subscriptions (cmd_vel, wheel_cmd)."""

@@ -162,16 +162,16 @@ def test_one_row_at_its_start_pose_is_the_unshifted_run():
 def test_grid_and_names_of_the_fleet_config():
     """ceil(sqrt(N)) per row by global index; names from prefix and offset."""
     five = fleet_config(robot_count=5, robot_prefix='r', formation_spacing=2.0)
-    assert five.robot_names() == ['r0', 'r1', 'r2', 'r3', 'r4']
+    assert five.entity_names() == ['r0', 'r1', 'r2', 'r3', 'r4']
     assert five.start_poses().tolist() == [[0, 0, 0], [2, 0, 0], [4, 0, 0], [0, 2, 0],
                                            [2, 2, 0]]
     second_half = fleet_config(robot_count=3, robot_offset=3, formation_columns=3)
-    assert second_half.robot_names() == ['robot_3', 'robot_4', 'robot_5']
+    assert second_half.entity_names() == ['robot_3', 'robot_4', 'robot_5']
     assert second_half.start_poses()[:, :2].tolist() == [[0, 1], [1, 1], [2, 1]]
     single = fleet_config()
-    assert single.robot_names() == [''] and not single.fleet
+    assert single.entity_names() == [''] and not single.fleet
     assert single.start_poses((1.0, 2.0, 3.0)).tolist() == [[1.0, 2.0, 3.0]]
-    assert fleet_config(robot_offset=7).robot_names() == ['robot_7']
+    assert fleet_config(robot_offset=7).entity_names() == ['robot_7']
     given = fleet_config(robot_count=2, initial_poses=(1.0, 2.0, 0.5, 3.0, 4.0, -0.5))
     assert given.start_poses().tolist() == [[1.0, 2.0, 0.5], [3.0, 4.0, -0.5]]
     assert fleet_config(robot_count=2, initial_poses=(1.0,) * 5).check().startswith(
