@@ -192,6 +192,7 @@ class SimWorld:
         self._clock_type, self._time_type = Clock, Time
         self._clock_pub = publisher(self._node, Clock, '/clock', 10)
         self._marks = self._activity = self._sends = 0  # marker rounds; messages sent or taken
+        self._at_rest = -1  # the activity when the last delivery ended
         self._marker = Empty()
         self._node.create_subscription(Empty, '~/_delivered', self._on_marker, 10)
         self._marker_pub = publisher(self._node, Empty, '~/_delivered', 10)
@@ -533,7 +534,10 @@ class SimWorld:
         been taken; what that caused is published before the next round ends. A round that
         began with a timer due is not quiet either (its callback may run late in the round).
         """
-        quiet = 0
+        # From rest (nothing sent since the last delivery ended, no timer due) one quiet round
+        # is enough: only a message sent from outside a callback can be waiting.
+        rest = self._activity == self._at_rest and not any(t.is_ready() for t in self._timers)
+        quiet = 1 if rest else 0
         while quiet < 2:
             timer_due = any(t.is_ready() for t in self._timers)
             activity, marks = self._activity, self._marks
@@ -542,6 +546,7 @@ class SimWorld:
             quiet = quiet + 1 if self._activity == activity and not timer_due else 0
             if time.monotonic() > deadline:
                 raise AssertionError(f'the sim world: {self._undelivered()}')
+        self._at_rest = self._activity
 
     @staticmethod
     def _undelivered():
