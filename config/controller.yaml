@@ -67,6 +67,10 @@
     # Number of robots; 1 with robot_offset 0 keeps the plain topic and frame names, more scope
     # them by robot name. Read-only: set it at start-up.
     robot_count: 1
+    # The robots' names (as nav2_bringup's robots: robot1, robot2 ...), each scoping its
+    # topics; when given, robot_count is their number and robot_prefix / robot_offset are not
+    # used. [''] = named by robot_prefix. Read-only: set it at start-up.
+    robot_names: ['']
     # Robot i is named <robot_prefix><robot_offset + i>: its topics <name>/cmd_vel, <name>/odom
     # ..., its frames <name>/odom -> <name>/base_link. Read-only: set it at start-up.
     robot_prefix: 'robot_'

@@ -13,6 +13,7 @@
     odom_frame_id: 'odom'
     base_frame_id: 'base_link'
     publish_tf: true
+    tf_layout: 'prefixed'
     pose_covariance_diagonal: [1.0e-06, 1.0e-06, 1000000000000.0, 1000000000000.0, 1000000000000.0, 1.0e-06]
     twist_covariance_diagonal: [1.0e-06, 1.0e-06, 1000000000000.0, 1000000000000.0, 1000000000000.0, 1.0e-06]
     max_catchup: 1.0
@@ -57,6 +58,7 @@
     footprint: ''
     collisions: true
     robot_count: 1
+    robot_names: ['']
     robot_prefix: 'robot_'
     robot_offset: 0
     initial_poses: []
@@ -92,6 +94,7 @@
     goal_tolerance: [0.05, 0.1]
     goal_timeout: 0.0
     robot_count: 1
+    robot_names: ['']
     robot_prefix: 'robot_'
     robot_offset: 0
     initial_poses: []

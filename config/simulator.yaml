@@ -28,6 +28,10 @@
     base_frame_id: 'base_link'
     # Broadcast odom -> base_link on /tf when tf2_ros is installed.
     publish_tf: true
+    # A fleet's frames and TF: 'prefixed' (<name>/odom -> <name>/base_link, all on /tf) or
+    # 'namespaced' (as nav2_bringup's multi-robot launch reads them: plain frame ids, each
+    # robot on its own <name>/tf). Read-only: set it at start-up.
+    tf_layout: 'prefixed'
     # Variances (x, y, z, roll, pitch, yaw) on the diagonal of odom pose.covariance.
     pose_covariance_diagonal: [1.0e-06, 1.0e-06, 1000000000000.0, 1000000000000.0, 1000000000000.0, 1.0e-06]
     # Variances (u, v, w, roll, pitch, yaw rates) on the diagonal of odom twist.covariance.
@@ -147,6 +151,10 @@
     # Number of robots; 1 with robot_offset 0 keeps the plain topic and frame names, more scope
     # them by robot name. Read-only: set it at start-up.
     robot_count: 1
+    # The robots' names (as nav2_bringup's robots: robot1, robot2 ...), each scoping its
+    # topics; when given, robot_count is their number and robot_prefix / robot_offset are not
+    # used. [''] = named by robot_prefix. Read-only: set it at start-up.
+    robot_names: ['']
     # Robot i is named <robot_prefix><robot_offset + i>: its topics <name>/cmd_vel, <name>/odom
     # ..., its frames <name>/odom -> <name>/base_link. Read-only: set it at start-up.
     robot_prefix: 'robot_'

@@ -24,63 +24,24 @@ once and its timeout counts from the first time given). Nothing here logs or rea
 every call returns the ``Event`` list of what happened.
 """
 
-from dataclasses import dataclass
 import math
-from typing import Optional
 
 from mobile_robot_kinematics.core.control import saturate
 from mobile_robot_kinematics.core.events import Event, PlantEvent
-from mobile_robot_kinematics.core.integrators import increments, step_function
-from mobile_robot_kinematics.core.kinematics import wrap_angle, wrap_angle_scalar, ZETA_ZERO
+from mobile_robot_kinematics.core.integrators import step_function
+from mobile_robot_kinematics.core.kinematics import wrap_angle_scalar, ZETA_ZERO
+from mobile_robot_kinematics.core.plant_config import PlantConfig
 from mobile_robot_kinematics.core.realism import Realism, with_zero_row
-from mobile_robot_kinematics.core.wheels import saturate_wheels, WheelConfiguration
+from mobile_robot_kinematics.core.stepping import step_row, step_rows
+from mobile_robot_kinematics.core.wheels import saturate_wheels
 import numpy as np
 
 NO_COMMAND = -1
 PENDING = -2  # commanded before the clock started: the timeout counts from the first time
 FOREVER = np.iinfo(np.int64).max
-PI = math.pi
 VECTOR_MIN = 16  # robots from which one numpy update per step beats plain math per robot
 
-
-@dataclass(frozen=True)
-class PlantConfig:
-    """The rules of the plant; see the simulator's parameters for their meaning and units."""
-
-    dt: float = 0.1
-    integration_method: str = 'euler'
-    cmd_timeout: float = 0.5
-    holonomic: bool = True
-    max_linear_speed: float = 0.0
-    max_angular_speed: float = 0.0
-    max_catchup: float = 1.0
-    max_wheel_speed: float = 0.0
-    drive: Optional[WheelConfiguration] = None
-    max_linear_accel: float = 0.0
-    max_angular_accel: float = 0.0
-    max_wheel_accel: float = 0.0
-    odom_noise: tuple = (0.0, 0.0, 0.0)
-    wheel_noise: float = 0.0
-    noise_seed: int = 0
-
-    @property
-    def realistic(self):
-        """Return True when an acceleration limit or odometry noise is on."""
-        return bool(self.max_linear_accel or self.max_angular_accel or self.max_wheel_accel
-                    or any(self.odom_noise) or self.wheel_noise)
-
-
-def equal_steps(duration, dt):
-    """
-    Yield the step lengths (s) that cut each duration into its fewest equal steps of at most dt.
-
-    ``duration``: seconds, a float or an array of rows; a row done in fewer steps than the
-    longest gets 0 for the rest (it holds). Every integrate path steps by these.
-    """
-    steps = np.maximum(1, np.ceil(np.asarray(duration) / dt - 1e-9)).astype(np.int64)
-    h = duration / steps
-    for k in range(int(steps.max())):
-        yield h if k == 0 else np.where(k < steps, h, 0.0)
+__all__ = ['Plant', 'PlantConfig']  # the rules live in core.plant_config, the steps in stepping
 
 
 def _finite(values):
@@ -102,7 +63,7 @@ class Plant:
         self.zeta = np.zeros((self.count, 3))
         self.placed = np.ones(self.count, bool)  # put somewhere, not moved there: the World's
         self._t = None
-        self._t_robot = np.zeros(self.count, dtype=np.int64)
+        self.t_robot = np.zeros(self.count, dtype=np.int64)
         self._cmd_time = np.full(self.count, NO_COMMAND, dtype=np.int64)
         self._deadline_bound = FOREVER
         self.omega = self.wheel_angles = None
@@ -130,7 +91,7 @@ class Plant:
             self._real = Realism(self)
         self._deadline_bound = min(self._deadline_bound, self._earliest_deadline())
 
-    ROWS = ('eta', 'zeta', '_t_robot', '_cmd_time', 'omega', 'wheel_angles', '_eta0', 'placed')
+    ROWS = ('eta', 'zeta', 't_robot', '_cmd_time', 'omega', 'wheel_angles', '_eta0', 'placed')
 
     def add(self, eta0):
         """Add a robot at eta0 (also its reset pose), stopped, at the plant's time; its row."""
@@ -141,7 +102,7 @@ class Plant:
         self._resize(with_zero_row)
         self.eta[i] = self._eta0[i] = (eta0[0], eta0[1], wrap_angle_scalar(eta0[2]))
         self.placed[i] = True
-        self._t_robot[i] = self._t or 0
+        self.t_robot[i] = self._t or 0
         self._cmd_time[i] = NO_COMMAND
         if self._real is not None:
             self._real.add_row(self.eta[i])
@@ -211,7 +172,7 @@ class Plant:
         if t_ns >= self._deadline_bound:
             self._time_out(t_ns, events)
         if self._real is not None:
-            self._integrate_real(np.arange(self.count), t_ns, events)
+            self._real.integrate(self, np.arange(self.count), t_ns, events)
         elif self.count == 1:
             self._integrate_one(0, t_ns, events)
         elif self.count < VECTOR_MIN:
@@ -233,22 +194,20 @@ class Plant:
         if t_ns - self._t > self._max_gap_ns:
             events.append(Event(PlantEvent.GAP_SKIPPED, value=(t_ns - self._t) * 1e-9))
             self._t = t_ns
-            self._t_robot[:] = t_ns
+            self.t_robot[:] = t_ns
             return False
         self._t = t_ns
         return True
 
     def rebase(self, t_ns):
         """Make t_ns the time base without moving any robot (the clock went back to it)."""
-        self._t = t_ns
-        self._t_robot[:] = t_ns
+        self._t = self.t_robot[:] = t_ns
         later = self._cmd_time > t_ns
         self._cmd_time[later] = t_ns
         self._deadline_bound = self._earliest_deadline()
 
     def _start(self, t_ns):
-        self._t = t_ns
-        self._t_robot[:] = t_ns
+        self._t = self.t_robot[:] = t_ns
         self._cmd_time[self._cmd_time == PENDING] = t_ns
         self._deadline_bound = self._earliest_deadline()
 
@@ -273,7 +232,7 @@ class Plant:
         for k in np.flatnonzero(due).tolist():
             i = k if robots is None else robots[k]
             deadline = int(self._cmd_time[i]) + self._timeout_ns
-            self._integrate_one(i, max(deadline, int(self._t_robot[i])), events)
+            self._integrate_one(i, max(deadline, int(self.t_robot[i])), events)
             if self.zeta[i].any() or (self._real is not None
                                       and self._real.target_zeta[i].any()):
                 events.append(Event(PlantEvent.TIMEOUT, i, self.config.cmd_timeout))
@@ -285,8 +244,8 @@ class Plant:
     def _integrate_one(self, i, t_ns, events):
         """Integrate robot i from its own time to t_ns with the plain-math step (per tick)."""
         if self._real is not None:
-            return self._integrate_real(np.array([i]), t_ns, events)
-        t_robot = self._t_robot
+            return self._real.integrate(self, np.array([i]), t_ns, events)
+        t_robot = self.t_robot
         elapsed = t_ns - t_robot.item(i)
         if elapsed <= 0:
             return
@@ -295,91 +254,30 @@ class Plant:
         if not (zeta[0] or zeta[1] or zeta[2]):
             return
         duration = elapsed * 1e-9
-        eta, step = self.eta.tolist()[i], self._step
-        if elapsed <= self._dt_ns:
-            eta = step(eta, zeta, duration)
-        else:
-            for h in equal_steps(duration, self.config.dt):
-                eta = step(eta, zeta, float(h))
-        x, y, psi = eta
-        if (x - x) + (y - y) + (psi - psi) != 0.0:  # NaN unless all three are finite
+        eta = step_row(self._step, self.eta.tolist()[i], zeta, duration, self.config.dt)
+        if eta is None:
             events.append(Event(PlantEvent.REFUSED_OVERFLOW, i, tuple(zeta)))
             self.stop(i)
             return
-        if not -PI < psi <= PI:
-            psi = wrap_angle_scalar(psi)
         flat, k = self._eta_flat, 3 * i
-        flat[k], flat[k + 1], flat[k + 2] = x, y, psi
+        flat[k], flat[k + 1], flat[k + 2] = eta
         if self._wheels:
             self.wheel_angles[i] += self.omega[i] * duration
 
     def _integrate_all(self, t_ns, events):
         """Integrate every robot to t_ns with one numpy update per step."""
-        duration = (t_ns - self._t_robot) * 1e-9
-        self._t_robot[:] = t_ns
+        duration = (t_ns - self.t_robot) * 1e-9
+        self.t_robot[:] = t_ns
         if not self.zeta.any():
             return
-        eta = self.eta.copy()
-        method = self.config.integration_method
-        for hk in equal_steps(duration, self.config.dt):
-            with np.errstate(over='ignore', invalid='ignore'):
-                eta += increments(method, eta[:, 2], self.zeta, hk)
-        bad = ~np.all(np.isfinite(eta), axis=1)
-        if bad.any():
-            eta[bad] = self.eta[bad]
-            for i in np.flatnonzero(bad).tolist():
-                events.append(Event(PlantEvent.REFUSED_OVERFLOW, i, self.twist(i)))
-                self.stop(i)
-        outside = (eta[:, 2] <= -math.pi) | (eta[:, 2] > math.pi)
-        if outside.any():
-            eta[outside, 2] = wrap_angle(eta[outside, 2])
+        eta, bad = step_rows(self.config.integration_method, self.eta, self.zeta, duration,
+                             self.config.dt)
+        for i in np.flatnonzero(bad).tolist():
+            events.append(Event(PlantEvent.REFUSED_OVERFLOW, i, self.twist(i)))
+            self.stop(i)
         self.eta[:] = eta
         if self._wheels:
             self.wheel_angles += self.omega * duration[:, None]
-
-    def _integrate_real(self, rows, t_ns, events):
-        """Integrate rows to t_ns with the realism on (ramps, noise): numpy, any count."""
-        elapsed = t_ns - self._t_robot[rows]
-        rows, elapsed = rows[elapsed > 0], elapsed[elapsed > 0]
-        if not rows.size:
-            return
-        self._t_robot[rows] = t_ns
-        real = self._real
-        if not (self.zeta[rows].any() or real.target_zeta[rows].any()):
-            return
-        before = self.eta[rows], real.eta[rows]
-        method = self.config.integration_method
-        with np.errstate(over='ignore', invalid='ignore'):
-            for h, cell in self._pieces(t_ns - elapsed, t_ns):
-                real.step(self, rows, h, method, cell)
-        bad = ~(np.all(np.isfinite(self.eta[rows]), axis=1)
-                & np.all(np.isfinite(real.eta[rows]), axis=1))
-        for k in np.flatnonzero(bad).tolist():
-            i = int(rows[k])
-            target = tuple(real.target_zeta[i].tolist())
-            events.append(Event(PlantEvent.REFUSED_OVERFLOW, i, target))
-            self.eta[i], real.eta[i] = before[0][k], before[1][k]
-            self.stop(i)
-        for eta in (self.eta, real.eta):
-            outside = (eta[rows, 2] <= -PI) | (eta[rows, 2] > PI)
-            if outside.any():
-                eta[rows[outside], 2] = wrap_angle(eta[rows[outside], 2])
-
-    def _pieces(self, start, t_ns):
-        """
-        Yield (h (rows,) in s, noise cell) covering each row's [start, t_ns], h = 0 holding.
-
-        With noise on, time is cut on the fixed grid of dt (the noise cells); else each row's
-        interval is cut into equal steps of at most dt, as the plain path does.
-        """
-        dt = self._dt_ns
-        if not self._real.noisy:
-            for h in equal_steps((t_ns - start) * 1e-9, self.config.dt):
-                yield h, None
-            return
-        for cell in range(int(start.min()) // dt, (t_ns - 1) // dt + 1):
-            low = np.maximum(start, cell * dt)
-            yield np.maximum(min(t_ns, (cell + 1) * dt) - low, 0) * 1e-9, cell
 
     def _arrive(self, i, t_ns, stamp_ns, events):
         """Bring robot i to the time its command applies from; return that time (or None)."""
@@ -391,7 +289,7 @@ class Plant:
             self._sync(t_ns, events)
         t_cmd = t_ns
         if stamp_ns is not None:
-            t_cmd = min(max(stamp_ns, int(self._t_robot[i])), t_ns)
+            t_cmd = min(max(stamp_ns, int(self.t_robot[i])), t_ns)
         if t_cmd >= self._deadline_bound:
             self._time_out(t_cmd, events, robots=[i])
         self._integrate_one(i, t_cmd, events)
@@ -462,8 +360,7 @@ class Plant:
 
     def stop(self, i):
         """Stop robot i at once: zeta = 0 and every wheel still (no ramp)."""
-        self.zeta[i] = 0.0
-        self.omega[i] = 0.0
+        self.zeta[i] = self.omega[i] = 0.0
         if self._real is not None:
             self._real.target_zeta[i] = self._real.target_omega[i] = 0.0
 
@@ -494,12 +391,10 @@ class Plant:
         """Put every robot back on its initial pose, stopped, wheels at 0, commands cleared."""
         self.eta[:] = self._eta0
         self.placed[:] = True
-        self.zeta[:] = 0.0
-        self.omega[:] = 0.0
-        self.wheel_angles[:] = 0.0
+        self.zeta[:] = self.omega[:] = self.wheel_angles[:] = 0.0
         if self._real is not None:
             self._real.reset(self._eta0)
         self._cmd_time[:] = NO_COMMAND
         self._deadline_bound = FOREVER
         self._t = t_ns
-        self._t_robot[:] = 0 if t_ns is None else t_ns
+        self.t_robot[:] = 0 if t_ns is None else t_ns

@@ -20,7 +20,9 @@ F = d eta+ / d eta and G = d eta+ / d zeta of the piece (``integrators.twist_jac
 that with the exact integrator P too is the same however time is cut.
 """
 
+from mobile_robot_kinematics.core.events import Event, PlantEvent
 from mobile_robot_kinematics.core.integrators import increments, ramp_increments, twist_jacobian
+from mobile_robot_kinematics.core.stepping import pieces, wrap_rows
 import numpy as np
 
 
@@ -129,6 +131,31 @@ class Realism:
         if cfg.max_wheel_accel and wheels.shape[1]:
             both = np.maximum(both, np.abs(wheels).max(axis=1) / cfg.max_wheel_accel)
         return change, wheels, both, both
+
+    def integrate(self, plant, rows, t_ns, events):
+        """Integrate ``plant``'s rows (index array) to t_ns with ramps and noise (any count)."""
+        elapsed = t_ns - plant.t_robot[rows]
+        rows, elapsed = rows[elapsed > 0], elapsed[elapsed > 0]
+        if not rows.size:
+            return
+        plant.t_robot[rows] = t_ns
+        if not (plant.zeta[rows].any() or self.target_zeta[rows].any()):
+            return
+        before = plant.eta[rows], self.eta[rows]
+        method = plant.config.integration_method
+        with np.errstate(over='ignore', invalid='ignore'):
+            for h, cell in pieces(t_ns - elapsed, t_ns, plant.config.dt, self.noisy):
+                self.step(plant, rows, h, method, cell)
+        bad = ~(np.all(np.isfinite(plant.eta[rows]), axis=1)
+                & np.all(np.isfinite(self.eta[rows]), axis=1))
+        for k in np.flatnonzero(bad).tolist():
+            i = int(rows[k])
+            target = tuple(self.target_zeta[i].tolist())
+            events.append(Event(PlantEvent.REFUSED_OVERFLOW, i, target))
+            plant.eta[i], self.eta[i] = before[0][k], before[1][k]
+            plant.stop(i)
+        wrap_rows(plant.eta, rows)
+        wrap_rows(self.eta, rows)
 
     def step(self, plant, rows, h, method, cell=None):
         """Integrate rows (index array) over one step of h (rows,) seconds within noise cell."""

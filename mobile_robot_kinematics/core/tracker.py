@@ -17,13 +17,13 @@ import enum
 import math
 from typing import Optional
 
-from mobile_robot_kinematics.core.control import (
-    body_error, lookahead_command, pose_error, rate_limit, saturate, tracking_command)
+from mobile_robot_kinematics.core.control import body_error, pose_error
 from mobile_robot_kinematics.core.events import Event, TrackerEvent
 from mobile_robot_kinematics.core.kinematics import body_to_world_cs
+from mobile_robot_kinematics.core.tracker_stats import ErrorStats
+from mobile_robot_kinematics.core.tracking_law import commands, VECTOR_MIN
 import numpy as np
 
-VECTOR_MIN = 16  # robots from which one numpy evaluation of the law beats plain math per robot
 NONE = -1        # no odometry (stamp), or no time
 NO_EVENTS = ()
 
@@ -85,7 +85,7 @@ class Tracker:
         self.received = np.full(n, NONE, dtype=np.int64)
         self._no_hold = np.zeros(n, dtype=bool)  # shared, never written
         self._forget()
-        self._sent, self._sent_ns = np.zeros((n, 3)), None
+        self.sent, self.sent_ns = np.zeros((n, 3)), None  # the latest commands, and when
         self.summaries = []
         self.state = State.WAITING_FOR_ODOMETRY if config.autostart else State.STOPPED
         self.set_trajectory(trajectory, keep_state=True)
@@ -124,9 +124,7 @@ class Tracker:
     def _restart_stats(self):
         n = self.count
         self._pending = [], [], []  # robots, stamps, etas of the samples since the last tick
-        self._sum_sq, self._samples = np.zeros(n), np.zeros(n, dtype=np.int64)
-        self._max, self._final = np.zeros(n), np.full(n, math.nan)
-        self._tau = 0.0
+        self.stats = ErrorStats(n)
 
     @property
     def live_count(self):
@@ -151,10 +149,10 @@ class Tracker:
     def stop(self):
         """Hold: zero commands for every robot, and the run's summary if it had samples."""
         out = Output(command=np.zeros((self.count, 3)))
-        self._sent = out.command
+        self.sent = out.command
         if self._pending[0]:
             self._measure(out)
-        if self.running and self._samples.any():
+        if self.running and self.stats.samples.any():
             out.events.append(self._summary(TrackerEvent.STOPPED))
         self.state = State.STOPPED
         return out
@@ -187,30 +185,7 @@ class Tracker:
 
     def summary(self):
         """Return the run's statistics: per robot and for the fleet (one format for 1 and N)."""
-        per_robot = []
-        for i in range(self.count):
-            samples = int(self._samples[i])
-            per_robot.append({
-                'rms': math.sqrt(self._sum_sq[i] / samples) if samples else math.nan,
-                'max': float(self._max[i]), 'final': float(self._final[i]),
-                'samples': samples, 'goal': self.goal[i],
-                'goal_error': tuple(self.goal_error[i].tolist())})
-        samples = int(self._samples.sum())
-        rms = [r['rms'] if r['samples'] else -1.0 for r in per_robot]
-        worst = int(np.argmax(rms))
-        live = [g for g, lost in zip(self.goal, self.lost) if not lost]
-        goal = ('timed out' if 'timed out' in live else
-                'reached' if live and all(g == 'reached' for g in live) else None)
-        finals = self._final[~np.isnan(self._final)]
-        return {'duration': self._tau, 'robots': self.count, 'samples': samples,
-                'rms': math.sqrt(self._sum_sq.sum() / samples) if samples else math.nan,
-                'max': float(self._max.max()),
-                'final': float(finals.max()) if finals.size else math.nan,
-                'goal': goal, 'goal_error': tuple(np.nanmax(self.goal_error, axis=0).tolist())
-                if not np.isnan(self.goal_error).all() else (math.nan, math.nan),
-                'worst_robot': worst, 'worst_rms': per_robot[worst]['rms'],
-                'reached': sum(g == 'reached' for g in self.goal),
-                'lost': np.flatnonzero(self.lost).tolist(), 'per_robot': per_robot}
+        return self.stats.summary(self.goal, self.goal_error, self.lost)
 
     def _summary(self, kind):
         summary = self.summary()
@@ -258,7 +233,7 @@ class Tracker:
         """Return the commands for now_ns; ``listeners``: each robot's command subscribers."""
         out = self._tick(now_ns, listeners, references)
         if out.command is not None:
-            self._sent, self._sent_ns = out.command, now_ns
+            self.sent, self.sent_ns = out.command, now_ns
         return out
 
     def _tick(self, now_ns, listeners, references):
@@ -283,7 +258,7 @@ class Tracker:
                     out.command, out.reference = np.zeros((self.count, 3)), None
                     out.events.append(self._summary(TrackerEvent.FINISHED))
                     return out
-        out.command = self._commands(now_ns, hold, out)
+        out.command = commands(self, now_ns, hold, out.events)
         if self._heard_count < self.count or self.outage is not self._no_hold or \
                 self._done_count:
             out.command[~self.heard | self.outage | self.done] = 0.0
@@ -356,37 +331,23 @@ class Tracker:
                 self._lap = lap
                 self._restart_stats()
         if len(rows) < VECTOR_MIN:
-            kept, errors = [], []
-            for i, stamp, eta in zip(rows, stamps, etas):
-                tau = self.trajectory_time(stamp)
-                if not 0.0 <= tau <= duration + 1e-9:
-                    continue  # before the start, or past the end before the tick finished
-                error = body_error(self.reference_one(i, tau)[0], eta)
-                size = math.hypot(error[0], error[1])
-                self._sum_sq[i] += size * size
-                self._samples[i] += 1
-                self._max[i] = max(self._max.item(i), size)
-                self._final[i] = size
-                self._tau = max(self._tau, tau)
-                kept.append((i, stamp))
-                errors.append(error)
+            kept = [(i, stamp, eta, tau) for i, stamp, eta in zip(rows, stamps, etas)
+                    if 0.0 <= (tau := self.trajectory_time(stamp)) <= duration + 1e-9]
+            errors = [body_error(self.reference_one(i, tau)[0], eta) for i, _, eta, tau in kept]
+            for (i, _, _, tau), error in zip(kept, errors):
+                self.stats.add(i, error, tau)
             if kept:
-                out.errors = [i for i, _ in kept], [stamp for _, stamp in kept], errors
+                out.errors = [k[0] for k in kept], [k[1] for k in kept], errors
             return
         stamps = np.array(stamps)
         tau = self.trajectory_time(stamps)
-        kept = (tau >= 0.0) & (tau <= duration + 1e-9)
+        kept = (tau >= 0.0) & (tau <= duration + 1e-9)  # not before the start or past the end
         if not kept.any():
             return
         rows, stamps, tau = np.array(rows)[kept], stamps[kept], tau[kept]
         eta_d, _ = self.reference(tau, rows)
         errors = np.stack(body_error(eta_d.T, np.array(etas)[kept].T), axis=-1)
-        size = np.hypot(errors[:, 0], errors[:, 1])
-        np.add.at(self._sum_sq, rows, size * size)
-        np.add.at(self._samples, rows, 1)
-        np.maximum.at(self._max, rows, size)
-        self._final[rows] = size  # numpy assigns the last of repeated rows
-        self._tau = max(self._tau, float(tau.max()))
+        self.stats.add_rows(rows, errors, tau)
         out.errors = rows.tolist(), stamps.tolist(), errors.tolist()
 
     def _goals(self, past):
@@ -404,69 +365,7 @@ class Tracker:
                 self.goal[i], self.done[i] = 'timed out', True
                 self._done_count += 1
 
-    # The law ----------------------------------------------------------------------------------
-
-    def _commands(self, now_ns, hold, out):
-        """Return the law's commands (N, 3); ``hold``: toward the final pose, no feedforward."""
-        cfg = self.config
-        t_mid = now_ns + int(0.5 * cfg.dt * 1e9)  # the command is held over [now, now + dt]
-        if self.count < VECTOR_MIN:
-            command = np.array([self._command_one(i, t_mid, held) for i, held in
-                                enumerate(hold.tolist())], dtype=float)
-        else:
-            command = self._command_all(t_mid, hold)
-        if cfg.max_linear_accel or cfg.max_angular_accel:
-            held = cfg.dt if self._sent_ns is None else max(0, now_ns - self._sent_ns) * 1e-9
-            command = np.stack(rate_limit(self._sent.T, command.T, cfg.max_linear_accel,
-                                          cfg.max_angular_accel, held), axis=-1)
-        if not np.isfinite(command).all():
-            bad = ~np.isfinite(command).all(axis=1)
-            for i in np.flatnonzero(bad).tolist():
-                out.events.append(Event(TrackerEvent.REFUSED_COMMAND, i,
-                                        tuple(command[i].tolist())))
-            command[bad] = 0.0
-        return command
-
-    def _law(self, eta, eta_d, eta_ff, eta_dot_ff, psi):
-        cfg = self.config
-        if cfg.lookahead_law:
-            command = lookahead_command(eta, eta_d, eta_ff, eta_dot_ff, cfg.gains,
-                                        cfg.lookahead, psi)
-        else:
-            command = tracking_command(eta, eta_d, eta_dot_ff, cfg.gains, psi)
-        return saturate(command, cfg.max_linear_speed, cfg.max_angular_speed)
-
-    def _command_one(self, i, t_mid, hold):
-        """Return robot i's command in plain math (floats): the per-robot path."""
-        stamp = int(self.stamp[i])
-        if stamp < 0:
-            return (0.0, 0.0, 0.0)
-        eta, zeta = self.eta[i].tolist(), self.zeta[i].tolist()
-        if hold:
-            eta_d = eta_ff = self.reference_one(i, self.trajectory.duration)[0]
-            eta_dot_ff = (0.0, 0.0, 0.0)
-        else:
-            eta_d, _ = self.reference_one(i, self.trajectory_time(stamp))
-            eta_ff, eta_dot_ff = self.reference_one(i, self.trajectory_time(t_mid))
-        psi = eta[2] + zeta[2] * (t_mid - stamp) * 1e-9
-        if not math.isfinite(psi):
-            psi = eta[2]  # an absurd yaw rate in the odometry: do not extrapolate
-        return self._law(eta, eta_d, eta_ff, eta_dot_ff, psi)
-
-    def _command_all(self, t_mid, hold):
-        """Return every robot's command with one numpy evaluation of the law."""
-        duration = self.trajectory.duration
-        tau_d = np.where(hold, duration, self.trajectory_time(self.stamp))
-        eta_d, _ = self.reference(tau_d)
-        eta_ff, eta_dot_ff = self.reference(self.trajectory_time(t_mid))
-        eta_ff = np.where(hold[:, None], eta_d, eta_ff)
-        eta_dot_ff = np.where(hold[:, None], 0.0, np.broadcast_to(eta_dot_ff, eta_ff.shape))
-        eta = self.eta.T
-        with np.errstate(over='ignore', invalid='ignore'):
-            psi = eta[2] + self.zeta[:, 2] * (t_mid - self.stamp) * 1e-9
-            psi = np.where(np.isfinite(psi), psi, eta[2])
-            command = self._law(eta, eta_d.T, eta_ff.T, eta_dot_ff.T, psi)
-        return np.stack(command, axis=-1)
+    # References -------------------------------------------------------------------------------
 
     def _references(self, now_ns):
         """Return every robot's reference now: pose (N, 3) and body twist J^T eta_dot (N, 3)."""

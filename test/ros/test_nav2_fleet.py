@@ -3,7 +3,7 @@
 import math
 
 from geometry_msgs.msg import PoseWithCovarianceStamped
-from mobile_robot_kinematics.core.parameters import SimulatorConfig, simulator_defaults
+from mobile_robot_kinematics.core.parameters import simulator_defaults, SimulatorConfig
 from mobile_robot_kinematics.ros import conversions
 from nav_msgs.msg import Odometry
 import pytest
