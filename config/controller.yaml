@@ -90,6 +90,10 @@
     # (off: two more publishers and messages per robot and tick). Read-only: set it at start-
     # up.
     fleet_feedback: false
+    # With a fleet: after the fleet's summary line, one line per robot (RMS, max, final, goal)
+    # for the first this many robots, in order; 0 = the fleet line only. Every robot's figures
+    # are in the summary data either way.
+    summary_robots: 20
     # 'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), and
     # differential or skid_steer use the lookahead law. Read-only: set it at start-up.
     drive: 'body'

@@ -101,6 +101,7 @@
     formation_spacing: 1.0
     formation_columns: 0
     fleet_feedback: false
+    summary_robots: 20
     drive: 'body'
     wheel_radius: 0.05
     track_width: 0.3

@@ -280,6 +280,10 @@ CONTROLLER_SPECS = (
     Spec('fleet_feedback', False, 'With a fleet: also publish ~/<name>/reference and '
          '~/<name>/tracking_error for every robot (off: two more publishers and messages per '
          'robot and tick).', read_only=True),
+    Spec('summary_robots', 20, "With a fleet: after the fleet's summary line, one line per "
+         'robot (RMS, max, final, goal) for the first this many robots, in order; 0 = the '
+         "fleet line only. Every robot's figures are in the summary data either way.",
+         0, 100000),
 ) + drive_specs("'body': cmd_vel only; a wheeled drive also gets wheel_cmd = W^+ zeta (rad/s), "
                 'and differential or skid_steer use the lookahead law.')
 

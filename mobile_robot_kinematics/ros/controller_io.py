@@ -57,6 +57,28 @@ def summary_line(what, s, names):
             f'{s["robots"]} within goal_tolerance{lost}')
 
 
+def robot_lines(s, names, limit):
+    """
+    Return one line per robot of a fleet's summary, for the first ``limit`` robots.
+
+    Each: RMS, max and final position error, and its goal (reached, timed out, lost; none
+    while looping); a last line says how many more robots the data holds.
+    """
+    if s['robots'] == 1:
+        return []
+    lost, lines = set(s['lost']), []
+    for i, r in enumerate(s['per_robot'][:limit]):
+        goal = 'lost' if i in lost else r['goal']
+        figures = (f'RMS {1e3 * r["rms"]:.3f} mm, max {1e3 * r["max"]:.3f} mm, final '
+                   f'{1e3 * r["final"]:.3f} mm ({r["samples"]} samples)' if r['samples']
+                   else 'no samples')
+        lines.append(f'  {names[i]}: {figures}' + (f'; goal {goal}' if goal else ''))
+    if s['robots'] > limit > 0:
+        lines.append(f'  ... and {s["robots"] - limit} more robots (summary_robots '
+                     f'{limit}; all in the summary data)')
+    return lines
+
+
 def _first_names(names):
     return ', '.join(names[:5]) + (f' and {len(names) - 5} more' if names[5:] else '')
 

@@ -21,7 +21,7 @@ from mobile_robot_kinematics.resources import TrajectoryFiles
 from mobile_robot_kinematics.ros import cdr, conversions
 from mobile_robot_kinematics.ros.callbacks import guarded
 from mobile_robot_kinematics.ros.controller_io import (
-    Commands, Feedback, MESSAGES, PATH_SAMPLES, SUMMARIES, summary_line)
+    Commands, Feedback, MESSAGES, PATH_SAMPLES, robot_lines, SUMMARIES, summary_line)
 from mobile_robot_kinematics.ros.node_common import (
     drop_clock_subscription, EventLog, on_clock_jump_back, publisher, QOS, replace_timer, scoped)
 from mobile_robot_kinematics.ros.node_main import run
@@ -146,7 +146,10 @@ class ControllerNode(Node):
             elif event.kind in SUMMARIES:
                 what = f'lap {len(self.tracker.summaries)}' if event.kind is TrackerEvent.LAP \
                     else event.kind.value
-                self.get_logger().info(summary_line(what, event.value, self.names))
+                logger = self.get_logger()
+                logger.info(summary_line(what, event.value, self.names))
+                for line in robot_lines(event.value, self.names, self.config.summary_robots):
+                    logger.info(line)
         self._log.log(events)
 
     # Callbacks --------------------------------------------------------------------------------

@@ -81,3 +81,32 @@ def test_the_namespaced_tf_topics_and_transforms(sim):
     assert pairs == [[('odom', 'base_link'), ('map', 'odom')]] * 3  # each robot's own tree
     x = [tree[0].transform.translation.x for tree in trees]
     assert x == pytest.approx([1.0, 2.0, 1.0])
+
+
+def test_the_controllers_summary_has_a_line_per_robot(sim, capfd):
+    from mobile_robot_kinematics.core.tracker import State
+    from mobile_robot_kinematics.ros.controller_io import robot_lines
+    from mobile_robot_kinematics.ros.controller_node import ControllerNode
+    sim.add_robot(robot_names=NAMES, initial_poses=POSES, dt=0.02, integration_method='exact')
+    controller = sim.add_node(ControllerNode, robot_names=NAMES, initial_poses=POSES, dt=0.02,
+                              trajectory='line', size=0.5, period=2.0, loop=False,
+                              summary_robots=2)
+    sim.run_until(lambda: controller.tracker.state is State.FINISHED, timeout=10.0)
+    summary = controller.tracker.summaries[-1]
+    assert summary['robots'] == 3 and len(summary['per_robot']) == 3  # every robot in the data
+    lines = robot_lines(summary, NAMES, 2)
+    assert [line.split(':')[0].strip() for line in lines[:2]] == ['robot1', 'robot2']
+    # robot2 starts facing -x: the line's final heading is pi off, so its goal times out
+    assert lines[0].endswith('; goal reached') and lines[1].endswith('; goal timed out')
+    assert [r['goal'] for r in summary['per_robot']] == ['reached', 'timed out', 'reached']
+    assert lines[2] == '  ... and 1 more robots (summary_robots 2; all in the summary data)'
+    rms = summary['per_robot'][1]['rms']
+    assert f'RMS {1e3 * rms:.3f} mm' in lines[1]
+    logged = capfd.readouterr().err
+    logged = logged.splitlines()
+    fleet_line = next(k for k, line in enumerate(logged) if 'within goal_tolerance' in line)
+    after = [line.split(']: ', 1)[-1] for line in logged[fleet_line + 1:fleet_line + 4]]
+    assert after == lines
+    assert robot_lines(summary, NAMES, 0) == []
+    lost = dict(summary, lost=[2])
+    assert robot_lines(lost, NAMES, 3)[2].endswith('; goal lost')
