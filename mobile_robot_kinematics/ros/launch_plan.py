@@ -41,7 +41,8 @@ class LaunchError(ValueError):
     """A launch argument with a value the plan cannot use: the message names it."""
 
 
-def _flag(values, name):
+def flag(values, name):
+    """Return a true / false launch argument as a bool; LaunchError names any other value."""
     text = str(values[name]).strip().lower()
     if text not in ('true', 'false'):
         raise LaunchError(f"launch argument '{name}' must be true or false (got {text!r})")
@@ -76,17 +77,17 @@ def plan(values, share):
                           f'(got {drive!r})')
     params_file = values['params_file'] or os.path.join(share, 'config', 'simulation.yaml')
     prefix = f'{namespace}/' if namespace else ''
-    clock = _flag(values, 'publish_clock')
-    common = {'use_sim_time': clock or _flag(values, 'use_sim_time'), 'drive': drive,
+    clock = flag(values, 'publish_clock')
+    common = {'use_sim_time': clock or flag(values, 'use_sim_time'), 'drive': drive,
               'odom_frame_id': f'{prefix}odom', 'base_frame_id': f'{prefix}base_link'}
     scan = simulator_parameters(params_file).get('scan_frame_id', 'base_scan')
     nodes = [_node('simulator', namespace, [params_file, dict(
         common, publish_clock=clock, scan_frame_id=f'{prefix}{scan}')])]
-    if _flag(values, 'controller'):
+    if flag(values, 'controller'):
         nodes.append(_node('controller', namespace, [params_file, dict(
             common, trajectory=values['trajectory'],
             trigger='odometry' if clock else 'timer')]))
-    if _flag(values, 'robot_state_publisher'):
+    if flag(values, 'robot_state_publisher'):
         geometry = {key: value for key, value in simulator_parameters(params_file).items()
                     if key in GEOMETRY}
         description = robot_description.urdf(drive, **geometry, scan_frame_id=scan)
@@ -95,7 +96,7 @@ def plan(values, share):
                       'output': 'screen', 'parameters': [{
                           'robot_description': description, 'frame_prefix': prefix,
                           'use_sim_time': common['use_sim_time']}]})
-    if _flag(values, 'rviz'):
+    if flag(values, 'rviz'):
         nodes.append({'package': 'rviz2', 'executable': 'rviz2', 'name': 'rviz2',
                       'namespace': namespace, 'output': 'screen',
                       'arguments': ['-d', os.path.join(share, 'rviz', 'simulation.rviz'),

@@ -1,0 +1,44 @@
+"""
+Start one simulator as the loopback of a whole Nav2 fleet, in nav2_bringup's multi-robot layout.
+
+    ros2 launch mobile_robot_kinematics nav2_multirobot_loopback.launch.py \
+        robots:='robot1={x: 0.0, y: 0.0, yaw: 0.0}; robot2={x: 0.0, y: 2.0, yaw: 1.5707}'
+
+Each robot's topics and TF live in its namespace (``/robot1/cmd_vel``, ``/robot1/tf`` ...),
+with plain frame ids, on one /clock; what starts is decided by
+``mobile_robot_kinematics.ros.multirobot_plan``.
+"""
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
+from launch_ros.substitutions import FindPackageShare
+from mobile_robot_kinematics.ros.multirobot_plan import ARGUMENTS, PACKAGE, plan
+
+DEFAULT_FILES = {'map': ('worlds', 'warehouse.yaml'),
+                 'params_file': ('config', 'nav2_loopback.yaml')}
+
+
+def _as_parameters(entries):
+    """Keep strings (the URDF, the map path) strings: launch_ros would read them as YAML."""
+    return [{key: ParameterValue(value, value_type=str) if isinstance(value, str) else value
+             for key, value in entry.items()} for entry in entries]
+
+
+def _nodes(context):
+    values = {name: LaunchConfiguration(name).perform(context) for name, _, _ in ARGUMENTS}
+    share = FindPackageShare(PACKAGE).perform(context)
+    return [Node(**dict(entry, parameters=_as_parameters(entry['parameters'])))
+            for entry in plan(values, share)]
+
+
+def generate_launch_description():
+    """Declare robots, map, params_file and use_sim_time, then start the fleet's nodes."""
+    arguments = [DeclareLaunchArgument(
+        name, default_value=PathJoinSubstitution([FindPackageShare(PACKAGE),
+                                                  *DEFAULT_FILES[name]])
+        if default is None else default, description=description)
+        for name, default, description in ARGUMENTS]
+    return LaunchDescription(arguments + [OpaqueFunction(function=_nodes)])
