@@ -12,6 +12,7 @@ import bench_core
 import bench_fleet
 import bench_kit
 import bench_latency
+import bench_nav2
 import bench_nodes
 import bench_record
 import bench_scan
@@ -99,6 +100,9 @@ def main():
          bench_scan.fleet_rows),
         ('12c. One robot on the room beside nav2_loopback_sim 1.3.13 doing the same',
          bench_scan.peer_rows),
+        ('13a. A Nav2 fleet: ten namespaced robots in one process beside one nav2_loopback_sim',
+         bench_nav2.ten_rows),
+        ('13b. A hundred namespaced robots at 10 Hz in real time', bench_nav2.hundred_rows),
     ]
     report = ['# Benchmark results', '',
               f"Measured {facts['date']} on {facts['cpu']} ({facts['cores']} cores); Python "

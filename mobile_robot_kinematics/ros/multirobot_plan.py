@@ -33,6 +33,8 @@ ARGUMENTS = (  # (name, default, description); None: a file of the installed sha
      "<robot_namespace> placeholders accepted); default: this package's "
      'config/nav2_loopback.yaml.'),
     ('use_sim_time', 'true', "Run the nodes on the simulator's /clock."),
+    ('use_robot_state_pub', 'true', "Start robot_state_publisher in each robot's namespace "
+     "(nav2_bringup's name; false where the robots' descriptions are published otherwise)."),
 )
 
 
@@ -52,7 +54,8 @@ def plan(values, share):
         robots = parse_robots(values['robots'])
     except RobotsError as error:
         raise LaunchError(f"launch argument 'robots': {error}") from None
-    use_sim_time = flag(values, 'use_sim_time')
+    use_sim_time, state_publishers = flag(values, 'use_sim_time'), flag(
+        values, 'use_robot_state_pub')
     params_file = values['params_file'] or os.path.join(share, 'config', 'nav2_loopback.yaml')
     world = values['map'] or os.path.join(share, 'worlds', 'warehouse.yaml')
     section = {key: without_placeholders(value)
@@ -67,7 +70,7 @@ def plan(values, share):
     description = robot_description.urdf(
         'body', base_frame_id=ours.get('base_frame_id', 'base_link'),
         scan_frame_id=ours.get('scan_frame_id', 'base_scan'))
-    for name, _ in robots:
+    for name, _ in robots if state_publishers else ():
         nodes.append({'package': 'robot_state_publisher', 'executable': 'robot_state_publisher',
                       'name': 'robot_state_publisher', 'namespace': name, 'output': 'screen',
                       'remappings': REMAPPINGS, 'parameters': [{

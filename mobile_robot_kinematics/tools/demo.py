@@ -6,6 +6,10 @@ The demo: the lecture's simulation, then the closed loop as two real ROS 2 proce
    terminals would start them, track a figure8 over DDS on localhost while a recorder in this
    process subscribes to ``odom`` and ``controller/reference``. After one lap it prints the
    tracking summary and writes a plot (and, with --gif, an animation), then stops both.
+3. A fleet in one simulator process tracking shifted figure-eights (``fleet_demo``).
+4. A world (``world_demo``): six robots on the warehouse driving by their scans until they stop
+   at each other, at racks or at a pillar; demo_output/world.png shows the map, the robots,
+   their paths and one robot's scan as rays.
 """
 
 import argparse
@@ -22,6 +26,7 @@ from mobile_robot_kinematics.ros.conversions import odometry_to_state
 from mobile_robot_kinematics.ros.node_common import executable_path
 from mobile_robot_kinematics.tools.drift_demo import drift_figure
 from mobile_robot_kinematics.tools.fleet_demo import fleet_run
+from mobile_robot_kinematics.tools.world_demo import nodes_run as world_run
 import numpy as np
 
 PACKAGE = 'mobile_robot_kinematics'
@@ -308,6 +313,7 @@ def main(argv=None):
     parser.add_argument('--skip-lecture', action='store_true',
                         help='no lecture run or drift figure')
     parser.add_argument('--skip-fleet', action='store_true', help='no fleet run')
+    parser.add_argument('--skip-world', action='store_true', help='no world run')
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.makedirs(args.output, exist_ok=True)
@@ -322,6 +328,8 @@ def main(argv=None):
                                     not args.differential)
         if not args.skip_fleet:
             code = code or fleet_run(args.output, args.gif, executable_path, stop_nodes)
+        if not args.skip_world:
+            code = code or world_run(args.output, executable_path, stop_nodes)
     except (RuntimeError, FileNotFoundError) as error:
         print(f'demo: error: {error}', file=sys.stderr)
         code = 1

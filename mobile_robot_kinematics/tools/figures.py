@@ -3,7 +3,8 @@ Make every image of the site from the current code: ``make figures`` writes doc/
 
 Each figure is drawn from data the code computes deterministically: the lecture's run, and
 closed loops of the nodes' own plant and tracker stepped offline (what lock-step gives), for one
-robot, for one robot with limits and noisy odometry, and for the demo's fleet. Each PNG carries
+robot, for one robot with limits and noisy odometry, and for the demo's fleet; and the world
+demo's fleet on the warehouse, stepped through the core World. Each PNG carries
 the SHA-256 of its plotted data (rounded to 1e-9) in a text chunk, ``plotted-data``, so a test
 tells a stale image by computing the data again, not by comparing pixels.
 """
@@ -19,7 +20,7 @@ from mobile_robot_kinematics.core.simulation import simulate
 from mobile_robot_kinematics.core.specs import grid_poses
 from mobile_robot_kinematics.core.tracker import State, Tracker, TrackerConfig
 from mobile_robot_kinematics.core.trajectories import AnalyticTrajectory
-from mobile_robot_kinematics.tools import drift_demo, fleet_demo
+from mobile_robot_kinematics.tools import drift_demo, fleet_demo, world_demo
 import numpy as np
 
 S = 1_000_000_000
@@ -82,8 +83,14 @@ def fleet_data(count=fleet_demo.COUNT, period=fleet_demo.PERIOD, dt=fleet_demo.D
     return (list(track), tracker), (track,)
 
 
+def world_data():
+    """Return the world demo stepped offline: (grid, paths, beam angles, one scan), its arrays."""
+    grid, paths, angles, scan = world_demo.world_run()
+    return (grid, paths, angles, scan), (paths, angles, np.where(np.isfinite(scan), scan, -1.0))
+
+
 FIGURES = {'lecture': lecture_data, 'closed_loop': closed_loop_data, 'drift': drift_data,
-           'fleet': fleet_data}
+           'fleet': fleet_data, 'world': world_data}
 
 
 def data_digest(name):
@@ -110,6 +117,15 @@ def draw(name, folder=FOLDER):
         run, _ = value
         plot_drift(run, path, 'figure8 at max_linear_accel 0.5 m/s^2, odom_noise '
                    f'{drift_demo.NOISE}: odometry tracks, the truth drifts', metadata=metadata)
+    elif name == 'world':
+        grid, paths, angles, scan = value
+        world_demo.plot_world(grid, paths, angles, scan, path, (
+            f'{len(paths)} robots on the warehouse driving by their scans: ahead at '
+            f'{world_demo.SPEED:g} m/s until a beam within {world_demo.CONE:g} rad of ahead '
+            f'reads under {world_demo.STOP:g} m\n(the core World stepped offline, '
+            f'{world_demo.SECONDS:g} s): stopped at each other, at the ends of racks and at a '
+            f'pillar\nrays: {world_demo.NAMES[world_demo.SHOWN]}\'s last scan'),
+            metadata=metadata)
     else:
         from mobile_robot_kinematics.ros.controller_io import summary_line
         paths, tracker = value

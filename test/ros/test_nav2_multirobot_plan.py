@@ -13,7 +13,7 @@ import pytest
 
 SHARE = os.path.join(INSTALL, 'share', 'mobile_robot_kinematics')
 DEFAULTS = {'robots': multirobot_plan.DEFAULT_ROBOTS, 'map': '', 'params_file': '',
-            'use_sim_time': 'true'}
+            'use_sim_time': 'true', 'use_robot_state_pub': 'true'}
 
 
 def test_the_robots_syntax_of_nav2_bringup():
@@ -52,7 +52,7 @@ def test_the_installed_launch_file_declares_the_plans_arguments():
                 for alias in node.names}
     assert {'ARGUMENTS', 'plan'} <= imported
     assert [name for name, _, _ in multirobot_plan.ARGUMENTS] == [
-        'robots', 'map', 'params_file', 'use_sim_time']
+        'robots', 'map', 'params_file', 'use_sim_time', 'use_robot_state_pub']
 
 
 def test_the_default_plan_one_simulator_and_a_state_publisher_per_robot():
@@ -88,6 +88,8 @@ def test_nav2s_placeholders_and_yaw_in_the_plan(tmp_path):
         'robot_description']
     with pytest.raises(LaunchError, match="'use_sim_time' must be true or false"):
         multirobot_plan.plan(dict(DEFAULTS, use_sim_time='maybe'), SHARE)
+    alone = multirobot_plan.plan(dict(DEFAULTS, use_robot_state_pub='false'), SHARE)
+    assert [node['executable'] for node in alone] == ['simulator']
 
 
 def test_the_plans_simulator_runs_the_fleet_in_its_namespaces(sim):
