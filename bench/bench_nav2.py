@@ -117,7 +117,7 @@ def ten_rows(repeats=2, seconds=20.0):
         rows.append(['nav2_loopback_sim 1.3.13, one robot (the peer)',
                      f"{statistics.median(t['scans'] for t in theirs)} / {int(seconds * 10)}",
                      '-', '-', '-', f'{100 * peer_cpu:.1f}'])
-        rows.append(['CPU ratio, our ten robots / the peer\'s one', '', '', '', '',
+        rows.append(["CPU ratio, our ten robots / the peer's one", '', '', '', '',
                      f'**{cpu / peer_cpu:.2f}**'])
     text = table(['warehouse, update 0.02 s, 241-beam scans at 10 Hz per robot, a subscriber '
                   'to every scan', 'scans received / expected', 'scans not stamped on a '

@@ -124,7 +124,7 @@ def draw(name, folder=FOLDER):
             f'{world_demo.SPEED:g} m/s until a beam within {world_demo.CONE:g} rad of ahead '
             f'reads under {world_demo.STOP:g} m\n(the core World stepped offline, '
             f'{world_demo.SECONDS:g} s): stopped at each other, at the ends of racks and at a '
-            f'pillar\nrays: {world_demo.NAMES[world_demo.SHOWN]}\'s last scan'),
+            f"pillar\nrays: {world_demo.NAMES[world_demo.SHOWN]}'s last scan"),
             metadata=metadata)
     else:
         from mobile_robot_kinematics.ros.controller_io import summary_line

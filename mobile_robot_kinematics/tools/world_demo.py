@@ -174,7 +174,7 @@ def nodes_run(output, executable_path, stop_nodes, seconds=SECONDS):
     plot_world(load(WORLD), paths, angles, scan, figure,
                f'{len(NAMES)} robots on the warehouse, one simulator process, driven by their '
                f'scans for {seconds:g} s of wall time: {stopped} stopped at a rack, a pillar or '
-               f'each other; rays: {NAMES[SHOWN]}\'s last scan')
+               f"each other; rays: {NAMES[SHOWN]}'s last scan")
     print(f'world: {len(NAMES)} robots driving by their scans on the warehouse, {stopped} '
           f'stopped; wrote {figure}', flush=True)
     return 0 if all(code == 0 for code in codes) else 1
