@@ -46,7 +46,12 @@ def fleet_run(count, dt, seconds, poses):
                   simulation_services='false',
                   initial_poses='[' + ','.join(f'{c:.1f}' for c in poses) + ']')
     args = ['--ros-args'] + [a for key, value in params.items() for a in ('-p', f'{key}:={value}')]
-    command = ('source install/setup.bash && exec install/mobile_robot_kinematics/lib/'
+    env_sh = os.environ.get('LOOPBACK_SIM_ENV', '')
+    # With the peer's environment (tf2_msgs there) each robot's TF is on, as Nav2 needs it.
+    setup = (f'set +u; . {env_sh}; . install/local_setup.bash; set -u; '
+             f'export ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}; ' if env_sh and os.path.isfile(env_sh)
+             else 'source install/setup.bash && ')
+    command = (setup + 'exec install/mobile_robot_kinematics/lib/'
                f'mobile_robot_kinematics/simulator {" ".join(args)}')
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
@@ -86,14 +91,14 @@ def fleet_run(count, dt, seconds, poses):
         cpu = (_proc_cpu(process.pid) - cpu0) / wall
     finally:
         process.terminate()
-        process.wait(timeout=30)
+        _, err = process.communicate(timeout=30)
         executor.shutdown()
         node.destroy_node()
         context.try_shutdown()
     return {'startup': startup, 'ticks': len(ticks), 'expected_ticks': int(round(wall / dt)),
             'sim_s': (ticks[-1] - ticks[0]) / 1e9 if len(ticks) > 1 else 0.0, 'wall': wall,
             'scans': scans[0], 'expected_scans': int(round(wall / 0.1)) * count,
-            'off_tick': off[0], 'cpu': cpu}
+            'off_tick': off[0], 'cpu': cpu, 'tf': 'tf2_msgs is not installed' not in err}
 
 
 def ten_rows(repeats=2, seconds=20.0):
@@ -109,7 +114,8 @@ def ten_rows(repeats=2, seconds=20.0):
             print(f"  the peer: cpu {theirs[-1]['cpu']:.3f}", file=sys.stderr)
     r = ours[-1]
     cpu = statistics.median(o['cpu'] for o in ours)
-    rows = [['ten namespaced robots (one simulator process)', f"{r['scans']} / "
+    rows = [[f"ten namespaced robots (one simulator process; each robot's TF "
+             f"{'on' if r['tf'] else 'off: no tf2_msgs here'})", f"{r['scans']} / "
              f"{r['expected_scans']}", str(r['off_tick']), f"{r['sim_s']:.2f} / {r['wall']:.2f}",
              f"{statistics.median(o['startup'] for o in ours):.2f}", f'{100 * cpu:.1f}']]
     if peer:
@@ -141,7 +147,8 @@ def hundred_rows(repeats=2, seconds=20.0):
                   '/clock ticks seen / expected', 'simulated / wall s',
                   'scans received / expected', 'scans not stamped on a tick',
                   'start-up until every robot scanned [s]', 'simulator CPU [% of a core]'],
-                 [['a hundred namespaced robots', f"{r['ticks']} / {r['expected_ticks']}",
+                 [[f"a hundred namespaced robots (TF {'on' if r['tf'] else 'off: no tf2_msgs'})",
+                   f"{r['ticks']} / {r['expected_ticks']}",
                    f"{r['sim_s']:.2f} / {r['wall']:.2f}",
                    f"{r['scans']} / {r['expected_scans']}", str(r['off_tick']),
                    f"{statistics.median(x['startup'] for x in runs):.2f}",
