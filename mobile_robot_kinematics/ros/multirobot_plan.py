@@ -29,8 +29,8 @@ ARGUMENTS = (  # (name, default, description); None: a file of the installed sha
      "'name={x: m, y: m, yaw: rad}; ...' (z, roll, pitch accepted and ignored)."),
     ('map', None, "Map YAML (map_server's format) the fleet drives in; default: the shipped "
      'worlds/warehouse.yaml.'),
-    ('params_file', None, 'Parameter file with a loopback_simulator section (nav2_bringup '
-     "<robot_namespace> placeholders accepted); default: this package's "
+    ('params_file', None, "Parameter file with a loopback_simulator section (nav2_bringup's "
+     "`<robot_namespace>` placeholders accepted); default: this package's "
      'config/nav2_loopback.yaml.'),
     ('use_sim_time', 'true', "Run the nodes on the simulator's /clock."),
     ('use_robot_state_pub', 'true', "Start robot_state_publisher in each robot's namespace "

@@ -10,11 +10,18 @@ import sys
 import textwrap
 
 from mobile_robot_kinematics.core.parameters import CONTROLLER_SPECS, SIMULATOR_SPECS
-from mobile_robot_kinematics.ros.launch_plan import ARGUMENTS
+from mobile_robot_kinematics.ros import launch_plan, multirobot_plan
 
 NODES = {'simulator': SIMULATOR_SPECS, 'controller': CONTROLLER_SPECS}
 BEGIN, END = '<!-- parameters: {} -->', '<!-- /parameters -->'
-LAUNCH_BEGIN, LAUNCH_END = '<!-- launch arguments -->', '<!-- /launch arguments -->'
+# The launch files' argument tables: (marker, arguments, what a None default is, by name).
+LAUNCHES = (
+    ('launch arguments', launch_plan.ARGUMENTS,
+     {'params_file': 'the installed `config/simulation.yaml`'}),
+    ('multirobot launch arguments', multirobot_plan.ARGUMENTS,
+     {'map': 'the installed `worlds/warehouse.yaml`',
+      'params_file': 'the installed `config/nav2_loopback.yaml`'}),
+)
 
 
 def yaml_value(value):
@@ -68,12 +75,11 @@ def markdown_table(node):
     return '\n'.join(rows) + '\n'
 
 
-def launch_table():
-    """Return the table of the launch file's arguments."""
+def launch_table(arguments, files):
+    """Return the table of a launch file's arguments (``files``: what None defaults are)."""
     rows = ['| argument | default | meaning |', '|---|---|---|']
-    for name, default, description in ARGUMENTS:
-        shown = ('the installed `config/simulation.yaml`' if default is None
-                 else '`' + (default or "''") + '`')
+    for name, default, description in arguments:
+        shown = files[name] if default is None else '`' + (default or "''") + '`'
         rows.append(f'| `{name}` | {shown} | {description} |')
     return '\n'.join(rows) + '\n'
 
@@ -92,8 +98,10 @@ def with_tables(text):
     for node in NODES:
         if BEGIN.format(node) in text:
             text = _between(text, BEGIN.format(node), END, markdown_table(node))
-    if LAUNCH_BEGIN in text:
-        text = _between(text, LAUNCH_BEGIN, LAUNCH_END, launch_table())
+    for marker, arguments, files in LAUNCHES:
+        begin, end = f'<!-- {marker} -->', f'<!-- /{marker} -->'
+        if begin in text:
+            text = _between(text, begin, end, launch_table(arguments, files))
     return text
 
 

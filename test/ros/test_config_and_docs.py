@@ -38,7 +38,8 @@ def test_site_tables_are_written_from_the_declarations():
         assert text == parameter_docs.with_tables(text), 'run make docs'
     for node in NODES:
         assert any(parameter_docs.BEGIN.format(node) in text for text in texts)
-    assert any(parameter_docs.LAUNCH_BEGIN in text for text in texts)
+    for marker, _, _ in parameter_docs.LAUNCHES:  # each launch file's table is on a page
+        assert any(f'<!-- {marker} -->' in text for text in texts)
 
 
 @pytest.mark.parametrize('node', NODES)
