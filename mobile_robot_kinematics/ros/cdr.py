@@ -164,3 +164,58 @@ class OdometryBatch:
             data = raw.tobytes()
             out += [(row, data[k * size:(k + 1) * size]) for k, row in enumerate(rows.tolist())]
         return out
+
+
+class TransformBatch:
+    """
+    Many robots' serialized TFMessages of one layout, in one numpy fill a tick.
+
+    Each message holds one TransformStamped per (parent, child) pair j of ``frames``; the bytes
+    are laid out once by CDR's rules (padding zero, as ``CdrWriter``'s), and every robot's
+    message is a row of one array whose stamps, x, y, qz and qw are written at once; the
+    quaternion by ``math``, as the single path, so the bytes are those rclpy would write.
+    ``sequence=False`` lays out one TransformStamped alone (its bytes without the count).
+    """
+
+    def __init__(self, frames, count, sequence=True):
+        """Lay out ``count`` messages of the transforms ``frames`` [(parent, child)]."""
+        body, fields = bytearray(), {}
+
+        def align(size):
+            body.extend(bytes(-len(body) % size))
+        if sequence:
+            body += struct.pack('<I', len(frames))
+        for j, (parent, child) in enumerate(frames):
+            align(4)
+            fields[f'sec{j}'], fields[f'nanosec{j}'] = ('<i4', len(body)), ('<u4', len(body) + 4)
+            body += bytes(8)
+            for name in (parent, child):
+                align(4)
+                text = name.encode() + b'\0'
+                body += struct.pack('<I', len(text)) + text
+            align(8)
+            at = len(body)
+            for k, name in enumerate(('x', 'y', None, None, None, 'qz', 'qw')):
+                if name:
+                    fields[f'{name}{j}'] = ('<f8', at + 8 * k)
+            body += bytes(56)
+        data = CDR_LE + bytes(body)
+        self.size = len(data)
+        dtype = np.dtype({'names': list(fields), 'formats': [f for f, _ in fields.values()],
+                          'offsets': [4 + o for _, o in fields.values()],
+                          'itemsize': self.size})
+        self._raw = np.tile(np.frombuffer(data, np.uint8), count)
+        self._records = self._raw.view(dtype)
+
+    def messages(self, poses, stamp_ns):
+        """Return each robot's bytes; ``poses``: one (N, 3) array of (x, y, yaw) per pair."""
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        records = self._records
+        for j, eta in enumerate(poses):
+            records[f'sec{j}'], records[f'nanosec{j}'] = sec, nanosec
+            records[f'x{j}'], records[f'y{j}'] = eta[:, 0], eta[:, 1]
+            halves = (0.5 * np.asarray(eta)[:, 2]).tolist()
+            records[f'qz{j}'] = [math.sin(h) for h in halves]
+            records[f'qw{j}'] = [math.cos(h) for h in halves]
+        data, size = self._raw.tobytes(), self.size
+        return [data[k * size:(k + 1) * size] for k in range(len(records))]

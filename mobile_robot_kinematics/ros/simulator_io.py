@@ -20,8 +20,8 @@ from mobile_robot_kinematics.core.events import ClockEvent, PlantEvent
 from mobile_robot_kinematics.core.kinematics import map_to_odom
 from mobile_robot_kinematics.ros import cdr, conversions
 from mobile_robot_kinematics.ros.node_common import (
-    command_type, EventLog, INFO, ONCE, publisher, QOS, robot_tf_publisher, scoped, tf_broadcaster,
-    WARN)
+    command_type, EventLog, INFO, ONCE, publisher, QOS, robot_tf_publisher, scoped, TFMessage,
+    tf_broadcaster, WARN)
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -129,6 +129,8 @@ class GroupIO:
         self.joint_names = group.joint_names
         self.log = EventLog(node, MESSAGES, RowNames(group))
         self._truth = self._tf = self._tf_on = self._pose_cov = None
+        self._tf_batch = None  # ((group version, with a map), cdr.TransformBatch) of own TF
+        self._tf_own = False  # each robot's TF on its own <name>/tf (tf_layout namespaced)
         self._senders, self._version = None, None  # (publishes, batch) by row, while unchanged
         self.robots = {}  # entity: its RobotIO
         for entity in group.entities:
@@ -179,6 +181,7 @@ class GroupIO:
         if cfg.publish_tf != self._tf_on:
             self._tf_on = cfg.publish_tf
             if cfg.tf_layout == 'namespaced':
+                self._tf_own = bool(cfg.publish_tf and TFMessage is not None)
                 for entity in entities:
                     self._own_tf(entity)
             else:
@@ -217,8 +220,7 @@ class GroupIO:
             for row, data in batch.messages(odom_eta, odom_zeta, stamp_ns):
                 sends[row](data)
             each = ()
-        own_tf = [robots[e].tf for e in entities if robots[e].tf is not None]
-        if each or self._tf is not None or own_tf:
+        if each:
             eta, zeta = odom_eta.tolist(), odom_zeta.tolist()
         for entity in each:
             io, i = robots[entity], entity.row
@@ -239,24 +241,18 @@ class GroupIO:
                 io.truth.publish(data)
                 if tap is not None:
                     tap.on_publish(io.truth, data)
-        if self._tf is None and not own_tf and not self.joint_names:
+        if self._tf is None and not self._tf_own and not self.joint_names:
             return
         stamp = conversions.ns_to_stamp(stamp_ns)
-        if self._tf is not None or own_tf:
-            trees = self.transforms(entities, eta, odom_eta, stamp)
         if self._tf is not None:
-            transforms = [t for tree in trees for t in tree]
+            transforms = [t for tree in self.transforms(entities, odom_eta.tolist(), odom_eta,
+                                                        stamp) for t in tree]
             self._tf.sendTransform(transforms)
             if tap is not None:  # tf2_ros's publisher of TFMessage
                 tf = self._tf.pub_tf
                 tap.on_publish(tf, tf.msg_type(transforms=transforms))
-        elif own_tf:
-            for entity, tree in zip(entities, trees):
-                pub = robots[entity].tf
-                msg = pub.msg_type(transforms=tree)
-                pub.publish(msg)
-                if tap is not None:
-                    tap.on_publish(pub, msg)
+        elif self._tf_own:
+            self._send_own_tf(entities, odom_eta, stamp, stamp_ns)
         if self.joint_names:
             angles, omega = plant.odom_wheel_angles, plant.odom_omega
             for entity in entities:
@@ -265,6 +261,29 @@ class GroupIO:
                 robots[entity].joints.publish(msg)
                 if tap is not None:
                     tap.on_publish(robots[entity].joints, msg)
+
+    def _send_own_tf(self, entities, odom_eta, stamp, stamp_ns):
+        """Publish each robot's TF on its own <name>/tf: a whole tick's in one batch."""
+        group, robots, tap = self._group, self.robots, self.tap
+        pubs = [robots[e].tf for e in entities]
+        if not pubs or None in pubs:
+            return  # TF off (no tf2_msgs), or not yet on for every robot
+        with_map = self._node.world.grid is not None and group.config.publish_map_odom_tf
+        if entities is group.entities:
+            key = (group.version, with_map)
+            if self._tf_batch is None or self._tf_batch[0] != key:
+                frames = [robots[entities[0]].frames]
+                frames += [(group.config.map_frame_id, frames[0][0])] if with_map else []
+                self._tf_batch = key, cdr.TransformBatch(frames, len(entities))
+            poses = [odom_eta] + ([map_to_odom(group.plant.eta, odom_eta)] if with_map else [])
+            sent = zip(pubs, self._tf_batch[1].messages(poses, stamp_ns))
+        else:
+            trees = self.transforms(entities, odom_eta.tolist(), odom_eta, stamp)
+            sent = [(pub, pub.msg_type(transforms=tree)) for pub, tree in zip(pubs, trees)]
+        for pub, msg in sent:
+            pub.publish(msg)
+            if tap is not None:
+                tap.on_publish(pub, msg)
 
     def transforms(self, entities, eta, odom_eta, stamp):
         """

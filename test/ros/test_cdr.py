@@ -105,3 +105,44 @@ def test_a_batch_writes_the_bytes_of_each_robots_writer():
         assert sorted(got) == list(range(5))
         for row, writer in enumerate(writers):
             assert got[row] == writer.message(zeta[row].tolist(), eta[row].tolist(), stamp)
+
+
+@pytest.mark.parametrize('parent, child', FRAMES)
+def test_a_transform_batch_writes_what_rclpy_serializes(parent, child):
+    """Each robot's TransformStamped as serialize_message writes it (padding zero), one fill."""
+    eta = np.array([[1.5, -2.25, 0.3], [0.0, 0.0, -math.pi], [1e3, 7.0, 3.1]])
+    stamp_ns = 123_456_789_012
+    batch = cdr.TransformBatch([(parent, child)], len(eta), sequence=False)
+    for round_ in range(2):  # the array is filled again each tick
+        got = batch.messages([eta + round_], stamp_ns + round_)
+        assert len(got) == len(eta)
+        for row, data in enumerate(got):
+            assert same(data, conversions.make_transform(
+                (eta + round_)[row].tolist(), conversions.ns_to_stamp(stamp_ns + round_),
+                parent, child)), (row, round_)
+
+
+@pytest.mark.parametrize('parent, child', FRAMES)
+def test_a_transform_batch_lays_out_a_sequence(parent, child):
+    """With the count: a TFMessage's bytes, each transform aligned from the count on."""
+    frames = [(parent, child), ('map', parent)]
+    poses = ([1.0, 2.0, 0.5], [-3.0, 4.0, -0.25])
+    (data,) = cdr.TransformBatch(frames, 1).messages([np.array([p]) for p in poses],
+                                                     7_000_000_001)
+    assert data[:4] == cdr.CDR_LE and struct.unpack_from('<I', data, 4) == (2,)
+    at = 8
+    for (frame, child_frame), eta in zip(frames, poses):
+        alone = conversions.make_transform(eta, conversions.ns_to_stamp(7_000_000_001), frame,
+                                           child_frame)
+        assert struct.unpack_from('<iI', data, at) == (7, 1)
+        at += 8
+        for name in (frame, child_frame):
+            at += -(at - 4) % 4
+            size, = struct.unpack_from('<I', data, at)
+            assert data[at + 4:at + 4 + size] == name.encode() + b'\0'
+            at += 4 + size
+        at += -(at - 4) % 8
+        t, q = alone.transform.translation, alone.transform.rotation
+        assert struct.unpack_from('<7d', data, at) == (t.x, t.y, t.z, q.x, q.y, q.z, q.w)
+        at += 56
+    assert at == len(data)
