@@ -20,8 +20,8 @@ from mobile_robot_kinematics.core.events import ClockEvent, PlantEvent
 from mobile_robot_kinematics.core.kinematics import map_to_odom
 from mobile_robot_kinematics.ros import cdr, conversions
 from mobile_robot_kinematics.ros.node_common import (
-    command_type, EventLog, INFO, ONCE, publisher, QOS, robot_tf_publisher, scoped, TFMessage,
-    tf_broadcaster, WARN)
+    command_type, EventLog, INFO, ONCE, publisher, QOS, robot_tf_publisher, scoped, tf_broadcaster,
+    TFMessage, WARN)
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
