@@ -193,7 +193,8 @@ class SimWorld:
         self._clock_type, self._time_type = Clock, Time
         self._clock_pub = publisher(self._node, Clock, '/clock', 10)
         self._marks = self._activity = self._sends = 0  # marker rounds; messages sent or taken
-        self._at_rest = -1  # the activity when the last delivery ended
+        self._user_sends = 0  # messages seen sent to a topic one of your nodes takes
+        self._user_at_rest = -1  # that count when the last delivery ended
         self._marker = Empty()
         self._node.create_subscription(Empty, '~/_delivered', self._on_marker, 10)
         self._marker_pub = publisher(self._node, Empty, '~/_delivered', 10)
@@ -204,7 +205,7 @@ class SimWorld:
         self._clocks = []  # every world node's clock, set each tick
         self._stale = True  # an endpoint or timer was made or dropped since _instrument
         self._endpoints = None  # what the nodes other than the simulators had then
-        self._own_nodes = set()
+        self._own_nodes, self._user_topics = set(), set()
         self._timers = []
         self._robots = []
         self._simulators = []
@@ -441,11 +442,13 @@ class SimWorld:
                 if sender.topic_name not in self._witnessed:
                     self._witness(sender)
         self._timers = [timer for node in self._nodes for timer in node.timers]
-        self._receivers = {}
+        self._receivers, self._user_topics = {}, set()
         for node in self._nodes:
             for subscription in node.subscriptions:
                 topic = subscription.topic_name
                 self._receivers[topic] = self._receivers.get(topic, 0) + 1
+                if node not in self._own_nodes:
+                    self._user_topics.add(topic)  # a callback of yours takes it
 
     def _witness(self, sender):
         """Subscribe the world to the topic of ``sender`` (a publisher of one of your nodes)."""
@@ -460,6 +463,8 @@ class SimWorld:
 
     def _on_witnessed(self, topic, msg_type, data):
         self._activity += 1
+        if topic in self._user_topics:
+            self._user_sends += 1
         self._sent.append((self._t_ns, topic, msg_type, data))
 
     def _on_publish(self, publisher, msg):
@@ -469,6 +474,8 @@ class SimWorld:
         named = self._named.get(publisher)
         if named is None:  # rclpy asks rcl for the name each time: once a publisher here
             named = self._named[publisher] = (publisher.topic_name, publisher.msg_type)
+        if named[0] in self._user_topics:
+            self._user_sends += 1
         if named[0] in self._witnessed:  # the world's subscription keeps it
             return
         # Kept as bytes: a node may reuse and change the message object it published.
@@ -529,25 +536,27 @@ class SimWorld:
 
     def _marker_rounds(self, deadline):
         """
-        Spin marker rounds until two pass with nothing published or taken (the EventsExecutor).
+        Spin marker rounds until one passes quiet after one that sent your nodes nothing.
 
         A round ends when the world's own marker message arrives: what was sent before it has
-        been taken; what that caused is published before the next round ends. A round that
-        began with a timer due is not quiet either (its callback may run late in the round).
+        been taken. A round is quiet when nothing was published or taken in it and no timer
+        was due at its start (a timer's callback may run late in the round). A callback of
+        yours can run in a round only for a timer or for a message sent to a topic one of
+        yours takes before the round began, which the round before (or the time since the last
+        delivery, for the first) shows; what it sends shows in its own round or the next.
         """
-        # From rest (nothing sent since the last delivery ended, no timer due) one quiet round
-        # is enough: only a message sent from outside a callback can be waiting.
-        rest = self._activity == self._at_rest and not any(t.is_ready() for t in self._timers)
-        quiet = 1 if rest else 0
-        while quiet < 2:
+        calm = self._user_sends == self._user_at_rest  # none sent to yours since the last
+        while True:
             timer_due = any(t.is_ready() for t in self._timers)
-            activity, marks = self._activity, self._marks
+            activity, sent, marks = self._activity, self._user_sends, self._marks
             self._marker_pub.publish(self._marker)
             self._spin_until(lambda: self._marks > marks, deadline, self._undelivered)
-            quiet = quiet + 1 if self._activity == activity and not timer_due else 0
+            if self._activity == activity and not timer_due and calm:
+                break
+            calm = self._user_sends == sent and not timer_due
             if time.monotonic() > deadline:
                 raise AssertionError(f'the sim world: {self._undelivered()}')
-        self._at_rest = self._activity
+        self._user_at_rest = self._user_sends
 
     @staticmethod
     def _undelivered():
