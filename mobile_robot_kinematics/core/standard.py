@@ -8,6 +8,7 @@ about time (``Time`` actions, in order), I/O and publishing; a tick returns a ``
 
 from dataclasses import dataclass, field
 import enum
+from typing import NamedTuple
 
 
 class SimState(enum.IntEnum):
@@ -93,8 +94,7 @@ class Stepping:
         self.on_progress, self.on_done = on_progress, on_done
 
 
-@dataclass(frozen=True)
-class Tick:
+class Tick(NamedTuple):
     """What one tick did, for the adapter to publish in this order: odometry, contacts, scans."""
 
     t_ns: int

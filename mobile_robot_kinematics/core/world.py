@@ -27,6 +27,7 @@ from mobile_robot_kinematics.core.specs import shown
 from mobile_robot_kinematics.core.standard import (
     Code, Reply, Scope, SimState, Stepping, Tick, Time)
 
+CONTACTS = (PlantEvent.CONTACT, PlantEvent.CONTACT_ENDED)
 __all__ = ['Code', 'Entity', 'Group', 'Reply', 'Scope', 'scoped', 'SimState', 'Stepping', 'Tick',
            'Time', 'World', 'yaw_of']
 
@@ -115,7 +116,7 @@ class World:
     def outputs(self, t_ns, reports=()):
         """Return the ``Tick`` of the world as it stands at t_ns, with the plants' ``reports``."""
         found = [(group.entities[e.robot], e) for group, events in reports for e in events
-                 if e.kind in (PlantEvent.CONTACT, PlantEvent.CONTACT_ENDED)]
+                 if e.kind in CONTACTS] if reports else ()
         began = [(robot, e.value) for robot, e in found if e.kind == PlantEvent.CONTACT]
         ended = [robot for robot, e in found if e.kind == PlantEvent.CONTACT_ENDED]
         odometry = [(group, group.plant.odom_eta, group.plant.odom_zeta)

@@ -231,8 +231,9 @@ class SimulatorNode(Node):
         """Publish a core ``Tick``: every robot's odometry (TF, joints), contacts, then scans."""
         for group, eta, zeta in tick.odometry:
             self._group_io[group].publish(odometry=(eta, zeta))
-        self.map_io.publish_contacts(tick.contacts_began, tick.contacts_ended)
-        if tick.t_ns is not None:
+        if tick.contacts_began or tick.contacts_ended:
+            self.map_io.publish_contacts(tick.contacts_began, tick.contacts_ended)
+        if tick.scans:
             self.map_io.publish_scans(tick.t_ns, tick.scans)
 
     def _publish(self, entities):
