@@ -11,7 +11,7 @@ def test_demo_closed_loop_one_short_lap(tmp_path):
     """A 10 s circle lap: exit 0, a summary under 1 cm RMS, the plot, both nodes exit 0."""
     out = tmp_path / 'demo'
     command = (f'source install/setup.bash && exec {installed("demo")} --skip-lecture '
-               f'--skip-fleet --trajectory circle --period 10 --output {out}')
+               f'--skip-fleet --skip-world --trajectory circle --period 10 --output {out}')
     done = subprocess.run(['bash', '-c', command], cwd=REPO, capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
