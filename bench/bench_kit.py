@@ -263,7 +263,7 @@ MODES = {'lockstep_pair': lockstep_pair, 'fleet_pair': fleet_pair, 'kit_alone': 
          'floor_alone': floor_alone, 'scan_pair': scan_pair}
 
 
-def kit_rows(repeats=5):
+def kit_rows(repeats=9):
     """
     7b: the kit's tick with a user node from outside, beside its floor.
 
