@@ -10,16 +10,10 @@ In nav2_bringup's loopback launch files, include this file instead of nav2_loopb
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
-from launch_ros.actions import Node
+from launch.substitutions import PathJoinSubstitution
 from launch_ros.substitutions import FindPackageShare
+from mobile_robot_kinematics.ros.launch_nodes import launch_nodes
 from mobile_robot_kinematics.ros.loopback_plan import ARGUMENTS, PACKAGE, plan
-
-
-def _nodes(context):
-    values = {name: LaunchConfiguration(name).perform(context) for name, _, _ in ARGUMENTS}
-    share = FindPackageShare(PACKAGE).perform(context)
-    return [Node(**entry) for entry in plan(values, share)]
 
 
 def generate_launch_description():
@@ -29,4 +23,5 @@ def generate_launch_description():
     arguments = [DeclareLaunchArgument(name, default_value=params_file if default is None
                                        else default, description=description)
                  for name, default, description in ARGUMENTS]
-    return LaunchDescription(arguments + [OpaqueFunction(function=_nodes)])
+    return LaunchDescription(arguments + [OpaqueFunction(function=launch_nodes,
+                                                         args=[ARGUMENTS, plan])])

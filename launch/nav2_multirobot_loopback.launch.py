@@ -11,27 +11,14 @@ with plain frame ids, on one /clock; what starts is decided by
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
-from launch_ros.actions import Node
-from launch_ros.parameter_descriptions import ParameterValue
+from launch.substitutions import PathJoinSubstitution
 from launch_ros.substitutions import FindPackageShare
+from mobile_robot_kinematics.ros.launch_nodes import launch_nodes
 from mobile_robot_kinematics.ros.multirobot_plan import ARGUMENTS, PACKAGE, plan
+
 
 DEFAULT_FILES = {'map': ('worlds', 'warehouse.yaml'),
                  'params_file': ('config', 'nav2_loopback.yaml')}
-
-
-def _as_parameters(entries):
-    """Keep strings (the URDF, the map path) strings: launch_ros would read them as YAML."""
-    return [{key: ParameterValue(value, value_type=str) if isinstance(value, str) else value
-             for key, value in entry.items()} for entry in entries]
-
-
-def _nodes(context):
-    values = {name: LaunchConfiguration(name).perform(context) for name, _, _ in ARGUMENTS}
-    share = FindPackageShare(PACKAGE).perform(context)
-    return [Node(**dict(entry, parameters=_as_parameters(entry['parameters'])))
-            for entry in plan(values, share)]
 
 
 def generate_launch_description():
@@ -41,4 +28,5 @@ def generate_launch_description():
                                                   *DEFAULT_FILES[name]])
         if default is None else default, description=description)
         for name, default, description in ARGUMENTS]
-    return LaunchDescription(arguments + [OpaqueFunction(function=_nodes)])
+    return LaunchDescription(arguments + [OpaqueFunction(function=launch_nodes,
+                                                         args=[ARGUMENTS, plan])])
