@@ -15,9 +15,10 @@ process: their /clock subscriptions are not needed and are dropped; /clock is st
 when something outside the world listens) and, once everything that caused is done, it ticks
 the robots, then again delivers everything their odometry causes. "Done" is read from rclpy's
 public API only: the executor's own wait set has nothing ready (an rclpy ``Executor``), or, on
-the EventsExecutor, two rounds of a marker message through the world's own subscriptions pass
-with nothing published meanwhile (the world watches every topic your nodes publish on with a
-subscription of its own, which also keeps what ``record_bag`` writes). So a node that commands
+the EventsExecutor, a round of a marker message through the world's own subscription passes
+with nothing published or taken, after one that sent your nodes nothing (the world watches
+every topic your nodes publish on with a subscription of its own, which also keeps what
+``record_bag`` writes). So a node that commands
 on each odometry, and one that commands from a timer whose period is a multiple of dt, see the
 same inputs at the same simulated times on every run.
 """
