@@ -10,6 +10,7 @@ installed simulator as a process with this module's driver as a node, for ``make
 plot with ``plot_world``: the map, the robots, their paths and one robot's scan as rays.
 """
 
+import functools
 import math
 import os
 import time
@@ -38,8 +39,13 @@ def speed(ranges, angles):
     return 0.0 if float(np.min(ranges[ahead])) < STOP else SPEED
 
 
+@functools.lru_cache(maxsize=2)
 def world_run(seconds=SECONDS):
-    """Step the fleet offline in the core World; return (grid, paths (N, K, 2), angles, scan)."""
+    """
+    Step the fleet offline in the core World; return (grid, paths (N, K, 2), angles, scan).
+
+    Deterministic, so computed once a process for each ``seconds`` (the arrays are shared).
+    """
     from mobile_robot_kinematics.core.parameters import simulator_defaults
     from mobile_robot_kinematics.core.world import World
     from mobile_robot_kinematics.resources import load_prepared

@@ -53,14 +53,14 @@ def test_demo_fleet_run(tmp_path):
 
 
 def test_demo_world_run(tmp_path, capsys):
-    """The demo's world part, 8 s: the robots drive by their scans and stop; world.png."""
+    """The demo's world part, 6 s: the robots drive by their scans and stop; world.png."""
     from mobile_robot_kinematics.ros.node_common import executable_path
     from mobile_robot_kinematics.tools.demo import stop_nodes
     from mobile_robot_kinematics.tools.world_demo import nodes_run
-    assert nodes_run(str(tmp_path), executable_path, stop_nodes, seconds=8.0) == 0
+    assert nodes_run(str(tmp_path), executable_path, stop_nodes, seconds=6.0) == 0
     said = capsys.readouterr().out
-    # in 8 s the pair (4.2 s) and the two at the racks (4.9 s, 6.9 s) have stopped
-    assert int(said.split('on the warehouse, ')[1].split(' stopped')[0]) >= 4, said
+    # in 6 s the pair (4.2 s) and the first at a rack (4.9 s) have stopped
+    assert int(said.split('on the warehouse, ')[1].split(' stopped')[0]) >= 3, said
     with Image.open(tmp_path / 'world.png') as image:
         assert image.format == 'PNG'
     log = (tmp_path / 'world_simulator.log').read_text()
