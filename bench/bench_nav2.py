@@ -11,11 +11,10 @@ robots at dt 0.1 with scans at 10 Hz, in real time.
 
 import os
 import statistics
-import subprocess
 import sys
 import time
 
-from bench_scan import _peer_run, _proc_cpu
+from bench_scan import _peer_run, _proc_cpu, _start_simulator
 from common import ros_environment, table
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -45,14 +44,11 @@ def fleet_run(count, dt, seconds, poses):
                   world=WAREHOUSE, dt=dt, publish_clock='true', base_frame_id='base_footprint',
                   simulation_services='false',
                   initial_poses='[' + ','.join(f'{c:.1f}' for c in poses) + ']')
-    args = ['--ros-args'] + [a for key, value in params.items() for a in ('-p', f'{key}:={value}')]
     env_sh = os.environ.get('LOOPBACK_SIM_ENV', '')
     # With the peer's environment (tf2_msgs there) each robot's TF is on, as Nav2 needs it.
     setup = (f'set +u; . {env_sh}; . install/local_setup.bash; set -u; '
              f'export ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}; ' if env_sh and os.path.isfile(env_sh)
              else 'source install/setup.bash && ')
-    command = (setup + 'exec install/mobile_robot_kinematics/lib/'
-               f'mobile_robot_kinematics/simulator {" ".join(args)}')
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
     node = rclpy.create_node('bench_nav2_fleet', context=context)
@@ -71,8 +67,7 @@ def fleet_run(count, dt, seconds, poses):
         node.create_subscription(LaserScan, f'/{name}/scan',
                                  lambda m, name=name: on_scan(m, name), qos_profile_sensor_data)
     started = time.monotonic()
-    process = subprocess.Popen(['bash', '-c', command], cwd=REPO, env=env,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    process = _start_simulator(env, params, setup)
     try:
         while len(first) < count and time.monotonic() < started + 60.0:
             executor.spin_once(timeout_sec=0.05)

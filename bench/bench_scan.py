@@ -108,10 +108,11 @@ def _proc_cpu(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def _start_simulator(env, params):
+def _start_simulator(env, params, setup='source install/setup.bash && '):
+    """Start the installed simulator with ``params`` after ``setup``; its stderr piped."""
     args = ['--ros-args'] + [a for key, value in params.items()
                              for a in ('-p', f'{key}:={value}')]
-    command = 'source install/setup.bash && exec install/mobile_robot_kinematics/lib/' \
+    command = setup + 'exec install/mobile_robot_kinematics/lib/' \
         f'mobile_robot_kinematics/simulator {" ".join(args)}'
     return subprocess.Popen(['bash', '-c', command], cwd=REPO, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)

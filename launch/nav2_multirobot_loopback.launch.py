@@ -14,11 +14,7 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import PathJoinSubstitution
 from launch_ros.substitutions import FindPackageShare
 from mobile_robot_kinematics.ros.launch_nodes import launch_nodes
-from mobile_robot_kinematics.ros.multirobot_plan import ARGUMENTS, PACKAGE, plan
-
-
-DEFAULT_FILES = {'map': ('worlds', 'warehouse.yaml'),
-                 'params_file': ('config', 'nav2_loopback.yaml')}
+from mobile_robot_kinematics.ros.multirobot_plan import ARGUMENTS, DEFAULT_FILES, PACKAGE, plan
 
 
 def generate_launch_description():

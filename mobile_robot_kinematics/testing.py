@@ -18,9 +18,9 @@ public API only: the executor's own wait set has nothing ready (an rclpy ``Execu
 the EventsExecutor, a round of a marker message through the world's own subscription passes
 with nothing published or taken, after one that sent your nodes nothing (the world watches
 every topic your nodes publish on with a subscription of its own, which also keeps what
-``record_bag`` writes). So a node that commands
-on each odometry, and one that commands from a timer whose period is a multiple of dt, see the
-same inputs at the same simulated times on every run.
+``record_bag`` writes). So a node that commands on each odometry, and one that commands from a
+timer whose period is a multiple of dt, see the same inputs at the same simulated times on
+every run.
 """
 
 import fcntl

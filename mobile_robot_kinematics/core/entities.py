@@ -49,7 +49,7 @@ class Entity:
 
     def frame(self, frame_id):
         """Return this robot's name of ``frame_id``: scoped, unless each robot has its own TF."""
-        if getattr(self.group.config, 'tf_layout', 'prefixed') == 'namespaced':
+        if self.group.config.tf_layout == 'namespaced':
             return frame_id
         return scoped(self.scope, frame_id)
 

@@ -192,11 +192,9 @@ def _name_prefix(value):
     return None
 
 
-def _robot_names_or_unset(value):
-    return None if list(value) == [''] else _robot_names(value)
-
-
 def _robot_names(value):
+    if list(value) == ['']:
+        return None  # not given: named by robot_prefix
     for name in value:
         why = _name_prefix(name) if isinstance(name, str) else 'must be a string'
         if why:
@@ -214,7 +212,7 @@ def fleet_specs():
         Spec('robot_names', [''], "The robots' names (as nav2_bringup's robots: robot1, "
              'robot2 ...), each scoping its topics; when given, robot_count is their number '
              "and robot_prefix / robot_offset are not used. [''] = named by robot_prefix.",
-             read_only=True, check=_robot_names_or_unset),
+             read_only=True, check=_robot_names),
         Spec('robot_prefix', 'robot_', 'Robot i is named <robot_prefix><robot_offset + i>: its '
              'topics <name>/cmd_vel, <name>/odom ..., its frames <name>/odom -> '
              '<name>/base_link.', read_only=True, check=_name_prefix),

@@ -65,10 +65,8 @@ def wrap_rows(eta, rows=slice(None)):
     psi = eta[rows, 2]
     outside = (psi <= -PI) | (psi > PI)
     if outside.any():
-        if isinstance(rows, slice):
-            eta[outside, 2] = wrap_angle(eta[outside, 2])
-        else:
-            eta[rows[outside], 2] = wrap_angle(eta[rows[outside], 2])
+        psi[outside] = wrap_angle(psi[outside])
+        eta[rows, 2] = psi
 
 
 def pieces(start, t_ns, dt, noisy):

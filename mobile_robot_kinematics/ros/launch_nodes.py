@@ -6,7 +6,7 @@ Each launch file declares its plan's ``ARGUMENTS`` and hands ``launch_nodes`` to
 ``multirobot_plan``) stay plain data, testable without launch.
 """
 
-PACKAGE = 'mobile_robot_kinematics'
+from mobile_robot_kinematics.ros.launch_plan import PACKAGE
 
 
 def as_parameters(entries):

@@ -151,7 +151,7 @@ class MapIO:
 
     def publish_contacts(self, began, ended):
         """Publish on each robot's ``contact`` what it began to touch, and '' when led away."""
-        for entity, data in [(e, what) for e, what in began] + [(e, '') for e in ended]:
+        for entity, data in list(began) + [(e, '') for e in ended]:
             if entity not in self._contacts:
                 self.attach(entity)
             pub = self._contacts[entity]

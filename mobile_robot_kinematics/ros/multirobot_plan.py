@@ -17,13 +17,14 @@ import os
 
 from mobile_robot_kinematics.core import robot_description
 from mobile_robot_kinematics.core.robot_poses import parse_robots, RobotsError
-from mobile_robot_kinematics.ros.launch_plan import flag, LaunchError
+from mobile_robot_kinematics.ros.launch_plan import flag, LaunchError, PACKAGE
 from mobile_robot_kinematics.ros.loopback_plan import loopback_parameters, NODE_NAME, translate
 
-PACKAGE = 'mobile_robot_kinematics'
 DEFAULT_ROBOTS = 'robot1={x: 0.0, y: 0.0, yaw: 0.0}; robot2={x: 0.0, y: 2.0, yaw: 0.0}'
 PLACEHOLDER = '<robot_namespace>'
 REMAPPINGS = [('/tf', 'tf'), ('/tf_static', 'tf_static')]  # nav2_bringup's, per robot
+DEFAULT_FILES = {'map': ('worlds', 'warehouse.yaml'),  # in the installed share, when not given
+                 'params_file': ('config', 'nav2_loopback.yaml')}
 ARGUMENTS = (  # (name, default, description); None: a file of the installed share
     ('robots', DEFAULT_ROBOTS, "The robots, as nav2_bringup's multi-robot launch takes them: "
      "'name={x: m, y: m, yaw: rad}; ...' (z, roll, pitch accepted and ignored)."),
@@ -56,8 +57,8 @@ def plan(values, share):
         raise LaunchError(f"launch argument 'robots': {error}") from None
     use_sim_time, state_publishers = flag(values, 'use_sim_time'), flag(
         values, 'use_robot_state_pub')
-    params_file = values['params_file'] or os.path.join(share, 'config', 'nav2_loopback.yaml')
-    world = values['map'] or os.path.join(share, 'worlds', 'warehouse.yaml')
+    params_file = values['params_file'] or os.path.join(share, *DEFAULT_FILES['params_file'])
+    world = values['map'] or os.path.join(share, *DEFAULT_FILES['map'])
     section = {key: without_placeholders(value)
                for key, value in loopback_parameters(params_file).items()}
     ours, _ = translate(section)

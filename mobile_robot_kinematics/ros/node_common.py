@@ -95,16 +95,15 @@ def tf_broadcaster(node, enabled):
     return TransformBroadcaster(node) if enabled and TransformBroadcaster else None
 
 
-def robot_tf_publisher(node, scope, enabled):
+def robot_tf_publisher(node, scope):
     """
-    Return a TFMessage publisher on ``<scope>/tf`` (tf2_ros's QoS), or None when off.
+    Return a TFMessage publisher on ``<scope>/tf`` (tf2_ros's QoS), or None without tf2_msgs.
 
     The namespaced TF layout: each robot's own TF tree, as nav2_bringup remaps /tf to tf.
     """
-    if enabled and TFMessage is None:
+    if TFMessage is None:
         node.get_logger().info('tf2_msgs is not installed: the TF of each robot is off '
                                '(odometry is still published on odom)', once=True)
-    if not (enabled and TFMessage):
         return None
     return node.create_publisher(TFMessage, scoped(scope, 'tf'), QoSProfile(depth=100))
 

@@ -194,7 +194,7 @@ class GroupIO:
             self._node.destroy_publisher(io.tf)
             io.tf = None
         elif io.tf is None and self._tf_on:
-            io.tf = robot_tf_publisher(self._node, entity.scope, True)
+            io.tf = robot_tf_publisher(self._node, entity.scope)
 
     def publish(self, entities=None, odometry=None):
         """
@@ -252,7 +252,7 @@ class GroupIO:
                 tf = self._tf.pub_tf
                 tap.on_publish(tf, tf.msg_type(transforms=transforms))
         elif self._tf_own:
-            self._send_own_tf(entities, odom_eta, stamp, stamp_ns)
+            self._send_own_tf(entities, odom_eta, stamp_ns)
         if self.joint_names:
             angles, omega = plant.odom_wheel_angles, plant.odom_omega
             for entity in entities:
@@ -262,25 +262,26 @@ class GroupIO:
                 if tap is not None:
                     tap.on_publish(robots[entity].joints, msg)
 
-    def _send_own_tf(self, entities, odom_eta, stamp, stamp_ns):
+    def _send_own_tf(self, entities, odom_eta, stamp_ns):
         """Publish each robot's TF on its own <name>/tf: a whole tick's in one batch."""
         group, robots, tap = self._group, self.robots, self.tap
         pubs = [robots[e].tf for e in entities]
         if not pubs or None in pubs:
             return  # TF off (no tf2_msgs), or not yet on for every robot
         with_map = self._node.world.grid is not None and group.config.publish_map_odom_tf
-        if entities is group.entities:
+        frames = [robots[entities[0]].frames]  # the same for every robot: plain frame ids
+        frames += [(group.config.map_frame_id, frames[0][0])] if with_map else []
+        if entities is group.entities:  # a tick: its batch kept while the rows stay
             key = (group.version, with_map)
             if self._tf_batch is None or self._tf_batch[0] != key:
-                frames = [robots[entities[0]].frames]
-                frames += [(group.config.map_frame_id, frames[0][0])] if with_map else []
                 self._tf_batch = key, cdr.TransformBatch(frames, len(entities))
-            poses = [odom_eta] + ([map_to_odom(group.plant.eta, odom_eta)] if with_map else [])
-            sent = zip(pubs, self._tf_batch[1].messages(poses, stamp_ns))
-        else:
-            trees = self.transforms(entities, odom_eta.tolist(), odom_eta, stamp)
-            sent = [(pub, pub.msg_type(transforms=tree)) for pub, tree in zip(pubs, trees)]
-        for pub, msg in sent:
+            batch, truth = self._tf_batch[1], group.plant.eta
+        else:  # robots a request moved
+            rows = [e.row for e in entities]
+            batch, truth, odom_eta = (cdr.TransformBatch(frames, len(entities)),
+                                      group.plant.eta[rows], odom_eta[rows])
+        poses = [odom_eta] + ([map_to_odom(truth, odom_eta)] if with_map else [])
+        for pub, msg in zip(pubs, batch.messages(poses, stamp_ns)):
             pub.publish(msg)
             if tap is not None:
                 tap.on_publish(pub, msg)

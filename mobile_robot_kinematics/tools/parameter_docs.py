@@ -19,8 +19,8 @@ LAUNCHES = (
     ('launch arguments', launch_plan.ARGUMENTS,
      {'params_file': 'the installed `config/simulation.yaml`'}),
     ('multirobot launch arguments', multirobot_plan.ARGUMENTS,
-     {'map': 'the installed `worlds/warehouse.yaml`',
-      'params_file': 'the installed `config/nav2_loopback.yaml`'}),
+     {name: f'the installed `{"/".join(path)}`'
+      for name, path in multirobot_plan.DEFAULT_FILES.items()}),
 )
 
 

@@ -13,6 +13,7 @@ plot with ``plot_world``: the map, the robots, their paths and one robot's scan 
 import functools
 import math
 import os
+import subprocess
 import time
 
 import numpy as np
@@ -152,7 +153,6 @@ def nodes_run(output, executable_path, stop_nodes, seconds=SECONDS):
     driver, processes = Driver(context), []
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(driver.node)
-    import subprocess
     try:
         with open(log, 'w') as stream:
             processes.append(subprocess.Popen(
